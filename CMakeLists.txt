@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(sphdisc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
+
+option(SPHDISC_BUILD_TESTS "Build the test suite" ON)
+option(SPHDISC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(SPHDISC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(SPHDISC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
+find_package(PNG REQUIRED)
+
+# Version and git revision, recorded in every snapshot and FITS header.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE SPHDISC_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT SPHDISC_GIT_REVISION)
+  set(SPHDISC_GIT_REVISION "unknown")
+endif()
+configure_file(${CMAKE_SOURCE_DIR}/sph/include/sphdisc/version.hpp.in
+               ${CMAKE_BINARY_DIR}/generated/sphdisc/version.hpp @ONLY)
+
+set(SPHDISC_SOURCE_DIR ${CMAKE_SOURCE_DIR})
+set(SPHDISC_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared)
+
+add_subdirectory(sph)
+add_subdirectory(observe)
+add_subdirectory(apps)
+if(SPHDISC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SPHDISC_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,0 +1,38 @@
+#pragma once
+// A disc snapshot as the observables library sees it: read from an HDF5 file in
+// the GADGET-4 layout (design.md "Files"), from sphdisc or any other SPH code.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sphdisc::observe {
+
+struct Snapshot {
+  std::string source;        // file it was read from (for messages)
+  double time = 0;           // code units (d12 / v0)
+  double q = 1;              // M2 / M1
+  double gamma = 5.0 / 3.0;
+  double mean_molecular_weight = 1.0;
+  double frame_omega = 1.0;  // angular velocity of the frame, code units
+  int dimensions = 3;
+  double unit_length_cm = 1e11;
+  double unit_mass_g = 1e24;
+  double unit_velocity_cms = 1.0;
+
+  // Structure of arrays, co-rotating frame, origin at the primary, code units.
+  std::vector<double> x, y, z, vx, vy, vz, mass, internal_energy;
+  std::vector<double> density, smoothing_length;  // empty when the file has none
+  std::vector<std::uint64_t> ids;                 // empty when the file has none
+
+  std::size_t size() const { return x.size(); }
+  // Temperature in K from InternalEnergy: T = (gamma-1) mu m_p u / k_B (Eq. 4).
+  double temperature_K(std::size_t i) const;
+  // Code velocity unit in km/s.
+  double velocity_unit_kms() const { return unit_velocity_cms * 1e-5; }
+};
+
+// Reads a snapshot. Throws InputError naming the file and the missing or
+// malformed group, attribute or dataset.
+Snapshot read_snapshot(const std::string& path);
+
+}  // namespace sphdisc::observe

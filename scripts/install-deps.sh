@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages sphdisc needs, only those missing.
+set -euo pipefail
+pkgs=(cmake g++ make pkg-config git libeigen3-dev libhdf5-dev libfftw3-dev libcfitsio-dev
+      libgtest-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev libpng-dev
+      hdf5-tools fitsverify python3-numpy python3-astropy python3-h5py)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "installing: ${missing[*]}"
+  if [[ $(id -u) -ne 0 ]]; then SUDO=sudo; else SUDO=; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
