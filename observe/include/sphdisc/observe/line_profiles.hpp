@@ -1,0 +1,92 @@
+#pragma once
+// Optically thin emission-line profiles from a snapshot (paper Sect. 4.2,
+// Fig. 7): each particle adds a Gaussian centred on its radial velocity, of
+// thermal width sqrt(k T / m_emitter), broadened by turbulence and by the
+// instrument, weighted by an emissivity law.
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "sphdisc/observe/snapshot.hpp"
+#include "sphdisc/observe/tomography.hpp"
+
+namespace sphdisc::observe {
+
+// Where the observer sits (design.md "Observer"): the unit vector towards the
+// observer in the co-rotating frame is
+//   n(phase) = (sin i cos 2 pi phase, -sin i sin 2 pi phase, cos i),
+// and a particle of inertial velocity v_in (about the centre of mass) is seen at
+//   v_r = gamma - v_in . n      (positive receding).
+struct Observer {
+  double inclination_deg = 90.0;  // the paper's lines of sight lie in the orbital plane
+  double gamma_kms = 0.0;
+
+  double sin_i() const;
+  double cos_i() const;
+};
+
+// The paper's three phases (Fig. 7): superior conjunction (disc in front of the
+// secondary) and the two quadratures.
+inline constexpr double kPhaseSuperiorConjunction = 0.5;
+inline constexpr double kPhaseFirstQuadrature = 0.25;
+inline constexpr double kPhaseSecondQuadrature = 0.75;
+// Names "superior-conjunction", "first-quadrature", "second-quadrature" and
+// "paper" (all three, in the paper's order 0.5, 0.25, 0.75); throws InputError.
+std::vector<double> phase_preset(const std::string& name);
+
+// Emissivity law, per particle i (documented in docs/observe.md):
+//   w_i = m_i (rho_i / rho_ref)^density_exponent (T_i / T_ref)^temperature_exponent
+// for T_min <= T_i <= T_max, else 0; weights are then normalised to sum 1, so
+// profiles are fractions of the line flux per km/s. The default (both exponents
+// 0, no window) is emission per unit mass. A density exponent needs the
+// snapshot's Density dataset.
+struct EmissionModel {
+  double emitter_mass_amu = 1.00794;  // hydrogen; the thermal width scales as m^-1/2
+  double turbulence_kms = 0.0;        // added in quadrature to the thermal width
+  double instrumental_fwhm_kms = 0.0; // Gaussian instrument profile, profiles only
+  double density_exponent = 0.0;
+  double temperature_exponent = 0.0;
+  double density_ref = 1.0;           // code units (rho0)
+  double temperature_ref_K = 1e4;
+  double temperature_min_K = 0.0;
+  double temperature_max_K = std::numeric_limits<double>::infinity();
+};
+// Emitter masses by name: H, He, C, N, O, Ca, Fe (amu); throws InputError.
+double emitter_mass_amu(const std::string& element);
+
+// A snapshot turned into emitters: inertial velocities about the centre of mass
+// in km/s (not yet projected), weights summing to 1 and intrinsic widths.
+struct Emitters {
+  std::vector<double> vx, vy, vz;  // km/s
+  std::vector<double> weight;      // sum 1
+  std::vector<double> sigma_kms;   // thermal (+) turbulent
+  double q = 1, v0_kms = 0;        // binary and velocity unit, for K1, K2
+  std::size_t size() const { return vx.size(); }
+};
+// Throws InputError when the law leaves no emission (e.g. an empty window) or
+// needs Density that the snapshot lacks.
+Emitters make_emitters(const Snapshot& snap, const EmissionModel& model);
+
+// Radial velocity semi-amplitudes of the stars, K = (x_cm or 1 - x_cm) v0 sin i.
+double k1_kms(double q, double v0_kms, double inclination_deg);
+double k2_kms(double q, double v0_kms, double inclination_deg);
+
+// Line profiles at any phases on a velocity axis (flux per km/s, area = fraction
+// of the emission on the axis). Each Gaussian is integrated exactly over each bin
+// (differences of erf at the bin edges) and only bins within n_sigma of its
+// centre are touched, so the cost per particle does not grow with the number of
+// bins. OpenMP over particles.
+TrailedSpectra line_profiles(const Emitters& em, const Observer& obs,
+                             const std::vector<double>& phases, const VelocityAxis& axis,
+                             double instrumental_fwhm_kms = 0.0, double n_sigma = 6.0);
+
+// The model Doppler map (paper Fig. 8): each emitter binned at (Vx, Vy) =
+// (v_x, v_y) sin i as a 2-D Gaussian of its intrinsic width, integrated exactly
+// over pixels; flux per (km/s)^2.
+DopplerMap model_doppler_map(const Emitters& em, const Observer& obs, const MapGrid& grid,
+                             double n_sigma = 6.0);
+
+// Largest |v_r| any emitter reaches at any phase (plus 4 sigma): a default axis.
+double max_radial_speed_kms(const Emitters& em, const Observer& obs, double instrumental_fwhm_kms);
+
+}  // namespace sphdisc::observe
