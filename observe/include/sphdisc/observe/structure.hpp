@@ -1,0 +1,208 @@
+#pragma once
+// Disc-structure measurements of a snapshot (issue 3 item 4; paper Sect. 4,
+// Figs. 3, 4, 5, 6, 9 and Eq. 23). Definitions are in docs/structure.md; in short:
+//
+//  * Velocities are taken about the primary in a non-rotating frame,
+//    v' = v_rot + Omega x r (the origin is the primary), because the disc rotates
+//    about the primary: Keplerian gas has v'_phi = sqrt(M1 / r_xy) whatever the
+//    frame's rotation, and M_t = v'_phi / c_s is what the paper's "M_t ~ 9-15" means.
+//    v_r is the same in both frames (Omega x r is azimuthal).
+//  * Disc particles: bound to the primary (two-body specific energy
+//    E = v'^2/2 - M1/|r| < 0), inside the primary's Roche lobe
+//    (Binary::inside_primary_lobe), and on an orbit of osculating eccentricity
+//    e < max_eccentricity. The last cut separates the stream: gas leaving L1 is
+//    itself bound to the primary (q = 1: E ~ -0.84 at L1 with v_inj = 0.25), so
+//    energy alone cannot tell it from the disc, but its orbit is very eccentric
+//    (e ~ 0.75) while disc gas is near-circular (e ~ (c_s / v_K)^2). With
+//    max_eccentricity = 1 the criterion is exactly "bound and inside the lobe".
+//  * Not disc and inside the lobe with v_r <= 0: stream (gas falling in on an
+//    eccentric or unbound orbit). Everything else is halo (outside the lobe, or
+//    moving outwards on an unbound or eccentric orbit: the paper's outflowing halo).
+//  * Radii are cylindrical, r_xy = sqrt(x^2 + y^2), from the primary.
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "sphdisc/observe/snapshot.hpp"
+
+namespace sphdisc::observe {
+
+enum class ParticleClass : int { kDisc = 0, kStream = 1, kHalo = 2 };
+const char* to_string(ParticleClass c);
+
+struct StructureOptions {
+  double max_eccentricity = 0.5;  // disc: osculating e below this (1 = bound only)
+  double alpha_ss = 0.0;          // for Eq. 23 only (the snapshot's own model)
+  double enclosed_fraction = 0.9;  // R_f: r_xy enclosing this fraction of disc mass
+  double spread_fraction = 0.9;    // theta_f: latitude containing this fraction of disc mass
+  double profile_dr = 0.01;        // radial profile bin width (d12)
+  double profile_rmax = 0.6;       // outer edge of the profiles (the paper's ejection sphere)
+  double fit_rmin = 0.0;           // log J / log T fits use disc particles with
+  double fit_rmax = std::numeric_limits<double>::infinity();  // fit_rmin <= r_xy <= fit_rmax
+  int azimuth_bins = 36;           // Fig. 9: bins in azimuth per shell
+  double shell_dr = 0.05;          // Fig. 9: shell thickness
+  int shells = 6;                  // Fig. 9: 0-0.05, ..., 0.25-0.30
+};
+
+// Per-particle quantities about the primary (all particles, code units).
+struct ParticleMeasures {
+  std::vector<ParticleClass> cls;
+  std::vector<unsigned char> inside_lobe;
+  std::vector<double> r_xy;          // cylindrical radius
+  std::vector<double> phi;           // azimuth atan2(y, x) in [0, 2 pi), from the x axis (towards the secondary)
+  std::vector<double> latitude;      // atan(|z| / r_xy), radians, >= 0 (Fig. 4)
+  std::vector<double> v_r, v_phi;    // cylindrical components of v' (inertial, about the primary)
+  std::vector<double> sound_speed;   // c_s = sqrt(gamma (gamma - 1) u)
+  std::vector<double> mach_r, mach_t;  // M_r = v_r / c_s, M_t = v_phi / c_s
+  std::vector<double> j;             // specific angular momentum about the z axis, r_xy v'_phi
+  std::vector<double> energy;        // two-body specific energy v'^2/2 - M1/|r|
+  std::vector<double> eccentricity;  // osculating two-body eccentricity (>= 1: unbound)
+  std::vector<double> temperature_K;
+};
+ParticleMeasures measure_particles(const Snapshot& s, const StructureOptions& o = {});
+
+// Eq. 23 as printed: 0.1 alpha_ss + 0.0062 q^3 - 0.0227 q^2 - 0.0769 q + 0.2933.
+double eq23_printed(double q, double alpha_ss);
+// design.md: the cubic through the paper's four inviscid points (q, R) = (0.5, 0.25),
+// (1, 0.20), (2.5, 0.15), (5, 0.12): -0.00622 q^3 + 0.05822 q^2 - 0.17644 q + 0.32444.
+double eq23_cubic(double q);
+
+// Mass-weighted quantile: the smallest value v with (mass of values <= v) >= f M.
+double weighted_quantile(std::vector<std::pair<double, double>> value_mass, double f);
+
+// Least-squares line log10 y = intercept + slope log10 x (every point weighs the same).
+struct PowerLawFit {
+  std::size_t n = 0;
+  double slope = std::numeric_limits<double>::quiet_NaN();
+  double slope_stderr = std::numeric_limits<double>::quiet_NaN();
+  double intercept = std::numeric_limits<double>::quiet_NaN();
+};
+PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y);
+
+struct MachSelection {
+  std::string name;   // "supersonic", "0.00-0.25", ...
+  double lo, hi;      // |M_r| range: lo <= |M_r| < hi ("supersonic": |M_r| > 1; the last band includes 1)
+  std::size_t count_all = 0, count_disc = 0;
+};
+// Fig. 2 (|M_r| > 1) and the four subsonic bands of Fig. 3. Returns the index into
+// the list of selections for |M_r| = m.
+std::vector<MachSelection> radial_mach_selections();
+std::size_t radial_mach_selection_index(double abs_mach_r);
+
+struct ProfileBin {
+  double r_lo = 0, r_hi = 0;
+  std::size_t count = 0;
+  double mass = 0;
+  double surface_density = 0;  // mass / (pi (r_hi^2 - r_lo^2)), code units
+  double r_mean = 0;           // mass-weighted means of disc particles in the bin
+  double j_mean = 0, j_std = 0;
+  double temperature_mean = 0, temperature_std = 0, temperature_min = 0, temperature_max = 0;
+  double mach_t_mean = 0;
+};
+
+struct AzimuthBin {
+  int shell = 0;
+  double r_lo = 0, r_hi = 0;
+  double phi_lo_deg = 0, phi_hi_deg = 0;
+  std::size_t count = 0;
+  double mach_t_mean = 0, mach_t_std = 0, mach_t_min = 0, mach_t_max = 0;
+};
+struct ShellSummary {
+  double r_lo = 0, r_hi = 0;
+  std::size_t count = 0;
+  double mach_t_mean = 0, mach_t_min = 0, mach_t_max = 0;
+};
+
+struct StructureResult {
+  std::string source;
+  double time = 0, q = 1, gamma = 1, alpha_ss = 0;
+  double unit_mass_g = 0, unit_length_cm = 0;
+  std::size_t n_total = 0, n_disc = 0, n_stream = 0, n_halo = 0;
+  double mass_total = 0, mass_disc = 0, mass_stream = 0, mass_halo = 0;  // code units
+  double disc_mass_g() const { return mass_disc * unit_mass_g; }
+
+  // Disc radius (cylindrical, disc particles).
+  double r_mean = 0;      // mass-weighted mean r_xy: the "mean disc radius"
+  double r_median = 0;    // r_xy enclosing half the disc mass
+  double r_enclosing = 0;  // r_xy enclosing enclosed_fraction of the disc mass
+  double enclosed_fraction = 0.9;
+  double r_eq23_printed = 0, r_eq23_cubic = 0, r_eq23_cubic_alpha = 0;
+
+  // Latitudinal spread (Fig. 4), degrees.
+  double spread_fraction = 0.9;
+  double latitude_quantile_deg = 0;  // theta_f: |latitude| containing spread_fraction of disc mass
+  double opening_angle_deg = 0;      // 2 theta_f: full wedge, the one to compare with 25 / 15 deg
+  double latitude_rms_deg = 0;       // mass-weighted rms latitude
+  double scale_height_ratio = 0;     // rms of z / r_xy (H/r of a Gaussian disc)
+
+  // Mach numbers of disc particles (mass-weighted means).
+  double mach_t_mean = 0, mach_r_rms = 0;
+  std::vector<MachSelection> selections;
+
+  std::vector<ProfileBin> profile;
+  PowerLawFit j_fit, temperature_fit;
+  double temperature_mean_K = 0;  // mass-weighted over the disc
+
+  std::vector<ShellSummary> shells;
+  std::vector<AzimuthBin> azimuth;
+};
+
+StructureResult measure_structure(const Snapshot& s, const ParticleMeasures& pm,
+                                  const StructureOptions& o = {});
+
+// Accretion rate over time from the diagnostics CSV the simulation writes beside
+// its snapshots (Fig. 6). Columns are found by header name; extra columns are ignored.
+struct AccretionHistory {
+  std::string source;
+  std::vector<double> time, accreted, accretion_rate, accretion_rate_g_s;
+};
+// Throws InputError "FILE: column NAME: missing" or "FILE: line N: column NAME: ...".
+AccretionHistory read_diagnostics(const std::string& path);
+
+struct AccretionSummary {
+  bool present = false;
+  std::string source;
+  double time = 0;              // time of the row used (the last with time <= the snapshot's)
+  double accreted = 0;          // particles accreted by then
+  double rate = 0, rate_g_s = 0;  // accretion rate at that row (particles per unit time, g/s)
+  double window = 0;            // averaging window (one orbital period, 2 pi, or less if shorter)
+  double mean_rate = 0, mean_rate_g_s = 0;  // mean over the window ending at that row
+};
+AccretionSummary summarise_accretion(const AccretionHistory& h, double snapshot_time);
+
+// Reads a number from the snapshot's /Parameters group whose attribute name is
+// `key` or ends with "." or "/" + key (case-insensitive), numeric or text.
+// Returns false where there is none.
+bool read_snapshot_parameter(const std::string& path, const std::string& key, double& value);
+
+// ---- Report (structure_report.cpp) ----
+
+// Named scalars of one model, in report order: the rows of summary.txt and of
+// the comparison table.
+struct SummaryRow {
+  std::string key;    // machine name (CSV)
+  std::string label;  // human label
+  double value;
+};
+std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSummary& a);
+
+// Writes particles.csv, classes.csv, radial_mach_counts.csv,
+// radial_mach_selections.csv, profile.csv, fits.csv, azimuthal_mach_t.csv,
+// shells.csv, accretion.csv (when history is given) and summary.csv into dir
+// (created if missing), each atomically.
+void write_structure_csvs(const std::string& dir, const Snapshot& s, const ParticleMeasures& pm,
+                          const StructureResult& r, const AccretionHistory* history,
+                          const AccretionSummary& a);
+std::string summary_text(const StructureResult& r, const AccretionSummary& a);
+// Side-by-side table of two models (the paper's inviscid / viscous comparison).
+std::string comparison_text(const StructureResult& a, const AccretionSummary& aa,
+                            const StructureResult& b, const AccretionSummary& ab);
+std::string comparison_csv(const StructureResult& a, const AccretionSummary& aa,
+                           const StructureResult& b, const AccretionSummary& ab);
+
+// Writes text to path atomically: a temporary file in the same directory, then
+// rename. Throws IoError naming the file.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace sphdisc::observe
