@@ -1,0 +1,94 @@
+#pragma once
+// SPH hydrodynamics of the paper, Sect. 2: density by summation (Eq. 11), ideal
+// gas (Eq. 4), momentum (Eq. 7) with Monaghan artificial viscosity (Eqs. 12-14),
+// thermal energy (Eq. 8), and the Flebbe et al. physical viscosity (Eqs. 18-22).
+//
+// Three layers: pair functions (physics only, below), a per-particle loop over
+// neighbours, and an OpenMP driver. The loops are templates over the kernel and
+// over which terms are present; the combination is chosen once, at scene load,
+// so an absent term costs nothing (not computed, not stored).
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "sphdisc/kernel.hpp"
+#include "sphdisc/neighbours.hpp"
+#include "sphdisc/particles.hpp"
+#include "sphdisc/scene.hpp"
+
+namespace sphdisc {
+
+namespace pair {
+// Eq. 13: mu_ij = 2 h v_ij.r_ij / ((c_si + c_sj)(r_ij^2 + xi)).
+inline double av_mu(double h, double v_dot_r, double c_i, double c_j, double r2, double xi) {
+  return 2.0 * h * v_dot_r / ((c_i + c_j) * (r2 + xi));
+}
+// Eq. 12 with the dissipative sign (design.md): eta_ij = alpha |mu| + beta mu^2,
+// applied to approaching pairs only.
+inline double av_eta(double mu, double alpha, double beta) {
+  return alpha * std::abs(mu) + beta * mu * mu;
+}
+// Eq. 14: the pressure term with artificial viscosity.
+inline double pressure_term(double p_i, double rho_i, double p_j, double rho_j, double eta) {
+  return (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * (1.0 + eta);
+}
+// Signal speed of a pair for the Courant limit: the sound speed raised by the
+// viscous pressure (1 + eta) plus the approach speed.
+inline double signal_speed(double c_i, double c_j, double eta, double approach) {
+  return std::max(c_i, c_j) * std::sqrt(1.0 + eta) + approach;
+}
+}  // namespace pair
+
+// Shakura & Sunyaev (paper Sect. 3): nu = alpha_ss c_s H, H = r_xy c_s / sqrt(M1 / r_xy).
+inline double shakura_sunyaev_nu(double alpha_ss, double c_s, double r_xy, double m1) {
+  return alpha_ss * c_s * (r_xy * c_s / std::sqrt(m1 / r_xy));
+}
+
+struct HydroConfig {
+  int dimensions = 3;
+  double h = 0.005;
+  double gamma = 1.01;
+  double alpha = 1.0, beta = 2.0;
+  double xi = 0.01 * 0.005 * 0.005;  // absolute (code units of length^2)
+  bool artificial_viscosity = true;
+  bool physical_viscosity = false;
+  ViscosityLaw viscosity_law = ViscosityLaw::kShakuraSunyaev;
+  double alpha_ss = 0, nu = 0, zeta_v = 0;
+  double central_mass = 1.0;  // M1 for the Shakura-Sunyaev H
+  KernelKind kernel = KernelKind::kM4CubicSpline;
+  double courant = 0.3, viscous_factor = 0.25;
+
+  static HydroConfig from_scene(const Scene& s);
+};
+
+// Per-particle viscous quantities, allocated only when physical viscosity is on.
+struct ViscousState {
+  // Stress t_i / rho_i^2 (symmetric: xx, yy, zz, xy, xz, yz), Eqs. 16, 19.
+  std::vector<double> sxx, syy, szz, sxy, sxz, syz;
+  std::vector<double> nu;  // kinematic viscosity
+  void resize(std::size_t n);
+};
+
+class Hydro {
+ public:
+  explicit Hydro(const HydroConfig& c);
+  // Density, pressure, sound speed, (shear), accelerations, du/dt and the
+  // Courant / viscous time-step limits (into p.dt_limit). Uses p.vx.. as the
+  // velocities at the force time.
+  void compute(Particles& p, const NeighbourGrid& grid);
+  // Density and equation of state only.
+  void compute_density(Particles& p, const NeighbourGrid& grid);
+  const HydroConfig& config() const { return cfg_; }
+  const ViscousState& viscous() const { return visc_; }
+  double support_radius() const { return 2.0 * cfg_.h; }
+  double kernel_w(double r) const;  // W(r, h), for tests and boundaries
+
+ private:
+  HydroConfig cfg_;
+  ViscousState visc_;
+  std::function<void(Particles&, const NeighbourGrid&)> density_pass_;
+  std::function<void(Particles&, const NeighbourGrid&, ViscousState&)> gradient_pass_;
+  std::function<void(Particles&, const NeighbourGrid&, ViscousState&)> force_pass_;
+};
+
+}  // namespace sphdisc

@@ -1,0 +1,103 @@
+#pragma once
+// A scene: everything a run needs, parsed once from TOML into typed, validated
+// values (the physics never sees a string). See docs/scenes.md for every key.
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sphdisc/kernel.hpp"
+
+namespace sphdisc {
+
+// External field the gas moves in.
+enum class Frame {
+  kNone,        // no gravity, inertial (shock tubes, shear boxes)
+  kPointMass,   // a single point mass M1 = 1 at the origin, inertial (viscous ring)
+  kBinary,      // the paper's co-rotating Roche frame (Eq. 2, design.md)
+};
+
+// How particles are laid down at t = 0; "none" means they come only from the
+// L1 injectors (the paper's runs).
+enum class InitialSetup { kNone, kSod, kShearWave, kRing, kLattice };
+
+enum class ViscosityLaw { kShakuraSunyaev, kConstant };
+
+struct Scene {
+  std::string source;  // file name, for messages and /Parameters
+
+  // [binary]
+  double m1_msun = 1.0, m2_msun = 1.0;
+  double separation_cm = 1e11;
+  double q() const { return m2_msun / m1_msun; }
+
+  // [gas]
+  double gamma = 1.01;
+  double mean_molecular_weight = 1.0;
+  double initial_temperature_K = 1e4;  // for constructed initial conditions
+
+  // [injection]
+  bool injection = true;
+  double injection_velocity_kms = 130.0;
+  double injection_temperature_K = 1e4;
+  int injector_count = 7;
+  double injector_aperture_deg = 57.0;
+  double injector_distance_h = 1.0;  // from L1 towards the primary, units of h
+
+  // [sph]
+  KernelKind kernel = KernelKind::kM4CubicSpline;
+  double h = 0.005;
+  double alpha = 1.0, beta = 2.0;
+  double xi = 0.01;  // in units of h^2 (Eq. 13)
+  int dimensions = 3;
+  double particle_mass = 0;  // 0: h^d (so rho ~ rho0 near the injectors)
+
+  // [viscosity] (physical, Eqs. 15-22)
+  bool physical_viscosity = false;
+  ViscosityLaw viscosity_law = ViscosityLaw::kShakuraSunyaev;
+  double alpha_ss = 0.0;
+  double nu = 0.0;       // constant law, code units
+  double zeta_v = 0.0;   // bulk viscosity coefficient (code units)
+
+  // [boundaries]
+  double accretion_radius_h = 4.0;
+  double outer_radius = 0.6;
+  bool periodic[3] = {false, false, false};
+  double box_min[3] = {0, 0, 0}, box_max[3] = {1, 1, 1};
+
+  // [time]
+  double end_time = 22.0;
+  std::vector<double> snapshot_times;   // explicit times, sorted
+  double snapshot_interval = 0.0;       // or every this much (0: only at end)
+  double diagnostics_interval = 0.1;
+  double courant = 0.3;
+  double force_factor = 0.25;
+  double energy_factor = 0.3;
+  double viscous_factor = 0.25;
+  double max_dt = 0.05;
+  int reorder_every = 25;  // steps between space-filling reorders of the arrays
+
+  // [physics]
+  Frame frame = Frame::kBinary;
+  bool artificial_viscosity = true;
+
+  // [initial]
+  InitialSetup setup = InitialSetup::kNone;
+  std::map<std::string, double> setup_params;  // setup-specific numbers
+
+  // Every value as key -> printable text, for /Parameters and logs.
+  std::map<std::string, std::string> flat;
+
+  double accretion_radius() const { return accretion_radius_h * h; }
+  // All output times in (0, end_time], sorted, end_time last.
+  std::vector<double> output_times() const;
+};
+
+// Parses and validates a scene file. `overrides` are "section.key=value" strings
+// (TOML values), validated exactly like the file. Throws InputError naming the
+// file and the key on any unknown key, wrong type or out-of-range value.
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+Scene parse_scene(const std::string& toml_text, const std::string& source,
+                  const std::vector<std::string>& overrides = {});
+
+}  // namespace sphdisc

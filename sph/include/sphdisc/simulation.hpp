@@ -1,0 +1,94 @@
+#pragma once
+// A run: particles, the hydro composed for the scene, the external frame, the
+// boundaries and a second-order kick-drift-kick leapfrog.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "sphdisc/boundaries.hpp"
+#include "sphdisc/hydro.hpp"
+#include "sphdisc/neighbours.hpp"
+#include "sphdisc/particles.hpp"
+#include "sphdisc/roche.hpp"
+#include "sphdisc/scene.hpp"
+#include "sphdisc/units.hpp"
+
+namespace sphdisc {
+
+struct Energies {
+  double kinetic = 0;    // sum m v^2 / 2 (frame velocities)
+  double thermal = 0;    // sum m eps
+  double potential = 0;  // sum m Phi (Phi_eff in the binary frame)
+  double total() const { return kinetic + thermal + potential; }
+};
+
+struct DiagnosticsRow {
+  double time;
+  std::size_t particles, injected, accreted, ejected;
+  double accretion_rate;      // particles per unit time over the last interval
+  double accretion_rate_g_s;  // the same in g/s
+  double total_mass;          // code units
+  double kinetic, thermal, potential;
+  double angular_momentum;    // z, about the primary, non-rotating velocities
+};
+
+// Lays down the particles of the scene's [initial] setup (none: empty).
+Particles make_initial_particles(const Scene& s, const Units& u);
+
+class Simulation {
+ public:
+  explicit Simulation(const Scene& s);
+  Simulation(const Scene& s, Particles initial);
+
+  // Advances by one step of the global time-step (the minimum of the
+  // per-particle limits, capped so as not to overrun `t_stop`). Returns dt.
+  double step(double t_stop);
+  // Steps until time() == t (exactly).
+  void advance_to(double t);
+
+  double time() const { return time_; }
+  std::size_t steps() const { return steps_; }
+  const Particles& particles() const { return p_; }
+  Particles& particles() { return p_; }
+  const Scene& scene() const { return scene_; }
+  const Units& units() const { return units_; }
+  const Binary& binary() const { return binary_; }
+  const BoundaryCounts& counts() const { return counts_; }
+  const std::vector<Injector>& injectors() const { return injectors_; }
+  const Hydro& hydro() const { return hydro_; }
+  double particle_mass() const { return particle_mass_; }
+  double next_dt() const { return dt_next_; }
+
+  Energies energies() const;
+  Vec3 total_momentum() const;
+  double angular_momentum_about_primary() const;
+  DiagnosticsRow diagnostics(double accretion_rate) const;
+
+ private:
+  void init();
+  void apply_boundaries();   // accretion, ejection, injection (at synchronised time)
+  void compute_forces();     // grid, hydro, external field, time-step limits
+  void external_acceleration();
+  void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
+            const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
+            std::vector<double>& vz) const;
+
+  Scene scene_;
+  Units units_;
+  Binary binary_;
+  Domain domain_;
+  Hydro hydro_;
+  NeighbourGrid grid_;
+  Particles p_;
+  std::vector<Injector> injectors_;
+  BoundaryCounts counts_;
+  double particle_mass_ = 0;
+  double u_injection_ = 0;
+  double time_ = 0;
+  double dt_next_ = 0;
+  std::size_t steps_ = 0;
+  std::uint64_t next_id_ = 0;
+  bool coriolis_ = false;
+};
+
+}  // namespace sphdisc

@@ -1,0 +1,321 @@
+#include "sphdisc/output.hpp"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/snapshot_layout.hpp"
+#include "sphdisc/version.hpp"
+
+namespace sphdisc {
+namespace {
+
+std::string temp_name(const std::string& path) {
+  return path + ".tmp." + std::to_string(::getpid());
+}
+
+void commit_temp(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(path + ": cannot move the finished file into place: " + ec.message());
+  }
+}
+
+struct H5File {
+  hid_t id;
+  explicit H5File(hid_t i) : id(i) {}
+  ~H5File() {
+    if (id >= 0) H5Fclose(id);
+  }
+};
+
+void check(herr_t status, const std::string& path, const std::string& what) {
+  if (status < 0) throw IoError(path + ": HDF5 write failed (" + what + "): disk full or unwritable?");
+}
+
+template <class T>
+hid_t native_type();
+template <>
+hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
+template <>
+hid_t native_type<std::uint64_t>() { return H5T_NATIVE_UINT64; }
+template <>
+hid_t native_type<unsigned int>() { return H5T_NATIVE_UINT; }
+
+template <class T>
+void attr(hid_t obj, const char* name, const std::vector<T>& v, const std::string& path) {
+  const hsize_t n = v.size();
+  hid_t space = H5Screate_simple(1, &n, nullptr);
+  hid_t a = H5Acreate2(obj, name, native_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t s = H5Awrite(a, native_type<T>(), v.data());
+  H5Aclose(a);
+  H5Sclose(space);
+  check(s, path, name);
+}
+void attr(hid_t obj, const char* name, double v, const std::string& path) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t s = H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  H5Sclose(space);
+  check(s, path, name);
+}
+void attr(hid_t obj, const char* name, const std::string& v, const std::string& path) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, std::max<std::size_t>(1, v.size()));
+  H5Tset_strpad(type, H5T_STR_NULLTERM);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t s = H5Awrite(a, type, v.empty() ? "" : v.c_str());
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+  check(s, path, name);
+}
+
+// A dataset of N rows x cols, chunked with the Fletcher32 checksum filter
+// (verified by HDF5 on every read), carrying its units (SWIFT-style) as
+// attributes so the file explains itself.
+template <class T>
+void dataset(hid_t group, const char* name, const std::vector<T>& data, std::size_t cols,
+             const std::string& units, double to_cgs, const std::string& path) {
+  const hsize_t rows = cols ? data.size() / cols : 0;
+  hsize_t dims[2] = {rows, cols};
+  const int rank = cols == 1 ? 1 : 2;
+  hid_t space = H5Screate_simple(rank, dims, nullptr);
+  hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+  if (rows > 0) {
+    hsize_t chunk[2] = {std::min<hsize_t>(rows, 65536), cols};
+    H5Pset_chunk(plist, rank, chunk);
+    H5Pset_fletcher32(plist);
+  }
+  hid_t d = H5Dcreate2(group, name, native_type<T>(), space, H5P_DEFAULT, plist, H5P_DEFAULT);
+  herr_t s = d < 0 ? -1 : 0;
+  if (d >= 0 && rows > 0) s = H5Dwrite(d, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+  if (d >= 0) {
+    attr(d, "units", units, path);
+    attr(d, "to_cgs", to_cgs, path);
+    H5Dclose(d);
+  }
+  H5Pclose(plist);
+  H5Sclose(space);
+  check(s, path, name);
+}
+
+std::vector<double> interleave3(const std::vector<double>& a, const std::vector<double>& b,
+                                const std::vector<double>& c) {
+  std::vector<double> v(3 * a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    v[3 * i] = a[i];
+    v[3 * i + 1] = b[i];
+    v[3 * i + 2] = c[i];
+  }
+  return v;
+}
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char buf[32];
+  const long t = std::lround(s);
+  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60) std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  else std::snprintf(buf, sizeof buf, "%lds", t);
+  return buf;
+}
+
+}  // namespace
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = temp_name(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(path + ": cannot write (directory missing or unwritable?)");
+    out << text;
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw IoError(path + ": write failed (disk full?)");
+    }
+  }
+  commit_temp(tmp, path);
+}
+
+void write_snapshot(const std::string& path, const Simulation& sim) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const std::string tmp = temp_name(path);
+  {
+    H5File f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    if (f.id < 0) throw IoError(path + ": cannot create HDF5 file (directory missing or unwritable?)");
+    const Particles& p = sim.particles();
+    const Scene& s = sim.scene();
+    const Units& u = sim.units();
+    const std::size_t n = p.size();
+    try {
+      hid_t hdr = H5Gcreate2(f.id, layout::kHeader, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      std::vector<unsigned int> npart(6, 0);
+      npart[0] = static_cast<unsigned int>(n);
+      attr(hdr, layout::kTime, sim.time(), path);
+      attr(hdr, layout::kNumPartThisFile, npart, path);
+      attr(hdr, layout::kNumPartTotal, npart, path);
+      attr(hdr, "NumPart_Total_HighWord", std::vector<unsigned int>(6, 0), path);
+      std::vector<double> mass_table(6, 0.0);  // per-particle masses in Masses
+      attr(hdr, layout::kMassTable, mass_table, path);
+      attr(hdr, "NumFilesPerSnapshot", std::vector<unsigned int>{1}, path);
+      attr(hdr, layout::kMassRatio, s.q(), path);
+      attr(hdr, layout::kGamma, s.gamma, path);
+      attr(hdr, layout::kMeanMolecularWeight, s.mean_molecular_weight, path);
+      attr(hdr, layout::kFrameOmega, s.frame == Frame::kBinary ? 1.0 : 0.0, path);
+      attr(hdr, layout::kDimensions, static_cast<double>(s.dimensions), path);
+      attr(hdr, "Frame", std::string(s.frame == Frame::kBinary ? "co-rotating binary frame: origin at the primary, x towards the secondary at x = 1, z along the orbital angular momentum, Omega = 1"
+                                     : s.frame == Frame::kPointMass ? "inertial frame, point mass 1 at the origin" : "inertial frame, no gravity"), path);
+      attr(hdr, "PrimaryMass_Msun", s.m1_msun, path);
+      attr(hdr, "SecondaryMass_Msun", s.m2_msun, path);
+      attr(hdr, "Separation_cm", s.separation_cm, path);
+      attr(hdr, "OrbitalPeriod_s", u.period_s(), path);
+      attr(hdr, "ParticleMass", sim.particle_mass(), path);
+      attr(hdr, "SmoothingLength", s.h, path);
+      attr(hdr, "Injected", static_cast<double>(sim.counts().injected), path);
+      attr(hdr, "Accreted", static_cast<double>(sim.counts().accreted), path);
+      attr(hdr, "Ejected", static_cast<double>(sim.counts().ejected), path);
+      attr(hdr, "Steps", static_cast<double>(sim.steps()), path);
+      H5Gclose(hdr);
+
+      hid_t un = H5Gcreate2(f.id, layout::kUnits, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      attr(un, layout::kUnitLength, u.length_cm, path);
+      attr(un, layout::kUnitMass, u.gas_mass_g(), path);
+      attr(un, layout::kUnitVelocity, u.velocity_cms(), path);
+      attr(un, "UnitTime_in_s", u.time_s(), path);
+      attr(un, "UnitDensity_in_cgs", u.density_gcc, path);
+      attr(un, "UnitTemperature_in_K", u.temperature_K(), path);
+      attr(un, "GravitatingMass_in_g", u.total_mass_g, path);
+      H5Gclose(un);
+
+      hid_t par = H5Gcreate2(f.id, layout::kParameters, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      for (const auto& [k, v] : s.flat) attr(par, k.c_str(), v, path);
+      attr(par, "scene_file", s.source, path);
+      attr(par, "code_version", std::string(kVersion), path);
+      attr(par, "git_revision", std::string(kGitRevision), path);
+      H5Gclose(par);
+
+      hid_t gas = H5Gcreate2(f.id, layout::kGas, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      const double L = u.length_cm, V = u.velocity_cms(), M = u.gas_mass_g();
+      dataset(gas, layout::kCoordinates, interleave3(p.x, p.y, p.z), 3, "d12", L, path);
+      dataset(gas, layout::kVelocities, interleave3(p.vx, p.vy, p.vz), 3, "v0 (co-rotating frame)", V, path);
+      dataset(gas, layout::kMasses, p.mass, 1, "rho0 d12^3", M, path);
+      dataset(gas, layout::kDensity, p.density, 1, "rho0", u.density_gcc, path);
+      dataset(gas, layout::kInternalEnergy, p.internal_energy, 1, "v0^2", V * V, path);
+      dataset(gas, layout::kSmoothingLength, p.smoothing_length, 1, "d12", L, path);
+      dataset(gas, layout::kParticleIDs, p.id, 1, "", 1.0, path);
+      dataset(gas, "Pressure", p.pressure, 1, "rho0 v0^2", u.density_gcc * V * V, path);
+      dataset(gas, "SoundSpeed", p.sound_speed, 1, "v0", V, path);
+      std::vector<double> T(n);
+      for (std::size_t i = 0; i < n; ++i) T[i] = u.temperature_from_internal_energy(p.internal_energy[i]);
+      dataset(gas, "Temperature", T, 1, "K", 1.0, path);
+      H5Gclose(gas);
+    } catch (...) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw;
+    }
+    if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw IoError(path + ": HDF5 flush failed (disk full?)");
+    }
+  }
+  commit_temp(tmp, path);
+}
+
+void write_diagnostics_csv(const std::string& path, const std::vector<DiagnosticsRow>& rows) {
+  std::ostringstream o;
+  o << "time,particles,injected,accreted,ejected,accretion_rate,accretion_rate_g_s,total_mass,"
+       "kinetic_energy,thermal_energy,potential_energy,angular_momentum\n";
+  o.precision(10);
+  for (const auto& r : rows)
+    o << r.time << ',' << r.particles << ',' << r.injected << ',' << r.accreted << ',' << r.ejected
+      << ',' << r.accretion_rate << ',' << r.accretion_rate_g_s << ',' << r.total_mass << ','
+      << r.kinetic << ',' << r.thermal << ',' << r.potential << ',' << r.angular_momentum << '\n';
+  write_file_atomically(path, o.str());
+}
+
+RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOptions& opt) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec || !std::filesystem::is_directory(out_dir))
+    throw IoError(out_dir + ": cannot create output directory");
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  Simulation sim(scene);
+  RunSummary out;
+  out.diagnostics = (std::filesystem::path(out_dir) / "diagnostics.csv").string();
+  std::vector<DiagnosticsRow> rows{sim.diagnostics(0.0)};
+  write_diagnostics_csv(out.diagnostics, rows);
+  const std::vector<double> outputs = scene.output_times();
+  std::size_t next_out = 0;
+  std::size_t diag_count = 1;  // next diagnostics row at diag_count * interval
+  double next_diag = scene.diagnostics_interval;
+  std::size_t accreted_at_last = 0;
+  double t_last_diag = 0;
+  auto last_print = t0;
+  std::size_t steps_at_print = 0;
+  double sim_at_print = 0;
+  const double end = scene.end_time;
+  while (sim.time() < end) {
+    const double t_stop = std::min({outputs[next_out], next_diag, end});
+    sim.step(t_stop);
+    if (sim.time() >= next_diag || sim.time() >= end) {
+      const double span = sim.time() - t_last_diag;
+      const double rate = span > 0 ? (sim.counts().accreted - accreted_at_last) / span : 0.0;
+      rows.push_back(sim.diagnostics(rate));
+      accreted_at_last = sim.counts().accreted;
+      t_last_diag = sim.time();
+      while (next_diag <= sim.time()) next_diag = static_cast<double>(++diag_count) * scene.diagnostics_interval;
+      write_diagnostics_csv(out.diagnostics, rows);
+    }
+    if (next_out < outputs.size() && sim.time() >= outputs[next_out]) {
+      char name[64];
+      std::snprintf(name, sizeof name, "snapshot_%03zu.h5", next_out);
+      const std::string path = (std::filesystem::path(out_dir) / name).string();
+      write_snapshot(path, sim);
+      out.snapshots.push_back(path);
+      ++next_out;
+    }
+    const auto now = clock::now();
+    const double since = std::chrono::duration<double>(now - last_print).count();
+    if (opt.progress && (since >= opt.progress_interval_s || sim.time() >= end)) {
+      const double steps_per_s = (sim.steps() - steps_at_print) / std::max(since, 1e-9);
+      const double sim_per_s = (sim.time() - sim_at_print) / std::max(since, 1e-9);
+      std::fprintf(stderr, "\rt = %.4g / %.4g | N = %zu | %.1f steps/s | dt = %.2e | ETA %s   ",
+                   sim.time(), end, sim.particles().size(), steps_per_s, sim.next_dt(),
+                   hms((end - sim.time()) / std::max(sim_per_s, 1e-30)).c_str());
+      if (sim.time() >= end) std::fprintf(stderr, "\n");
+      last_print = now;
+      steps_at_print = sim.steps();
+      sim_at_print = sim.time();
+    }
+  }
+  for (; next_out < outputs.size(); ++next_out) {  // end = 0: the initial state only
+    char name[64];
+    std::snprintf(name, sizeof name, "snapshot_%03zu.h5", next_out);
+    const std::string path = (std::filesystem::path(out_dir) / name).string();
+    write_snapshot(path, sim);
+    out.snapshots.push_back(path);
+  }
+  out.steps = sim.steps();
+  out.final_particles = sim.particles().size();
+  out.wall_s = std::chrono::duration<double>(clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace sphdisc

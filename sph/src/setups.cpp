@@ -1,0 +1,133 @@
+// Constructed initial conditions for verification scenes ([initial] setup).
+#include <cmath>
+#include <random>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/simulation.hpp"
+
+namespace sphdisc {
+namespace {
+
+double param(const Scene& s, const char* key) { return s.setup_params.at(key); }
+
+double spacing_of(const Scene& s) {
+  const double d = param(s, "spacing");
+  return d > 0 ? d : s.h / 1.2;
+}
+
+// A cubic (square, linear) lattice filling [box_min, box_max) in the scene's
+// dimensions, offset by half a spacing so a periodic box tiles exactly.
+void fill_lattice(const Scene& s, Particles& p, double density, double u, double spacing) {
+  int n[3] = {1, 1, 1};
+  double d[3] = {0, 0, 0};
+  double cell_volume = 1;
+  for (int k = 0; k < s.dimensions; ++k) {
+    const double len = s.box_max[k] - s.box_min[k];
+    n[k] = std::max(1, static_cast<int>(std::lround(len / spacing)));
+    d[k] = len / n[k];
+    cell_volume *= d[k];
+  }
+  const double m = density * cell_volume;
+  for (int iz = 0; iz < n[2]; ++iz)
+    for (int iy = 0; iy < n[1]; ++iy)
+      for (int ix = 0; ix < n[0]; ++ix) {
+        const std::size_t k = p.append();
+        p.x[k] = s.box_min[0] + (ix + 0.5) * d[0];
+        p.y[k] = s.dimensions > 1 ? s.box_min[1] + (iy + 0.5) * d[1] : 0.0;
+        p.z[k] = s.dimensions > 2 ? s.box_min[2] + (iz + 0.5) * d[2] : 0.0;
+        p.mass[k] = m;
+        p.internal_energy[k] = u;
+        p.id[k] = k;
+      }
+}
+
+}  // namespace
+
+Particles make_initial_particles(const Scene& s, const Units&) {
+  Particles p;
+  const double g1 = s.gamma - 1.0;
+  switch (s.setup) {
+    case InitialSetup::kNone:
+      break;
+    case InitialSetup::kSod: {
+      // Sod (1978): equal spacing on [x_min, x_max], the density jump carried by
+      // the particle masses (fixed h keeps the same resolution on both sides).
+      if (s.dimensions != 1) throw InputError(s.source + ": [initial] setup: sod needs [sph] dimensions = 1");
+      const double dx = spacing_of(s), x0 = param(s, "x_min"), x1 = param(s, "x_max");
+      const int n = static_cast<int>(std::lround((x1 - x0) / dx));
+      for (int i = 0; i < n; ++i) {
+        const double x = x0 + (i + 0.5) * dx;
+        const bool left = x < 0;
+        const double rho = left ? param(s, "rho_left") : param(s, "rho_right");
+        const double pr = left ? param(s, "p_left") : param(s, "p_right");
+        const std::size_t k = p.append();
+        p.x[k] = x;
+        p.mass[k] = rho * dx;
+        p.internal_energy[k] = pr / (g1 * rho);
+        p.id[k] = k;
+      }
+      break;
+    }
+    case InitialSetup::kLattice:
+    case InitialSetup::kShearWave: {
+      const double rho = param(s, "density"), pr = param(s, "pressure");
+      fill_lattice(s, p, rho, pr / (g1 * rho), spacing_of(s));
+      const double A = param(s, "amplitude");
+      if (s.setup == InitialSetup::kShearWave) {
+        // v_y = A sin(2 pi x / L): decays as exp(-nu k^2 t) under shear viscosity.
+        const double L = s.box_max[0] - s.box_min[0];
+        for (std::size_t i = 0; i < p.size(); ++i)
+          p.vy[i] = A * std::sin(2.0 * M_PI * (p.x[i] - s.box_min[0]) / L);
+      } else if (A > 0) {
+        // Random velocities (seeded): a non-trivial flow for conservation tests.
+        std::mt19937_64 rng(static_cast<std::uint64_t>(param(s, "seed")));
+        std::uniform_real_distribution<double> U(-A, A);
+        for (std::size_t i = 0; i < p.size(); ++i) {
+          p.vx[i] = U(rng);
+          if (s.dimensions > 1) p.vy[i] = U(rng);
+          if (s.dimensions > 2) p.vz[i] = U(rng);
+        }
+      }
+      break;
+    }
+    case InitialSetup::kRing: {
+      // A thin ring about a point mass (Lynden-Bell & Pringle 1974; Flebbe et al.
+      // 1994): Gaussian surface density of given width about `radius`, on
+      // concentric circles of the lattice spacing, Keplerian velocities.
+      if (s.dimensions != 2) throw InputError(s.source + ": [initial] setup: ring needs [sph] dimensions = 2");
+      if (s.frame != Frame::kPointMass) throw InputError(s.source + ": [initial] setup: ring needs [physics] frame = \"point_mass\"");
+      const double R0 = param(s, "radius"), w = param(s, "width"), M = param(s, "ring_mass");
+      const double dr = spacing_of(s), rho_cs2 = param(s, "pressure");  // pressure / density sets c_s
+      const double u = rho_cs2 / (g1 * param(s, "density"));
+      std::vector<double> radii, weights;
+      double total = 0;
+      for (double r = std::max(dr, R0 - 4 * w); r <= R0 + 4 * w; r += dr) {
+        const double sigma = std::exp(-0.5 * (r - R0) * (r - R0) / (w * w));
+        radii.push_back(r);
+        weights.push_back(sigma * 2 * M_PI * r * dr);
+        total += weights.back();
+      }
+      for (std::size_t k = 0; k < radii.size(); ++k) {
+        const double r = radii[k];
+        const int n_phi = std::max(8, static_cast<int>(std::lround(2 * M_PI * r / dr)));
+        const double m = M * weights[k] / total / n_phi;
+        const double v = std::sqrt(1.0 / r);
+        for (int j = 0; j < n_phi; ++j) {
+          const double ph = 2 * M_PI * (j + 0.5 * (k % 2)) / n_phi;
+          const std::size_t i = p.append();
+          p.x[i] = r * std::cos(ph);
+          p.y[i] = r * std::sin(ph);
+          p.vx[i] = -v * std::sin(ph);
+          p.vy[i] = v * std::cos(ph);
+          p.mass[i] = m;
+          p.internal_energy[i] = u;
+          p.id[i] = i;
+        }
+      }
+      break;
+    }
+  }
+  return p;
+}
+
+}  // namespace sphdisc

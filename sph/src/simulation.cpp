@@ -1,0 +1,296 @@
+#include "sphdisc/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "sphdisc/error.hpp"
+
+namespace sphdisc {
+
+namespace {
+Units units_of(const Scene& s) {
+  return Units::from_binary(s.m1_msun, s.m2_msun, s.separation_cm, s.gamma, s.mean_molecular_weight);
+}
+Domain domain_of(const Scene& s) {
+  Domain d;
+  d.dimensions = s.dimensions;
+  for (int k = 0; k < 3; ++k) {
+    d.periodic[k] = s.periodic[k];
+    d.box_min[k] = s.box_min[k];
+    d.box_max[k] = s.box_max[k];
+  }
+  return d;
+}
+}  // namespace
+
+Simulation::Simulation(const Scene& s) : Simulation(s, make_initial_particles(s, units_of(s))) {}
+
+Simulation::Simulation(const Scene& s, Particles initial)
+    : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(domain_of(s)),
+      hydro_(HydroConfig::from_scene(s)), p_(std::move(initial)) {
+  init();
+}
+
+void Simulation::init() {
+  coriolis_ = scene_.frame == Frame::kBinary;
+  particle_mass_ = scene_.particle_mass > 0 ? scene_.particle_mass : std::pow(scene_.h, scene_.dimensions);
+  u_injection_ = units_.internal_energy_from_temperature(scene_.injection_temperature_K);
+  if (scene_.injection) {
+    const double v_inj = scene_.injection_velocity_kms * cgs::km / units_.velocity_cms();
+    injectors_ = make_injectors(scene_, binary_, v_inj);
+  }
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    p_.smoothing_length[i] = scene_.h;
+    next_id_ = std::max<std::uint64_t>(next_id_, p_.id[i] + 1);
+  }
+  apply_boundaries();
+  compute_forces();
+}
+
+void Simulation::external_acceleration() {
+  const std::size_t n = p_.size();
+  if (scene_.frame == Frame::kBinary) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      // Eq. 2 without the Coriolis term (applied in the kicks): -grad Phi_eff.
+      const Vec3 g = -binary_.effective_potential_gradient(Vec3(p_.x[i], p_.y[i], p_.z[i]));
+      p_.ax[i] += g.x();
+      p_.ay[i] += g.y();
+      p_.az[i] += g.z();
+    }
+  } else if (scene_.frame == Frame::kPointMass) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double r2 = p_.x[i] * p_.x[i] + p_.y[i] * p_.y[i] + p_.z[i] * p_.z[i];
+      const double f = -1.0 / (r2 * std::sqrt(r2));
+      p_.ax[i] += f * p_.x[i];
+      p_.ay[i] += f * p_.y[i];
+      p_.az[i] += f * p_.z[i];
+    }
+  }
+}
+
+void Simulation::compute_forces() {
+  const double support = hydro_.support_radius();
+  if (scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0 && p_.size() > 1) {
+    // Cell order keeps neighbours close in memory (cache-friendly loops).
+    grid_.build(p_, support, domain_);
+    p_.permute(grid_.cell_order());
+  }
+  grid_.build(p_, support, domain_);
+  hydro_.compute(p_, grid_);
+  external_acceleration();
+  // Time-step: Courant and viscous limits come from the hydro; add the force
+  // (C_f sqrt(h / |a|)) and energy-change (C_u eps / |d eps/dt|) limits.
+  const std::size_t n = p_.size();
+  double dt_min = scene_.max_dt;
+#pragma omp parallel for reduction(min : dt_min) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    double ax = p_.ax[i], ay = p_.ay[i], az = p_.az[i];
+    if (coriolis_) {  // -2 Omega x v
+      ax += 2.0 * p_.vy[i];
+      ay -= 2.0 * p_.vx[i];
+    }
+    const double a = std::sqrt(ax * ax + ay * ay + az * az);
+    double dt = p_.dt_limit[i];
+    if (a > 0) dt = std::min(dt, scene_.force_factor * std::sqrt(scene_.h / a));
+    if (p_.du_dt[i] != 0)
+      dt = std::min(dt, scene_.energy_factor * p_.internal_energy[i] / std::abs(p_.du_dt[i]));
+    p_.dt_limit[i] = dt;
+    dt_min = std::min(dt_min, dt);
+  }
+  dt_next_ = dt_min;
+}
+
+// Half kick v' = v + dt_half (a - 2 Omega x v_mid) with v_mid = (v + v')/2: the
+// Coriolis rotation is applied implicitly (a Cayley map), so it does no work
+// and the scheme stays time-symmetric with the velocity-dependent force.
+void Simulation::kick(double c, const std::vector<double>& ax, const std::vector<double>& ay,
+                      const std::vector<double>& az, std::vector<double>& vx,
+                      std::vector<double>& vy, std::vector<double>& vz) const {
+  const std::size_t n = p_.size();
+  if (coriolis_) {
+    const double inv = 1.0 / (1.0 + c * c);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double bx = vx[i] + c * ax[i] + c * vy[i];
+      const double by = vy[i] + c * ay[i] - c * vx[i];
+      vx[i] = (bx + c * by) * inv;
+      vy[i] = (by - c * bx) * inv;
+      vz[i] += c * az[i];
+    }
+  } else {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      vx[i] += c * ax[i];
+      vy[i] += c * ay[i];
+      vz[i] += c * az[i];
+    }
+  }
+}
+
+double Simulation::step(double t_stop) {
+  double dt = std::min(dt_next_, t_stop - time_);
+  if (!(dt > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(dt) + " at t = " + std::to_string(time_));
+  const double half = 0.5 * dt;
+  // Kick (half): v_{n+1/2}, eps_{n+1/2}.
+  p_.vhx = p_.vx;
+  p_.vhy = p_.vy;
+  p_.vhz = p_.vz;
+  kick(half, p_.ax, p_.ay, p_.az, p_.vhx, p_.vhy, p_.vhz);
+  std::size_t n = p_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
+  // Drift.
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.x[i] += dt * p_.vhx[i];
+    p_.y[i] += dt * p_.vhy[i];
+    p_.z[i] += dt * p_.vhz[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (!domain_.periodic[k]) continue;
+    auto& c = k == 0 ? p_.x : k == 1 ? p_.y : p_.z;
+    const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
+    for (std::size_t i = 0; i < n; ++i) c[i] -= len * std::floor((c[i] - lo) / len);
+  }
+  time_ = (t_stop - time_ - dt) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + dt;
+  // Accretion, ejection and injection at the new positions, before the forces,
+  // so that new particles get forces in this step.
+  apply_boundaries();
+  n = p_.size();
+  // Predict v and eps at the end of the step with the old accelerations, for
+  // the velocity-dependent terms (viscosities) and the pressure.
+  p_.vx = p_.vhx;
+  p_.vy = p_.vhy;
+  p_.vz = p_.vhz;
+  kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+  compute_forces();
+  // Kick (half) with the new accelerations.
+  p_.vx = p_.vhx;
+  p_.vy = p_.vhy;
+  p_.vz = p_.vhz;
+  kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+  ++steps_;
+  return dt;
+}
+
+void Simulation::advance_to(double t) {
+  while (time_ < t) step(t);
+}
+
+void Simulation::apply_boundaries() {
+  const std::size_t n = p_.size();
+  const bool central = scene_.frame != Frame::kNone;
+  if (central) {
+    const double r_acc2 = scene_.accretion_radius() * scene_.accretion_radius();
+    const double r_out2 = scene_.outer_radius * scene_.outer_radius;
+    std::vector<char> keep(n, 1);
+    std::size_t acc = 0, ej = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double r2 = p_.x[i] * p_.x[i] + p_.y[i] * p_.y[i] + p_.z[i] * p_.z[i];
+      if (r2 < r_acc2) {
+        keep[i] = 0;
+        ++acc;
+      } else if (r2 > r_out2) {
+        keep[i] = 0;
+        ++ej;
+      }
+    }
+    if (acc + ej > 0) p_.compact(keep);
+    counts_.accreted += acc;
+    counts_.ejected += ej;
+  }
+  if (injectors_.empty()) return;
+  // A new particle is made at an injector whenever no particle lies within h
+  // of it (Sect. 3). Only particles near L1 can matter: collect them first.
+  const Vec3 l1(binary_.l1(), 0, 0);
+  const double reach = scene_.injector_distance_h * scene_.h + 1.01 * scene_.h;
+  std::vector<std::size_t> near;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if ((Vec3(p_.x[i], p_.y[i], p_.z[i]) - l1).squaredNorm() < reach * reach) near.push_back(i);
+  const double h2 = scene_.h * scene_.h;
+  for (const Injector& inj : injectors_) {
+    bool free = true;
+    for (std::size_t i : near)
+      if ((Vec3(p_.x[i], p_.y[i], p_.z[i]) - inj.position).squaredNorm() < h2) {
+        free = false;
+        break;
+      }
+    if (!free) continue;
+    const std::size_t k = p_.append();
+    p_.x[k] = inj.position.x();
+    p_.y[k] = inj.position.y();
+    p_.z[k] = inj.position.z();
+    p_.vx[k] = inj.velocity.x();
+    p_.vy[k] = inj.velocity.y();
+    p_.vz[k] = inj.velocity.z();
+    p_.mass[k] = particle_mass_;
+    p_.internal_energy[k] = u_injection_;
+    p_.vhx[k] = p_.vx[k];
+    p_.vhy[k] = p_.vy[k];
+    p_.vhz[k] = p_.vz[k];
+    p_.u_half[k] = u_injection_;
+    p_.smoothing_length[k] = scene_.h;
+    p_.id[k] = next_id_++;
+    near.push_back(k);
+    ++counts_.injected;
+  }
+}
+
+Energies Simulation::energies() const {
+  Energies e;
+  const std::size_t n = p_.size();
+  double ek = 0, et = 0, ep = 0;
+#pragma omp parallel for reduction(+ : ek, et, ep) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = p_.mass[i];
+    ek += 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    et += m * p_.internal_energy[i];
+    const Vec3 r(p_.x[i], p_.y[i], p_.z[i]);
+    if (scene_.frame == Frame::kBinary) ep += m * binary_.effective_potential(r);
+    else if (scene_.frame == Frame::kPointMass) ep -= m / r.norm();
+  }
+  e.kinetic = ek;
+  e.thermal = et;
+  e.potential = ep;
+  return e;
+}
+
+Vec3 Simulation::total_momentum() const {
+  Vec3 P = Vec3::Zero();
+  for (std::size_t i = 0; i < p_.size(); ++i) P += p_.mass[i] * Vec3(p_.vx[i], p_.vy[i], p_.vz[i]);
+  return P;
+}
+
+double Simulation::angular_momentum_about_primary() const {
+  double L = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    double vx = p_.vx[i], vy = p_.vy[i];
+    if (coriolis_) {  // non-rotating velocity about the primary: v + Omega x r
+      vx -= p_.y[i];
+      vy += p_.x[i];
+    }
+    L += p_.mass[i] * (p_.x[i] * vy - p_.y[i] * vx);
+  }
+  return L;
+}
+
+DiagnosticsRow Simulation::diagnostics(double accretion_rate) const {
+  const Energies e = energies();
+  double mass = 0;
+  for (double m : p_.mass) mass += m;
+  const double g_per_s = particle_mass_ * units_.gas_mass_g() / units_.time_s();
+  return {time_, p_.size(), counts_.injected, counts_.accreted, counts_.ejected, accretion_rate,
+          accretion_rate * g_per_s, mass, e.kinetic, e.thermal, e.potential,
+          angular_momentum_about_primary()};
+}
+
+}  // namespace sphdisc
