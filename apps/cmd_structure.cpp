@@ -41,6 +41,10 @@ Model measure(const std::string& path, const std::optional<double>& alpha, const
   if (alpha) {
     a = *alpha;
     m.alpha_source = "--alpha-ss";
+  } else if (std::string on; read_snapshot_parameter_text(path, "viscosity.enabled", on) &&
+                               (on == "false" || on == "0")) {
+    a = 0;  // physical viscosity off: the inviscid model, whatever alpha_ss says
+    m.alpha_source = "the snapshot's /Parameters (viscosity.enabled = " + on + ")";
   } else if (read_snapshot_parameter(path, "alpha_ss", a)) {
     m.alpha_source = "the snapshot's /Parameters";
   } else {

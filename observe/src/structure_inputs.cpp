@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -130,7 +131,7 @@ AccretionSummary summarise_accretion(const AccretionHistory& h, double snapshot_
   return a;
 }
 
-bool read_snapshot_parameter(const std::string& path, const std::string& key, double& value) {
+bool read_snapshot_parameter_text(const std::string& path, const std::string& key, std::string& value) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (H5Fis_hdf5(path.c_str()) <= 0) return false;
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -165,9 +166,10 @@ bool read_snapshot_parameter(const std::string& path, const std::string& key, do
           if (cls == H5T_FLOAT || cls == H5T_INTEGER) {
             double v = 0;
             const hid_t space = H5Aget_space(at);
-            if (H5Sget_simple_extent_npoints(space) == 1 &&
-                H5Aread(at, H5T_NATIVE_DOUBLE, &v) >= 0 && std::isfinite(v)) {
-              value = v;
+            if (H5Sget_simple_extent_npoints(space) == 1 && H5Aread(at, H5T_NATIVE_DOUBLE, &v) >= 0) {
+              char b[40];
+              std::snprintf(b, sizeof b, "%.17g", v);
+              value = b;
               found = true;
             }
             H5Sclose(space);
@@ -192,13 +194,8 @@ bool read_snapshot_parameter(const std::string& path, const std::string& key, do
               if (H5Aread(at, mem, buf.data()) >= 0) text = buf.c_str();
               H5Tclose(mem);
             }
-            text = trim(text);
-            char* end = nullptr;
-            const double v = std::strtod(text.c_str(), &end);
-            if (!text.empty() && end != text.c_str() && trim(end).empty() && std::isfinite(v)) {
-              value = v;
-              found = true;
-            }
+            value = trim(text);
+            found = true;
           }
           H5Tclose(type);
         }
@@ -209,6 +206,16 @@ bool read_snapshot_parameter(const std::string& path, const std::string& key, do
   }
   H5Fclose(f);
   return found;
+}
+
+bool read_snapshot_parameter(const std::string& path, const std::string& key, double& value) {
+  std::string text;
+  if (!read_snapshot_parameter_text(path, key, text)) return false;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end == text.c_str() || !trim(end).empty() || !std::isfinite(v)) return false;
+  value = v;
+  return true;
 }
 
 }  // namespace sphdisc::observe

@@ -231,6 +231,9 @@ std::string summary_text(const StructureResult& r, const AccretionSummary& a) {
 }
 
 namespace {
+// B/A where it means something: NaN when A is 0 or either is not finite.
+double ratio(double a, double b) { return (a != 0 && std::isfinite(a) && std::isfinite(b)) ? b / a : NAN; }
+
 std::vector<std::tuple<std::string, std::string, double, double>> paired(const StructureResult& a,
                                                                          const AccretionSummary& aa,
                                                                          const StructureResult& b,
@@ -256,7 +259,10 @@ std::string comparison_text(const StructureResult& a, const AccretionSummary& aa
   t += "  A: " + a.source + "\n  B: " + b.source + "\n\n";
   append(t, "%-92s %12s %12s %10s\n", "quantity", "A", "B", "B/A");
   for (const auto& [key, label, va, vb] : paired(a, aa, b, ab))
-    append(t, "%-92s %12.6g %12.6g %10.4g\n", label.c_str(), va, vb, vb / va);
+    if (std::isnan(ratio(va, vb)))
+      append(t, "%-92s %12.6g %12.6g %10s\n", label.c_str(), va, vb, "-");
+    else
+      append(t, "%-92s %12.6g %12.6g %10.4g\n", label.c_str(), va, vb, ratio(va, vb));
   return t;
 }
 
@@ -264,7 +270,7 @@ std::string comparison_csv(const StructureResult& a, const AccretionSummary& aa,
                            const AccretionSummary& ab) {
   std::string t = "key,A,B,B_over_A,label\n";
   for (const auto& [key, label, va, vb] : paired(a, aa, b, ab))
-    t += key + "," + num(va) + "," + num(vb) + "," + num(vb / va) + ",\"" + label + "\"\n";
+    t += key + "," + num(va) + "," + num(vb) + "," + num(ratio(va, vb)) + ",\"" + label + "\"\n";
   return t;
 }
 

@@ -423,6 +423,10 @@ TEST(Structure, AlphaSsFromSnapshotParameters) {
   EXPECT_TRUE(read_snapshot_parameter(p2, "alpha_ss", a));
   EXPECT_EQ(a, 0.25);
   EXPECT_FALSE(read_snapshot_parameter(p3, "alpha_ss", a));
+  std::string law;
+  EXPECT_TRUE(read_snapshot_parameter_text(p2, "viscosity.law", law));
+  EXPECT_EQ(law, "alpha");
+  EXPECT_FALSE(read_snapshot_parameter(p2, "viscosity.law", a));  // text, not a number
   // The fixture round-trips through the library's reader.
   const auto s = read_snapshot(p1);
   ASSERT_EQ(s.size(), 1u);

@@ -169,6 +169,14 @@ TEST(StructureApp, WritesCsvAndSummaryAndComparesTwoModels) {
                            "the snapshot's /Parameters"})
     EXPECT_NE(text.find(want), std::string::npos) << want << "\n" << text;
 
+  // viscosity.enabled = false means the inviscid model whatever alpha_ss says.
+  sphdisc::test::TestParameters off;
+  off.texts["viscosity.enabled"] = "false";
+  off.texts["viscosity.alpha_ss"] = "1";
+  sphdisc::test::write_test_snapshot((d / "off.h5").string(), a.s, off);
+  ASSERT_EQ(run((d / "off.h5").string() + " --out " + (d / "out3").string()), 0);
+  EXPECT_NEAR(val(keyed(d / "out3" / "summary.csv"), "alpha_ss"), 0.0, 0);
+
   // --alpha-ss overrides /Parameters.
   ASSERT_EQ(run((d / "inviscid" / "snap.h5").string() + " --out " + (d / "out2").string() + " --alpha-ss 0.5"), 0);
   EXPECT_NEAR(val(keyed(d / "out2" / "summary.csv"), "r_eq23_printed"), 0.2499, 1e-9);

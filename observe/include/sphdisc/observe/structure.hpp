@@ -175,6 +175,8 @@ AccretionSummary summarise_accretion(const AccretionHistory& h, double snapshot_
 // `key` or ends with "." or "/" + key (case-insensitive), numeric or text.
 // Returns false where there is none.
 bool read_snapshot_parameter(const std::string& path, const std::string& key, double& value);
+// The same attribute as text (numbers printed with %.17g).
+bool read_snapshot_parameter_text(const std::string& path, const std::string& key, std::string& value);
 
 // ---- Report (structure_report.cpp) ----
 
