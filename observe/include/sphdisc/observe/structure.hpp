@@ -13,7 +13,7 @@
 //    e < max_eccentricity. The last cut separates the stream: gas leaving L1 is
 //    itself bound to the primary (q = 1: E ~ -0.84 at L1 with v_inj = 0.25), so
 //    energy alone cannot tell it from the disc, but its orbit is very eccentric
-//    (e ~ 0.75) while disc gas is near-circular (e ~ (c_s / v_K)^2). With
+//    (e ~ 0.73-0.76 on its first pass) while disc gas is near-circular (e ~ (c_s / v_K)^2). With
 //    max_eccentricity = 1 the criterion is exactly "bound and inside the lobe".
 //  * Not disc and inside the lobe with v_r <= 0: stream (gas falling in on an
 //    eccentric or unbound orbit). Everything else is halo (outside the lobe, or
