@@ -189,9 +189,20 @@ TEST(Tomography, RoundTripModelMapVersusFbpOfOwnSpectra) {
   // Measured 0.982 (200k particles, 100 phases, Hann window, pixel = bin).
   // What separates them: the Hann window's blur (FWHM ~ 2 pixels) and the
   // particles' shot noise spread by the back-projection. 0.95 leaves room for
-  // other seeds and thread counts without hiding a broken projection (a
-  // half-pixel shift or a wrong sign of Vy drops it below 0.8).
+  // other seeds and thread counts; a broken convention does not come close:
+  // the same FBP map mirrored in Vy (a sign error) or shifted by 3 pixels.
   EXPECT_GT(r, 0.95);
+  DopplerMap flipped(grid), shifted(grid);
+  for (int iy = 0; iy < grid.n; ++iy)
+    for (int ix = 0; ix < grid.n; ++ix) {
+      flipped.at(ix, iy) = fbp.at(ix, grid.n - 1 - iy);
+      shifted.at(ix, iy) = fbp.at(std::min(grid.n - 1, ix + 3), iy);
+    }
+  const double r_flip = correlation(model.image, flipped.image);
+  const double r_shift = correlation(model.image, shifted.image);
+  std::printf("mirrored in Vy: %.4f, shifted 3 pixels: %.4f\n", r_flip, r_shift);
+  EXPECT_LT(r_flip, 0.8);
+  EXPECT_LT(r_shift, r - 0.02);
   // Total flux of the reconstruction: the sampled-kernel ramp filter has the
   // right zero frequency, so the map keeps the line flux (1) up to what the
   // ripples carry beyond the map; 5%.
