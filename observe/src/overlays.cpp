@@ -61,7 +61,8 @@ std::vector<OverlayCurve> make_overlays(double q, double v0_kms, double inclinat
   // same positions: v_in = v_primary + sqrt(G M1 / r) e_phi (Omega = 1 units).
   OverlayCurve stream{"stream_ballistic", {}, {}, {}, {}};
   OverlayCurve kepler{"stream_keplerian", {}, {}, {}, {}};
-  const auto pts = ballistic_stream(b, opt.stream_v_start, opt.stream_r_min);
+  // Every 50th RK4 step (dt = 5e-3 between kept points): a few hundred points.
+  const auto pts = ballistic_stream(b, opt.stream_v_start, opt.stream_r_min, 10.0, 1e-4, 50);
   const Vec3 v_primary = b.inertial_velocity(Vec3::Zero(), Vec3::Zero());
   double r_prev = 1e300;
   for (const auto& p : pts) {
