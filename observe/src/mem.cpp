@@ -1,0 +1,442 @@
+// Maximum-entropy Doppler tomography: see mem.hpp for the method and its references.
+#include "sphdisc/observe/mem.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <numeric>
+#include <random>
+
+#include "sphdisc/error.hpp"
+
+namespace sphdisc::observe {
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+#pragma omp parallel for reduction(+ : s) schedule(static) if (a.size() > 20000)
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+
+std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, f, a, b, c, d);
+  return buf;
+}
+}  // namespace
+
+MemDefault parse_mem_default(const std::string& name) {
+  if (name == "uniform") return MemDefault::kUniform;
+  if (name == "floating") return MemDefault::kFloating;
+  throw InputError("MEM default '" + name + "': expected 'uniform' or 'floating'");
+}
+std::string to_string(MemDefault d) { return d == MemDefault::kUniform ? "uniform" : "floating"; }
+
+std::vector<double> gaussian_blur(const std::vector<double>& image, int n, double fwhm_pixels) {
+  if (!(fwhm_pixels > 0)) return image;
+  const double s = fwhm_pixels / 2.354820045;  // FWHM = 2 sqrt(2 ln 2) sigma
+  const int half = std::max(1, static_cast<int>(std::ceil(3 * s)));
+  std::vector<double> k(2 * half + 1);
+  for (int i = -half; i <= half; ++i) k[i + half] = std::exp(-0.5 * i * i / (s * s));
+  std::vector<double> tmp(image.size()), out(image.size());
+  // Rows then columns; each output divided by the kernel weight that fell inside the map, so that
+  // a flat image stays flat up to the edges.
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      double a = 0, w = 0;
+      for (int i = std::max(-half, -x); i <= std::min(half, n - 1 - x); ++i) {
+        a += k[i + half] * image[y * n + x + i];
+        w += k[i + half];
+      }
+      tmp[y * n + x] = a / w;
+    }
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      double a = 0, w = 0;
+      for (int i = std::max(-half, -y); i <= std::min(half, n - 1 - y); ++i) {
+        a += k[i + half] * tmp[(y + i) * n + x];
+        w += k[i + half];
+      }
+      out[y * n + x] = a / w;
+    }
+  return out;
+}
+
+MemProjection::MemProjection(const MapGrid& grid, const VelocityAxis& velocity,
+                             std::vector<double> phases, std::vector<double> phase_widths,
+                             double gamma_kms, int exposure_substeps, int pixel_subdivision)
+    : grid_(grid), velocity_(velocity), phases_(std::move(phases)), gamma_(gamma_kms) {
+  if (grid_.n < 2 || !(grid_.v_max_kms > 0)) throw InputError("MEM: map grid must be n >= 2, v_max > 0");
+  if (velocity_.n < 2 || !(velocity_.dv_kms > 0)) throw InputError("MEM: empty velocity axis");
+  if (!phase_widths.empty() && phase_widths.size() != phases_.size())
+    throw InputError("MEM: " + std::to_string(phase_widths.size()) + " phase widths for " +
+                     std::to_string(phases_.size()) + " spectra");
+  if (phase_widths.empty()) phase_widths.assign(phases_.size(), 0.0);
+  // The forward projection shares each pixel's flux between the two bins around its v_r; a
+  // pixel wider than a bin would leave bins between neighbouring pixels empty, so pixels are
+  // cut into sub x sub sub-pixels no wider than a bin (flux per area kept: replication).
+  sub_ = pixel_subdivision > 0
+             ? pixel_subdivision
+             : std::max(1, static_cast<int>(std::ceil(grid_.pixel_kms() / velocity_.dv_kms - 1e-6)));
+  fine_ = MapGrid{grid_.n * sub_, grid_.v_max_kms};
+  // An exposure of width w in phase smears a pixel at speed V over 2 pi w V in v_r; steps of
+  // less than one map pixel at the map's corner speed sqrt(2) v_max make that smearing explicit
+  // (Marsh & Horne 1988 integrate the projection over the exposure in the same way).
+  const double wmax = *std::max_element(phase_widths.begin(), phase_widths.end());
+  substeps_ = exposure_substeps > 0
+                  ? exposure_substeps
+                  : std::clamp(static_cast<int>(std::ceil(kTwoPi * wmax * std::sqrt(2.0) *
+                                                          grid_.v_max_kms / grid_.pixel_kms())),
+                               1, 32);
+  for (std::size_t k = 0; k < phases_.size(); ++k)
+    for (int s = 0; s < substeps_; ++s)
+      expanded_.push_back(phases_[k] + phase_widths[k] * ((s + 0.5) / substeps_ - 0.5));
+}
+
+std::vector<double> MemProjection::forward(const std::vector<double>& image) const {
+  DopplerMap fine(fine_);
+  const int n = grid_.n, nf = fine_.n;
+  for (int iy = 0; iy < nf; ++iy)
+    for (int ix = 0; ix < nf; ++ix) fine.at(ix, iy) = image[(iy / sub_) * n + ix / sub_];
+  const TrailedSpectra t = forward_project(fine, velocity_, expanded_, gamma_);
+  const std::size_t nv = velocity_.n;
+  std::vector<double> out(n_data(), 0.0);
+  for (std::size_t k = 0; k < phases_.size(); ++k)
+    for (int s = 0; s < substeps_; ++s) {
+      const double* row = &t.flux[(k * substeps_ + s) * nv];
+      for (std::size_t j = 0; j < nv; ++j) out[k * nv + j] += row[j] / substeps_;
+    }
+  return out;
+}
+
+std::vector<double> MemProjection::adjoint(const std::vector<double>& spectra) const {
+  TrailedSpectra t(velocity_, expanded_, gamma_);
+  const std::size_t nv = velocity_.n;
+  for (std::size_t k = 0; k < phases_.size(); ++k)
+    for (int s = 0; s < substeps_; ++s)
+      for (std::size_t j = 0; j < nv; ++j)
+        t.flux[(k * substeps_ + s) * nv + j] = spectra[k * nv + j] / substeps_;
+  // back_project is R^T for the fine grid; the adjoint of replication is the block sum.
+  const DopplerMap fine = back_project(t, fine_);
+  const int n = grid_.n, nf = fine_.n;
+  std::vector<double> out(grid_.size(), 0.0);
+  for (int iy = 0; iy < nf; ++iy)
+    for (int ix = 0; ix < nf; ++ix) out[(iy / sub_) * n + ix / sub_] += fine.at(ix, iy);
+  return out;
+}
+
+namespace {
+
+// Q(u) = -alpha S + chi^2 / 2 and its gradient in u = ln(I / D).
+struct Objective {
+  const MemProjection& R;
+  const std::vector<double>& d;
+  const std::vector<double>& w;  // 1 / sigma^2
+  std::vector<double> D;
+  double alpha = 1;
+  std::vector<double> normal_diag;  // estimate of diag(R^T W R), for the preconditioner
+
+  struct Eval {
+    double f = 0, chi2 = 0, entropy = 0, test = 1;
+    // Stationarity of Q at this alpha, in the entropy metric: |alpha a + b| / (alpha |a| + |b|),
+    // 0 at the maximum of Q (TEST alone is blind to alpha: it is 0 wherever the gradients are
+    // parallel, also at the maximum for another alpha).
+    double stationarity = 1;
+    std::vector<double> grad, image;
+  };
+  Eval operator()(const std::vector<double>& u) const {
+    Eval e;
+    const std::size_t m = u.size();
+    e.image.resize(m);
+    for (std::size_t j = 0; j < m; ++j) e.image[j] = D[j] * std::exp(std::clamp(u[j], -200.0, 200.0));
+    std::vector<double> r = R.forward(e.image);
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      r[k] -= d[k];
+      e.chi2 += w[k] * r[k] * r[k];
+      r[k] *= w[k];
+    }
+    const std::vector<double> g = R.adjoint(r);  // d(chi^2/2)/dI
+    e.grad.resize(m);
+    double aa = 0, bb = 0, ab = 0, gg = 0;
+    for (std::size_t j = 0; j < m; ++j) {
+      const double I = e.image[j];
+      e.entropy += I - D[j] - I * u[j];  // Skilling & Bryan (1984) Eq. 2 with I = D e^u
+      e.grad[j] = I * (alpha * u[j] + g[j]);
+      // TEST in the entropy metric (1/I): a = sqrt(I) grad S, b = sqrt(I) grad(chi^2/2).
+      const double a = -u[j], b = g[j];
+      aa += I * a * a;
+      bb += I * b * b;
+      ab += I * a * b;
+      gg += I * (alpha * u[j] + g[j]) * (alpha * u[j] + g[j]);
+    }
+    const double scale = alpha * std::sqrt(aa) + std::sqrt(bb);
+    e.stationarity = scale > 0 ? std::sqrt(gg) / scale : 0.0;
+    e.f = -alpha * e.entropy + 0.5 * e.chi2;
+    // 0.5 |a/|a| - b/|b||^2 = 1 - cos(a, b): 0 when alpha grad S = grad chi^2/2 (the optimum).
+    e.test = (aa > 0 && bb > 0) ? 1.0 - ab / std::sqrt(aa * bb) : 1.0;
+    return e;
+  }
+};
+
+// Limited-memory BFGS (Nocedal & Wright 2006, Alg. 7.4/7.5) with a backtracking Armijo search,
+// in the scaled variables v = u / p with p_j = (alpha I_j + I_j^2 diag(R^T W R)_j)^-1/2, fixed for
+// the call: the diagonal of the Gauss-Newton Hessian in u, so that the scaled problem has unit
+// curvature along every pixel and the orders of magnitude between bright and empty pixels do not
+// have to be learnt by the BFGS updates. The step is capped at |du| <= 2 so that exp(u) cannot
+// overflow on a bad first guess.
+Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter, double test_tol,
+                      int& iterations) {
+  const int mem = 12;
+  std::deque<std::vector<double>> S, Y;  // in scaled variables
+  std::deque<double> rho;
+  Objective::Eval e = obj(u);
+  const std::size_t n = u.size();
+  std::vector<double> p(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const double I = e.image[j];
+    p[j] = 1.0 / std::sqrt(obj.alpha * I + I * I * obj.normal_diag[j] + 1e-300);
+  }
+  std::vector<double> gv(n);
+  auto scaled_grad = [&](const Objective::Eval& ev) {
+    for (std::size_t j = 0; j < n; ++j) gv[j] = p[j] * ev.grad[j];
+  };
+  scaled_grad(e);
+  int failures = 0;
+  for (int it = 0; it < max_iter; ++it) {
+    if (e.stationarity < test_tol) break;
+    std::vector<double> q = gv;
+    std::vector<double> a(S.size());
+    for (int i = static_cast<int>(S.size()) - 1; i >= 0; --i) {
+      a[i] = rho[i] * dot(S[i], q);
+      for (std::size_t j = 0; j < n; ++j) q[j] -= a[i] * Y[i][j];
+    }
+    if (!S.empty()) {
+      const double gamma = dot(S.back(), Y.back()) / dot(Y.back(), Y.back());
+      for (auto& v : q) v *= gamma;
+    }
+    for (std::size_t i = 0; i < S.size(); ++i) {
+      const double b = rho[i] * dot(Y[i], q);
+      for (std::size_t j = 0; j < n; ++j) q[j] += S[i][j] * (a[i] - b);
+    }
+    // Direction in v: -q; in u: -p q.
+    double gp = -dot(gv, q);
+    if (!(gp < 0)) {
+      S.clear(); Y.clear(); rho.clear();
+      q = gv;
+      gp = -dot(gv, q);
+    }
+    double qmax = 0;
+    for (std::size_t j = 0; j < n; ++j) qmax = std::max(qmax, std::abs(p[j] * q[j]));
+    double step = qmax > 2 ? 2 / qmax : 1.0;
+    std::vector<double> un(n);
+    Objective::Eval en;
+    bool ok = false;
+    for (int ls = 0; ls < 30; ++ls) {
+      for (std::size_t j = 0; j < n; ++j) un[j] = u[j] - step * p[j] * q[j];
+      en = obj(un);
+      if (en.f <= e.f + 1e-4 * step * gp) {
+        ok = true;
+        break;
+      }
+      step *= 0.5;
+    }
+    ++iterations;
+    if (!ok) {
+      // No decrease along this direction: restart from the scaled gradient once, then give up
+      // (the objective is flat to rounding).
+      if (++failures > 1 || S.empty()) break;
+      S.clear(); Y.clear(); rho.clear();
+      continue;
+    }
+    failures = 0;
+    std::vector<double> sv(n), yv(n);
+    const std::vector<double> gold = gv;
+    scaled_grad(en);
+    for (std::size_t j = 0; j < n; ++j) {
+      sv[j] = (un[j] - u[j]) / p[j];
+      yv[j] = gv[j] - gold[j];
+    }
+    const double sy = dot(sv, yv);
+    const double df = e.f - en.f;
+    u.swap(un);
+    e = std::move(en);
+    if (sy > 1e-300) {
+      S.push_back(std::move(sv));
+      Y.push_back(std::move(yv));
+      rho.push_back(1.0 / sy);
+      if (static_cast<int>(S.size()) > mem) {
+        S.pop_front(); Y.pop_front(); rho.pop_front();
+      }
+    }
+    if (df <= 1e-15 * std::abs(e.f)) break;
+  }
+  return e;
+}
+
+}  // namespace
+
+MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>& sigma,
+                          const std::vector<double>& phase_widths, const MapGrid& grid,
+                          const MemOptions& o) {
+  const std::size_t np = data.phases.size(), nv = data.velocity.n, N = np * nv;
+  if (np == 0 || nv < 2 || data.flux.size() != N)
+    throw InputError("MEM: no spectra, or flux does not match phases x velocity bins");
+  if (!(o.target_chi2_reduced > 0)) throw InputError("MEM: target reduced chi^2 must be > 0");
+  std::vector<double> w(N);
+  if (sigma.size() != np && sigma.size() != N)
+    throw InputError("MEM: " + std::to_string(sigma.size()) + " sigma values for " +
+                     std::to_string(np) + " spectra of " + std::to_string(nv) + " bins");
+  for (std::size_t k = 0; k < np; ++k)
+    for (std::size_t j = 0; j < nv; ++j) {
+      const double s = sigma.size() == N ? sigma[k * nv + j] : sigma[k];
+      if (!(s > 0) || !std::isfinite(s))
+        throw InputError("MEM: sigma of spectrum " + std::to_string(k + 1) +
+                         " is not > 0 (give a noise level)");
+      if (!std::isfinite(data.flux[k * nv + j]))
+        throw InputError("MEM: spectrum " + std::to_string(k + 1) + " has a non-finite flux");
+      w[k * nv + j] = 1.0 / (s * s);
+    }
+  MemProjection R(grid, data.velocity, data.phases, phase_widths, data.gamma_kms,
+                  o.exposure_substeps, o.pixel_subdivision);
+  // Mean line flux per spectrum -> mean flux per pixel of the uniform default.
+  double flux = 0;
+  for (double f : data.flux) flux += f;
+  flux *= data.velocity.dv_kms / np;
+  if (!(flux > 0))
+    throw InputError("MEM: the spectra hold no net emission (mean line flux " +
+                     fmt("%g", flux) + "); MEM needs a positive image");
+  const std::size_t m = grid.size();
+  const double d0 = flux / (m * grid.pixel_area());
+
+  Objective obj{R, data.flux, w, std::vector<double>(m, d0), 1.0, {}};
+  // diag(R^T W R) by Rademacher probing (Bekas et al. 2007): E[(R^T W^1/2 z)_j^2] over random
+  // +-1 vectors z; 8 probes give it to ~35%, enough for a preconditioner.
+  {
+    std::mt19937 rng(12345);
+    obj.normal_diag.assign(m, 0.0);
+    std::vector<double> z(N);
+    const int probes = 8;
+    for (int p = 0; p < probes; ++p) {
+      for (std::size_t k = 0; k < N; ++k) z[k] = ((rng() & 1) ? 1.0 : -1.0) * std::sqrt(w[k]);
+      const auto y = R.adjoint(z);
+      for (std::size_t j = 0; j < m; ++j) obj.normal_diag[j] += y[j] * y[j] / probes;
+    }
+  }
+  std::vector<double> u(m, 0.0), image(m, d0);
+  // Initial alpha: with I = D, the first Newton step is u = -grad(chi^2/2) / alpha; this alpha
+  // keeps it at |u| <= 0.1, so the start is regularisation-dominated (Skilling & Bryan 1984).
+  {
+    std::vector<double> r = R.forward(image);
+    for (std::size_t k = 0; k < N; ++k) r[k] = w[k] * (r[k] - data.flux[k]);
+    const std::vector<double> g = R.adjoint(r);
+    double gmax = 0;
+    for (double v : g) gmax = std::max(gmax, std::abs(v));
+    obj.alpha = std::max(gmax / 0.1, 1e-300);
+  }
+  MemResult res;
+  const double target = o.target_chi2_reduced;
+  double lo = 0, hi = 0;            // alphas with chi2 below / above target (0: none yet)
+  std::vector<double> best_u = u, best_D = obj.D;
+  Objective::Eval e;
+  double prev_chi = -1;
+  double prev_alpha = 0, prev_chi_for_secant = 0;  // the previous solve, for the secant
+  // Floating default: D is replaced by the blurred image only after a solve on target, so that
+  // alpha is always searched for a fixed D (a D updated at every step chases its own tail:
+  // measured limit cycles of +-5% in chi^2). Converged: on target just after an update that
+  // moved D by less than 1%.
+  bool update_default = false, updated_once = false;
+  int stalls = 0;
+  for (int step = 0; step < o.max_alpha_steps; ++step) {
+    double dchange = 0;
+    if (o.default_map == MemDefault::kFloating && update_default) {
+      // Floating default: D = blurred current image, floored at 1e-3 of the uniform level so
+      // that ln(I/D) stays finite where the image has (almost) no flux.
+      std::vector<double> D = gaussian_blur(image, grid.n, o.blur_fwhm_pixels);
+      double num = 0, den = 0;
+      for (std::size_t j = 0; j < m; ++j) {
+        D[j] = std::max(D[j], 1e-3 * d0);
+        num += std::abs(D[j] - obj.D[j]);
+        den += obj.D[j];
+        u[j] = std::log(image[j] / D[j]);
+      }
+      dchange = num / den;
+      obj.D = std::move(D);
+      updated_once = true;
+    }
+    const bool just_updated = update_default;
+    update_default = false;
+    int it = 0;
+    e = lbfgs(obj, u, o.max_bfgs_iterations, o.test_tolerance, it);
+    res.bfgs_iterations += it;
+    res.alpha_steps = step + 1;
+    image = e.image;
+    const double chi = e.chi2 / N;
+    res.report += fmt("alpha %.4e  chi2/N %.5f  S %.4e  TEST %.2e", obj.alpha, chi, e.entropy,
+                      e.test) +
+                  fmt("  stationarity %.2e", e.stationarity) +
+                  fmt("  iterations %.0f  default change %.2e\n", it, dchange);
+    const bool on_target = std::abs(chi / target - 1) < o.chi2_tolerance;
+    res.alpha = obj.alpha;
+    const bool default_settled = o.default_map == MemDefault::kUniform ||
+                                 (updated_once && just_updated && dchange < 1e-2);
+    if (on_target && e.stationarity < 10 * o.test_tolerance && default_settled) {
+      res.converged = true;
+      break;
+    }
+    if (on_target) {  // same alpha again, after a default update (or to settle the solution)
+      update_default = true;
+      continue;
+    }
+    // Stall: chi^2 no longer falls as alpha falls; the data cannot be fitted to the target.
+    if (hi == 0 || chi > target) {
+      if (prev_chi > 0 && chi > target && std::abs(prev_chi - chi) < 2e-3 * chi) ++stalls;
+      else stalls = 0;
+      if (stalls >= 3) {
+        res.report += fmt("chi2/N floor %.5f above the target %.5f: not converged\n", chi, target);
+        break;
+      }
+    }
+    prev_chi = chi;
+    // A default that moved by more than 2% changes chi^2(alpha): forget the old bracket.
+    if (dchange > 0.02) lo = hi = 0;
+    if (chi > target) hi = obj.alpha; else lo = obj.alpha;
+    // Next alpha: secant step of ln chi2 against ln alpha through the last two solves, limited to
+    // a factor 4 per step and, once bracketed, to the middle 80% of the bracket (else bisection).
+    const double x2 = std::log(obj.alpha), y2 = std::log(chi);
+    double x = chi > target ? x2 - std::log(4.0) : x2 + std::log(4.0);
+    if (prev_alpha > 0 && prev_alpha != obj.alpha) {
+      const double x1 = std::log(prev_alpha), y1 = std::log(prev_chi_for_secant);
+      if (y2 != y1) {
+        const double xs = x2 + (std::log(target) - y2) * (x2 - x1) / (y2 - y1);
+        if (std::isfinite(xs)) x = std::clamp(xs, x2 - std::log(4.0), x2 + std::log(4.0));
+      }
+    }
+    if (lo > 0 && hi > 0 && hi > lo) {
+      const double a = std::log(lo), b = std::log(hi);
+      if (!(x > a + 0.1 * (b - a) && x < b - 0.1 * (b - a))) x = 0.5 * (a + b);
+    }
+    prev_alpha = obj.alpha;
+    prev_chi_for_secant = chi;
+    obj.alpha = std::exp(x);
+  }
+  if (!res.converged && res.report.find("floor") == std::string::npos)
+    res.report += "not converged within the alpha steps allowed\n";
+  res.map = DopplerMap(grid);
+  res.map.image = image;
+  res.default_map = DopplerMap(grid);
+  res.default_map.image = obj.D;
+  res.predicted = TrailedSpectra(data.velocity, data.phases, data.gamma_kms);
+  res.predicted.flux = R.forward(image);
+  res.chi2 = e.chi2;
+  res.chi2_reduced = e.chi2 / N;
+  res.entropy = e.entropy;
+  res.test = e.test;
+  return res;
+}
+
+}  // namespace sphdisc::observe

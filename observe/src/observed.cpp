@@ -1,0 +1,591 @@
+// Observed trailed spectra in (FITS or ASCII list), continuum normalisation, phase binning.
+#include "sphdisc/observe/observed.hpp"
+
+#include <fitsio.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sphdisc/error.hpp"
+
+namespace sphdisc::observe {
+namespace fs = std::filesystem;
+
+double doppler_velocity_kms(double lambda, double lambda0) {
+  const double r2 = (lambda / lambda0) * (lambda / lambda0);
+  return kSpeedOfLightKms * (r2 - 1.0) / (r2 + 1.0);
+}
+
+double doppler_wavelength(double v_kms, double lambda0) {
+  return lambda0 * std::sqrt((kSpeedOfLightKms + v_kms) / (kSpeedOfLightKms - v_kms));
+}
+
+namespace {
+
+std::string fmt(double v, int prec = 6) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+  return buf;
+}
+
+// One spectrum before normalisation: x is wavelength (Angstrom) or velocity (km/s), ascending.
+struct RawSpectrum {
+  std::string name;   // list entry or "row k"
+  std::string where;  // "file" or "file:line" for messages
+  std::vector<double> x, f;
+  double phase = 0, width = 0;
+};
+
+// Puts x in ascending order (reversing a descending one); a non-monotonic axis is an error.
+void make_ascending(RawSpectrum& s) {
+  if (s.x.size() < 2) throw InputError(s.where + ": fewer than 2 pixels");
+  const bool descending = s.x[1] < s.x[0];
+  if (descending) {
+    std::reverse(s.x.begin(), s.x.end());
+    std::reverse(s.f.begin(), s.f.end());
+  }
+  for (std::size_t i = 1; i < s.x.size(); ++i)
+    if (!(s.x[i] > s.x[i - 1]))
+      throw InputError(s.where + ": wavelength/velocity axis is not monotonic near value " +
+                       fmt(s.x[i], 10) + " (expected strictly increasing or decreasing)");
+}
+
+// Least-squares polynomial in t = (v / 1000 km/s) through (v, f): conditioning stays good for
+// |v| of a few thousand km/s at order <= 5. Returns coefficients, lowest order first.
+Eigen::VectorXd fit_polynomial(const std::vector<double>& v, const std::vector<double>& f,
+                               int order) {
+  Eigen::MatrixXd a(v.size(), order + 1);
+  Eigen::VectorXd b(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double t = v[i] / 1000.0;
+    double p = 1;
+    for (int k = 0; k <= order; ++k, p *= t) a(i, k) = p;
+    b(i) = f[i];
+  }
+  return a.colPivHouseholderQr().solve(b);
+}
+
+double eval_polynomial(const Eigen::VectorXd& c, double v) {
+  const double t = v / 1000.0;
+  double s = 0;
+  for (int k = static_cast<int>(c.size()) - 1; k >= 0; --k) s = s * t + c(k);
+  return s;
+}
+
+// Normalises and rebins the raw spectra onto the common grid.
+ObservedSpectra process(std::vector<RawSpectrum> raws, bool wavelength_axis, double lambda0,
+                        const ObservedOptions& o, const std::string& source) {
+  if (raws.empty()) throw InputError(source + ": no spectra");
+  if (!(o.v_max_kms > 0)) throw InputError("velocity range: v_max must be > 0 km/s");
+  if (o.continuum_order < 0 || o.continuum_order > 5)
+    throw InputError("continuum order " + std::to_string(o.continuum_order) +
+                     ": expected 0 to 5 (a low-order polynomial)");
+  for (auto& s : raws) make_ascending(s);
+
+  std::vector<std::string> where;
+  std::vector<double> phases;
+  for (const auto& s : raws) {
+    where.push_back(s.where);
+    phases.push_back(s.phase);
+  }
+  check_phase_sequence(phases, where);
+
+  // Velocities of every pixel.
+  std::vector<std::vector<double>> vel(raws.size());
+  for (std::size_t k = 0; k < raws.size(); ++k) {
+    vel[k] = raws[k].x;
+    if (wavelength_axis)
+      for (auto& v : vel[k]) v = doppler_velocity_kms(v, lambda0);
+  }
+  // Native pixel: the step nearest v = 0 in the first spectrum.
+  double dv = o.dv_kms;
+  if (!(dv > 0)) {
+    const auto& v0 = vel[0];
+    std::size_t i = std::lower_bound(v0.begin(), v0.end(), 0.0) - v0.begin();
+    i = std::clamp<std::size_t>(i, 1, v0.size() - 1);
+    dv = v0[i] - v0[i - 1];
+  }
+  const long nhalf = std::lround(o.v_max_kms / dv);
+  if (nhalf < 2) throw InputError("velocity grid: v_max / dv = " + fmt(o.v_max_kms / dv) +
+                                  " is too coarse (expected at least 2 bins each side)");
+  const double vlim = (nhalf + 0.5) * dv;  // outer edge of the grid
+  std::vector<double> centres, edges;
+  for (long j = -nhalf; j <= nhalf; ++j) centres.push_back(j * dv);
+  for (long j = -nhalf; j <= nhalf + 1; ++j) edges.push_back((j - 0.5) * dv);
+
+  ContinuumMode mode = o.continuum;
+  if (mode == ContinuumMode::kAuto)
+    mode = wavelength_axis ? ContinuumMode::kDivide : ContinuumMode::kNone;
+
+  ObservedSpectra out;
+  out.source = source;
+  out.velocity_kms = centres;
+  out.rest_wavelength_A = lambda0;
+  const std::size_t nv = centres.size();
+  out.flux.assign(raws.size() * nv, 0.0);
+  for (std::size_t k = 0; k < raws.size(); ++k) {
+    const auto& s = raws[k];
+    const auto& v = vel[k];
+    if (v.front() > -vlim || v.back() < vlim) {
+      std::string range =
+          wavelength_axis
+              ? fmt(s.x.front(), 7) + "-" + fmt(s.x.back(), 7) + " Angstrom do not cover the line at " +
+                    fmt(lambda0, 7) + " Angstrom +- " + fmt(vlim, 5) + " km/s (" +
+                    fmt(doppler_wavelength(-vlim, lambda0), 7) + "-" +
+                    fmt(doppler_wavelength(vlim, lambda0), 7) + " Angstrom)"
+              : fmt(v.front(), 6) + " to " + fmt(v.back(), 6) + " km/s do not cover +-" +
+                    fmt(vlim, 5) + " km/s";
+      throw InputError(s.where + ": spectrum range " + range +
+                       "; check the rest wavelength or reduce the velocity range");
+    }
+    // Continuum points: the given bands (in the input's axis units), else beyond the grid.
+    std::vector<double> cv, cf;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      bool in = false;
+      if (o.continuum_bands.empty()) {
+        in = std::abs(v[i]) > vlim + 1.5 * dv && std::abs(v[i]) < 2.5 * vlim;
+      } else {
+        for (auto [lo, hi] : o.continuum_bands)
+          if (s.x[i] >= std::min(lo, hi) && s.x[i] <= std::max(lo, hi)) in = true;
+      }
+      if (in) {
+        cv.push_back(v[i]);
+        cf.push_back(s.f[i]);
+      }
+    }
+    std::vector<double> norm(v.size());
+    double sigma_native = 0;
+    const std::size_t need = 2 * (o.continuum_order + 1);
+    if (mode != ContinuumMode::kNone) {
+      if (cv.size() < need)
+        throw InputError(s.where + ": the continuum bands hold " + std::to_string(cv.size()) +
+                         " pixels; a polynomial of order " + std::to_string(o.continuum_order) +
+                         " needs at least " + std::to_string(need));
+      const Eigen::VectorXd c = fit_polynomial(cv, cf, o.continuum_order);
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        const double cont = eval_polynomial(c, v[i]);
+        if (mode == ContinuumMode::kDivide) {
+          if (!(cont > 0) && std::abs(v[i]) <= vlim)
+            throw InputError(s.where + ": the continuum fit is " + fmt(cont) + " at " +
+                             fmt(v[i], 5) + " km/s; division needs a positive continuum "
+                             "(choose other bands or subtract instead of dividing)");
+          norm[i] = s.f[i] / cont - 1.0;
+        } else {
+          norm[i] = s.f[i] - cont;
+        }
+      }
+    } else {
+      norm = s.f;
+    }
+    // Noise: the rms about the continuum of the normalised flux in the continuum pixels, scaled to
+    // the output bin by 1/sqrt(pixels per bin) for independent pixel noise.
+    if (cv.size() >= need) {
+      double ss = 0;
+      std::size_t n = 0;
+      double native = 0;
+      // residual of the normalised flux about its own low-order fit (zero mean by construction
+      // when the continuum was divided or subtracted; for mode none it removes a flat offset).
+      std::vector<double> rv, rf;
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        bool in = false;
+        if (o.continuum_bands.empty()) {
+          in = std::abs(v[i]) > vlim + 1.5 * dv && std::abs(v[i]) < 2.5 * vlim;
+        } else {
+          for (auto [lo, hi] : o.continuum_bands)
+            if (s.x[i] >= std::min(lo, hi) && s.x[i] <= std::max(lo, hi)) in = true;
+        }
+        if (in) {
+          rv.push_back(v[i]);
+          rf.push_back(norm[i]);
+          if (i > 0) {
+            native += v[i] - v[i - 1];
+            ++n;
+          }
+        }
+      }
+      const Eigen::VectorXd rc = fit_polynomial(rv, rf, o.continuum_order);
+      for (std::size_t i = 0; i < rv.size(); ++i) {
+        const double r = rf[i] - eval_polynomial(rc, rv[i]);
+        ss += r * r;
+      }
+      const std::size_t dof = rv.size() - (o.continuum_order + 1);
+      sigma_native = std::sqrt(ss / std::max<std::size_t>(dof, 1));
+      native = n ? native / n : dv;
+      out.sigma.push_back(sigma_native / std::sqrt(std::max(1.0, dv / native)));
+    } else {
+      out.sigma.push_back(0.0);
+    }
+    const auto row = rebin_linear(v, norm, edges);
+    for (std::size_t j = 0; j < nv; ++j) out.flux[k * nv + j] = row[j];
+    out.phase.push_back(s.phase);
+    out.phase_width.push_back(o.phase_width >= 0 ? o.phase_width : s.width);
+    out.names.push_back(s.name);
+  }
+  if (o.phase_bins > 0) return bin_phases(out, o.phase_bins);
+  return out;
+}
+
+bool is_fits(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char buf[9] = {0};
+  in.read(buf, 8);
+  return in.gcount() == 8 && std::string(buf, 8) == "SIMPLE  ";
+}
+
+// Splits a line into whitespace-separated fields, dropping a '#' comment.
+std::vector<std::string> fields(const std::string& line) {
+  std::string l = line.substr(0, line.find('#'));
+  std::istringstream is(l);
+  std::vector<std::string> out;
+  for (std::string w; is >> w;) out.push_back(w);
+  return out;
+}
+
+bool parse_double(const std::string& s, double& v) {
+  errno = 0;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return end != s.c_str() && *end == '\0' && errno != ERANGE;
+}
+
+RawSpectrum read_ascii_spectrum(const fs::path& file, const std::string& name,
+                                const std::string& listed_at) {
+  std::ifstream in(file);
+  if (!in)
+    throw InputError(listed_at + ": spectrum file '" + name + "' not found (looked for " +
+                     file.string() + ")");
+  RawSpectrum s;
+  s.name = name;
+  s.where = file.string();
+  std::string line;
+  for (std::size_t ln = 1; std::getline(in, line); ++ln) {
+    const auto w = fields(line);
+    if (w.empty()) continue;
+    double x, f;
+    const std::string at = file.string() + ":" + std::to_string(ln);
+    if (w.size() < 2 || !parse_double(w[0], x) || !parse_double(w[1], f))
+      throw InputError(at + ": expected two numbers (wavelength in Angstrom, flux), got '" +
+                       line + "'");
+    if (!std::isfinite(x)) throw InputError(at + ": wavelength is not finite");
+    if (!std::isfinite(f))
+      throw InputError(at + ": flux is " + w[1] +
+                       "; NaN or infinite fluxes are not accepted (remove or interpolate the "
+                       "bad pixels)");
+    s.x.push_back(x);
+    s.f.push_back(f);
+  }
+  if (s.x.size() < 2) throw InputError(file.string() + ": fewer than 2 data lines");
+  return s;
+}
+
+// cfitsio helpers
+struct Fits {
+  fitsfile* f = nullptr;
+  std::string path;
+  ~Fits() {
+    int st = 0;
+    if (f) fits_close_file(f, &st);
+  }
+  [[noreturn]] void fail(const std::string& what, int status) const {
+    char msg[FLEN_STATUS] = {0};
+    fits_get_errstatus(status, msg);
+    throw InputError(path + ": " + what + " (" + msg + ")");
+  }
+  bool key_double(const char* k, double& v) const {
+    int st = 0;
+    fits_read_key(f, TDOUBLE, k, &v, nullptr, &st);
+    return st == 0;
+  }
+  bool key_string(const char* k, std::string& v) const {
+    int st = 0;
+    char buf[FLEN_VALUE] = {0};
+    fits_read_key(f, TSTRING, k, buf, nullptr, &st);
+    if (st) return false;
+    v = buf;
+    while (!v.empty() && v.back() == ' ') v.pop_back();
+    return true;
+  }
+};
+
+std::string upper(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Linear WCS axis `n` (1-based) of length len: value of pixel j (0-based).
+std::vector<double> linear_axis(const Fits& F, int n, long len, const std::string& hdu) {
+  const std::string sn = std::to_string(n);
+  double crval = 0, cdelt = 0, crpix = 1;
+  if (!F.key_double(("CRVAL" + sn).c_str(), crval))
+    throw InputError(F.path + " " + hdu + ": CRVAL" + sn + " missing (expected a linear axis " + sn + ")");
+  if (!F.key_double(("CDELT" + sn).c_str(), cdelt) &&
+      !F.key_double(("CD" + sn + "_" + sn).c_str(), cdelt))
+    throw InputError(F.path + " " + hdu + ": CDELT" + sn + " (or CD" + sn + "_" + sn +
+                     ") missing (expected a linear axis " + sn + ")");
+  F.key_double(("CRPIX" + sn).c_str(), crpix);
+  if (cdelt == 0) throw InputError(F.path + " " + hdu + ": CDELT" + sn + " is 0");
+  std::vector<double> x(len);
+  for (long j = 0; j < len; ++j) x[j] = crval + (j + 1 - crpix) * cdelt;
+  return x;
+}
+
+}  // namespace
+
+void check_phase_sequence(const std::vector<double>& phases,
+                          const std::vector<std::string>& where) {
+  for (std::size_t k = 0; k < phases.size(); ++k)
+    if (!std::isfinite(phases[k]))
+      throw InputError(where[k] + ": phase is not a finite number");
+  // Duplicates: the same folded phase twice (two spectra at one phase would be double weight on
+  // one projection; more likely a copy-paste error in the list).
+  std::vector<std::pair<double, std::size_t>> folded;
+  for (std::size_t k = 0; k < phases.size(); ++k)
+    folded.push_back({phases[k] - std::floor(phases[k]), k});
+  std::sort(folded.begin(), folded.end());
+  for (std::size_t k = 0; k + 1 < folded.size(); ++k) {
+    double d = folded[k + 1].first - folded[k].first;
+    if (d < 1e-6) {
+      const auto a = std::min(folded[k].second, folded[k + 1].second);
+      const auto b = std::max(folded[k].second, folded[k + 1].second);
+      throw InputError(where[b] + ": duplicated phase " + fmt(phases[b], 8) + " (also at " +
+                       where[a] + "); expected each spectrum at its own phase");
+    }
+  }
+  if (folded.size() > 1 && folded.front().first + 1.0 - folded.back().first < 1e-6)
+    throw InputError(where[folded.back().second] + ": duplicated phase " +
+                     fmt(phases[folded.back().second], 8) + " (same as " +
+                     where[folded.front().second] + " modulo 1)");
+  // Order: time order means increasing phase, or a drop of more than half a cycle (a wrap from
+  // ~0.95 to ~0.05 into the next cycle). A smaller drop is a list out of order.
+  for (std::size_t k = 1; k < phases.size(); ++k) {
+    const double d = phases[k] - phases[k - 1];
+    if (d < 0 && d > -0.5)
+      throw InputError(where[k] + ": phase " + fmt(phases[k], 8) + " follows " +
+                       fmt(phases[k - 1], 8) +
+                       " (unsorted phases: expected spectra in time order, phase increasing "
+                       "except for a wrap from near 1 to near 0)");
+  }
+}
+
+std::vector<double> rebin_linear(const std::vector<double>& x, const std::vector<double>& y,
+                                 const std::vector<double>& edges) {
+  // Integral of the piecewise-linear interpolant from x[0] to t, accumulated per segment.
+  const std::size_t n = x.size();
+  std::vector<double> cum(n, 0.0);
+  for (std::size_t i = 1; i < n; ++i) cum[i] = cum[i - 1] + 0.5 * (y[i] + y[i - 1]) * (x[i] - x[i - 1]);
+  auto integral = [&](double t) {
+    std::size_t i = std::upper_bound(x.begin(), x.end(), t) - x.begin();
+    if (i == 0) return 0.0;
+    if (i >= n) return cum[n - 1];
+    const double h = x[i] - x[i - 1];
+    const double u = t - x[i - 1];
+    const double yt = y[i - 1] + (y[i] - y[i - 1]) * u / h;
+    return cum[i - 1] + 0.5 * (y[i - 1] + yt) * u;
+  };
+  std::vector<double> out(edges.size() - 1);
+  for (std::size_t j = 0; j + 1 < edges.size(); ++j) {
+    const double a = edges[j], b = edges[j + 1];
+    out[j] = (a < x.front() || b > x.back()) ? std::nan("")
+                                             : (integral(b) - integral(a)) / (b - a);
+  }
+  return out;
+}
+
+ObservedSpectra read_observed_ascii(const std::string& list_path, const ObservedOptions& o) {
+  std::ifstream in(list_path);
+  if (!in) throw InputError(list_path + ": list file not found or unreadable");
+  if (!(o.rest_wavelength_A > 0))
+    throw InputError(list_path + ": no rest wavelength (an ASCII set carries none; give "
+                     "--rest-wavelength in Angstrom, e.g. 6562.8 for H-alpha)");
+  const fs::path dir = fs::path(list_path).parent_path();
+  std::vector<RawSpectrum> raws;
+  std::string line;
+  for (std::size_t ln = 1; std::getline(in, line); ++ln) {
+    const auto w = fields(line);
+    if (w.empty()) continue;
+    const std::string at = list_path + ":" + std::to_string(ln);
+    double phase = 0, width = 0;
+    if (w.size() < 2 || !parse_double(w[1], phase))
+      throw InputError(at + ": expected 'spectrum-file phase [phase-width]', got '" + line + "'");
+    if (w.size() >= 3 && (!parse_double(w[2], width) || !(width >= 0) || width >= 1))
+      throw InputError(at + ": phase width '" + w[2] + "' must be a number in [0, 1)");
+    const fs::path file = fs::path(w[0]).is_absolute() ? fs::path(w[0]) : dir / w[0];
+    RawSpectrum s = read_ascii_spectrum(file, w[0], at);
+    s.phase = phase;
+    s.width = width;
+    s.where = at + " (" + w[0] + ")";
+    raws.push_back(std::move(s));
+  }
+  if (raws.empty()) throw InputError(list_path + ": the list names no spectra");
+  return process(std::move(raws), true, o.rest_wavelength_A, o, list_path);
+}
+
+ObservedSpectra read_observed_fits(const std::string& path, const ObservedOptions& o) {
+  Fits F;
+  F.path = path;
+  int st = 0;
+  if (fits_open_file(&F.f, path.c_str(), READONLY, &st)) F.fail("cannot open as FITS", st);
+  // The first 2D image HDU holds the spectra.
+  int nhdu = 0;
+  fits_get_num_hdus(F.f, &nhdu, &st);
+  int image_hdu = 0;
+  long naxes[2] = {0, 0};
+  for (int h = 1; h <= nhdu && !image_hdu; ++h) {
+    int type = 0;
+    st = 0;
+    if (fits_movabs_hdu(F.f, h, &type, &st)) F.fail("cannot read HDU " + std::to_string(h), st);
+    int naxis = 0;
+    if (type == IMAGE_HDU && !fits_get_img_dim(F.f, &naxis, &st) && naxis == 2) {
+      fits_get_img_size(F.f, 2, naxes, &st);
+      image_hdu = h;
+    }
+  }
+  if (!image_hdu)
+    throw InputError(path + ": no 2D image HDU (expected spectra as an image, axis 1 wavelength "
+                     "or velocity, axis 2 phase)");
+  const std::string hdu = "HDU " + std::to_string(image_hdu);
+  std::string ctype1, cunit1, ctype2;
+  F.key_string("CTYPE1", ctype1);
+  F.key_string("CUNIT1", cunit1);
+  F.key_string("CTYPE2", ctype2);
+  ctype1 = upper(ctype1);
+  const std::string head = ctype1.substr(0, 4);
+  bool wavelength_axis;
+  double xscale = 1;
+  if (head == "WAVE" || head == "AWAV" || head == "LAMB") {
+    wavelength_axis = true;
+    const std::string u = upper(cunit1);
+    if (u.empty() || u == "ANGSTROM" || u == "A") xscale = 1;
+    else if (u == "NM") xscale = 10;
+    else if (u == "UM") xscale = 1e4;
+    else if (u == "M") xscale = 1e10;
+    else throw InputError(path + " " + hdu + ": CUNIT1 '" + cunit1 + "' (expected Angstrom, nm, um or m)");
+  } else if (head == "VELO" || head == "VRAD" || head == "VOPT") {
+    wavelength_axis = false;
+    const std::string u = upper(cunit1);
+    if (u.empty() || u == "KM/S" || u == "KM S-1") xscale = 1;
+    else if (u == "M/S" || u == "M S-1") xscale = 1e-3;
+    else throw InputError(path + " " + hdu + ": CUNIT1 '" + cunit1 + "' (expected km/s or m/s)");
+  } else {
+    throw InputError(path + " " + hdu + ": CTYPE1 '" + ctype1 +
+                     "' (expected a linear wavelength axis WAVE/AWAV or velocity axis VELO/VRAD)");
+  }
+  std::vector<double> x = linear_axis(F, 1, naxes[0], hdu);
+  for (auto& v : x) v *= xscale;
+  double lambda0 = o.rest_wavelength_A;
+  double restwav = 0;
+  if (!(lambda0 > 0) && (F.key_double("RESTWAV", restwav) || F.key_double("RESTWAVE", restwav)) &&
+      restwav > 0)
+    lambda0 = restwav < 1e-3 ? restwav * 1e10 : restwav;  // the WCS standard's unit is metres
+  if (wavelength_axis && !(lambda0 > 0))
+    throw InputError(path + ": no rest wavelength (no RESTWAV keyword in " + hdu +
+                     "; give --rest-wavelength in Angstrom)");
+  std::vector<double> flux(static_cast<std::size_t>(naxes[0]) * naxes[1]);
+  long fpix[2] = {1, 1};
+  int anynul = 0;
+  double nulval = std::nan("");
+  if (fits_read_pix(F.f, TDOUBLE, fpix, flux.size(), &nulval, flux.data(), &anynul, &st))
+    F.fail(hdu + ": cannot read the image", st);
+  // Phases: the PHASES table, else a linear PHASE axis 2.
+  std::vector<double> phase, width(naxes[1], 0.0);
+  st = 0;
+  if (!fits_movnam_hdu(F.f, BINARY_TBL, const_cast<char*>("PHASES"), 0, &st)) {
+    long nrows = 0;
+    fits_get_num_rows(F.f, &nrows, &st);
+    if (nrows != naxes[1])
+      throw InputError(path + " PHASES: " + std::to_string(nrows) + " rows for " +
+                       std::to_string(naxes[1]) + " spectra (expected one phase per image row)");
+    int col = 0;
+    if (fits_get_colnum(F.f, CASEINSEN, const_cast<char*>("PHASE"), &col, &st))
+      F.fail("PHASES: column PHASE missing", st);
+    phase.resize(nrows);
+    if (fits_read_col(F.f, TDOUBLE, col, 1, 1, nrows, &nulval, phase.data(), &anynul, &st))
+      F.fail("PHASES: cannot read column PHASE", st);
+    for (const char* wname : {"PHASE_WIDTH", "WIDTH", "EXPWIDTH"}) {
+      int wc = 0, s2 = 0;
+      if (!fits_get_colnum(F.f, CASEINSEN, const_cast<char*>(wname), &wc, &s2)) {
+        fits_read_col(F.f, TDOUBLE, wc, 1, 1, nrows, &nulval, width.data(), &anynul, &s2);
+        break;
+      }
+    }
+  } else {
+    st = 0;
+    fits_movabs_hdu(F.f, image_hdu, nullptr, &st);
+    if (upper(ctype2).substr(0, 5) != "PHASE")
+      throw InputError(path + ": no PHASES binary table and CTYPE2 is '" + ctype2 +
+                       "' (expected a PHASES table with column PHASE, or a linear PHASE axis 2)");
+    phase = linear_axis(F, 2, naxes[1], hdu);
+  }
+  std::vector<RawSpectrum> raws(naxes[1]);
+  for (long k = 0; k < naxes[1]; ++k) {
+    auto& s = raws[k];
+    s.name = "row " + std::to_string(k + 1);
+    s.where = path + " " + hdu + " row " + std::to_string(k + 1);
+    s.x = x;
+    s.f.assign(flux.begin() + k * naxes[0], flux.begin() + (k + 1) * naxes[0]);
+    for (long j = 0; j < naxes[0]; ++j)
+      if (!std::isfinite(s.f[j]))
+        throw InputError(s.where + " pixel " + std::to_string(j + 1) +
+                         ": flux is NaN or infinite (NaN fluxes are not accepted; remove or "
+                         "interpolate the bad pixels)");
+    s.phase = phase[k];
+    s.width = width[k];
+  }
+  return process(std::move(raws), wavelength_axis, lambda0, o, path);
+}
+
+ObservedSpectra read_observed(const std::string& path, const ObservedOptions& o) {
+  if (!fs::exists(path)) throw InputError(path + ": file not found");
+  return is_fits(path) ? read_observed_fits(path, o) : read_observed_ascii(path, o);
+}
+
+ObservedSpectra bin_phases(const ObservedSpectra& in, int n_bins) {
+  if (n_bins < 1) throw InputError("phase binning: the number of bins must be >= 1");
+  const std::size_t nv = in.n_velocities();
+  ObservedSpectra out;
+  out.source = in.source;
+  out.velocity_kms = in.velocity_kms;
+  out.rest_wavelength_A = in.rest_wavelength_A;
+  std::vector<std::vector<std::size_t>> members(n_bins);
+  for (std::size_t k = 0; k < in.n_phases(); ++k) {
+    const double f = in.phase[k] - std::floor(in.phase[k]);
+    members[std::min(n_bins - 1, static_cast<int>(f * n_bins))].push_back(k);
+  }
+  for (int b = 0; b < n_bins; ++b) {
+    const auto& m = members[b];
+    if (m.empty()) continue;
+    out.phase.push_back((b + 0.5) / n_bins);
+    out.phase_width.push_back(1.0 / n_bins);
+    out.names.push_back("bin " + std::to_string(b + 1) + " (" + std::to_string(m.size()) +
+                        " spectra)");
+    double s2 = 0;
+    for (auto k : m) s2 += in.sigma[k] * in.sigma[k];
+    out.sigma.push_back(std::sqrt(s2) / m.size());  // mean of independent spectra
+    for (std::size_t j = 0; j < nv; ++j) {
+      double s = 0;
+      for (auto k : m) s += in.at(k, j);
+      out.flux.push_back(s / m.size());
+    }
+  }
+  return out;
+}
+
+TrailedSpectra to_trailed_spectra(const ObservedSpectra& obs, double gamma_kms) {
+  VelocityAxis axis;
+  axis.v_first_kms = obs.velocity_kms.front();
+  axis.dv_kms = obs.dv_kms();
+  axis.n = static_cast<int>(obs.n_velocities());
+  TrailedSpectra t(axis, obs.phase, gamma_kms);
+  t.flux = obs.flux;
+  return t;
+}
+
+}  // namespace sphdisc::observe

@@ -1,0 +1,221 @@
+// Maximum-entropy Doppler tomography (mem.hpp) on synthetic trailed spectra whose truth is known.
+// Spectra are made analytically (Gaussian S-waves), not with the projection MEM inverts, so that
+// the tests do not commit the "inverse crime" of fitting data made by the model's own operator.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/observe/mem.hpp"
+#include "sphdisc/observe/tomography.hpp"
+
+using namespace sphdisc::observe;
+
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+
+struct Blob {
+  double vx, vy, flux, sigma;  // km/s, line flux, Gaussian width (km/s) in both Vx and Vy
+};
+
+std::vector<double> even_phases(int n) {
+  std::vector<double> p(n);
+  for (int k = 0; k < n; ++k) p[k] = (k + 0.5) / n;
+  return p;
+}
+
+// Exact spectra of Gaussian blobs: a 2-D Gaussian of width s projects to a 1-D Gaussian of the same
+// width centred on the S-wave gamma - Vx cos + Vy sin; integrated exactly over each bin, per km/s.
+TrailedSpectra synthetic(const std::vector<Blob>& blobs, const std::vector<double>& phases,
+                         const VelocityAxis& axis, double gamma) {
+  TrailedSpectra t(axis, phases, gamma);
+  for (std::size_t k = 0; k < phases.size(); ++k)
+    for (const auto& b : blobs) {
+      const double vr = doppler_radial_velocity(b.vx, b.vy, phases[k], gamma);
+      for (int j = 0; j < axis.n; ++j) {
+        const double a = (axis.lower_edge(j) - vr) / (std::sqrt(2.0) * b.sigma);
+        const double c = (axis.lower_edge(j) + axis.dv_kms - vr) / (std::sqrt(2.0) * b.sigma);
+        t.at(k, j) += b.flux * 0.5 * (std::erf(c) - std::erf(a)) / axis.dv_kms;
+      }
+    }
+  return t;
+}
+
+// The blobs as a map on the grid (pixel-centre samples of the 2-D Gaussians).
+DopplerMap truth_map(const std::vector<Blob>& blobs, const MapGrid& g) {
+  DopplerMap m(g);
+  for (int iy = 0; iy < g.n; ++iy)
+    for (int ix = 0; ix < g.n; ++ix)
+      for (const auto& b : blobs) {
+        const double dx = g.centre(ix) - b.vx, dy = g.centre(iy) - b.vy;
+        m.at(ix, iy) += b.flux / (kTwoPi * b.sigma * b.sigma) *
+                        std::exp(-0.5 * (dx * dx + dy * dy) / (b.sigma * b.sigma));
+      }
+  return m;
+}
+
+// A ring of radius r about (0, -k1) as many small blobs.
+std::vector<Blob> ring(double r, double k1, double width, double flux, int n = 360) {
+  std::vector<Blob> b;
+  for (int i = 0; i < n; ++i) {
+    const double t = kTwoPi * i / n;
+    b.push_back({r * std::cos(t), -k1 + r * std::sin(t), flux / n, width});
+  }
+  return b;
+}
+
+void add_noise(TrailedSpectra& t, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, sigma);
+  for (auto& f : t.flux) f += n(rng);
+}
+
+double peak_of(const TrailedSpectra& t) {
+  double m = 0;
+  for (double f : t.flux) m = std::max(m, f);
+  return m;
+}
+
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  double ma = 0, mb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
+  ma /= a.size();
+  mb /= b.size();
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+void argmax(const DopplerMap& m, int& ix, int& iy) {
+  double best = -1e300;
+  for (int y = 0; y < m.grid.n; ++y)
+    for (int x = 0; x < m.grid.n; ++x)
+      if (m.at(x, y) > best) best = m.at(x, y), ix = x, iy = y;
+}
+
+const VelocityAxis kAxis{-790.0, 20.0, 80};  // -790 ... +790 km/s, bins of 20 km/s
+// Pixels of 20 km/s, the bin width: MEM must be able to represent the data to the noise, and a
+// map pixel much coarser than the features leaves a chi^2 floor above the target (measured 2.1
+// for a 25 km/s blob on 40 km/s pixels at 2% noise).
+const MapGrid kGrid{64, 640.0};
+const MapGrid kCoarse{32, 640.0};  // 40 km/s pixels: exercises the sub-pixel projection
+}  // namespace
+
+// R and R^T of the MEM wrapper (exposure sub-steps, sub-pixels) are adjoint: for random m and s,
+// <R m, s> = <m, R^T s> to rounding (relative 1e-12; the sums have ~1e4 terms of one sign mix).
+TEST(MemProjection, IsAdjointWithExposureSmearingAndSubpixels) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  const auto phases = even_phases(12);
+  MemProjection R(kCoarse, kAxis, phases, std::vector<double>(12, 0.04), 30.0);
+  EXPECT_GT(R.substeps(), 1);
+  EXPECT_EQ(R.subdivision(), 2);  // 40 km/s pixels on 20 km/s bins
+  std::vector<double> m(kCoarse.size()), s(R.n_data());
+  for (auto& v : m) v = u(rng);
+  for (auto& v : s) v = u(rng) - 0.5;
+  const auto Rm = R.forward(m);
+  const auto Rts = R.adjoint(s);
+  double a = 0, b = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) a += Rm[i] * s[i];
+  for (std::size_t i = 0; i < m.size(); ++i) b += m[i] * Rts[i];
+  EXPECT_NEAR(a, b, 1e-12 * std::abs(b) + 1e-12);
+}
+
+// A point emitter (a blob of 25 km/s, under a 40 km/s pixel) at (Vx, Vy) = (200, 320) km/s, noise
+// 2% of the peak spectral flux: the MEM peak is within one pixel of the emitter.
+TEST(Mem, PointEmitterPeakWithinAPixel) {
+  const Blob b{200.0, 320.0, 1.0, 25.0};
+  auto data = synthetic({b}, even_phases(24), kAxis, 0.0);
+  const double noise = 0.02 * peak_of(data);
+  add_noise(data, noise, 11);
+  MemOptions o;
+  o.default_map = MemDefault::kUniform;
+  const auto r = mem_reconstruct(data, std::vector<double>(24, noise), {}, kGrid, o);
+  EXPECT_TRUE(r.converged) << r.report;
+  int ix = 0, iy = 0;
+  argmax(r.map, ix, iy);
+  EXPECT_LE(std::abs(kGrid.centre(ix) - b.vx), kGrid.pixel_kms()) << r.report;
+  EXPECT_LE(std::abs(kGrid.centre(iy) - b.vy), kGrid.pixel_kms());
+}
+
+// A ring of radius 420 km/s about the primary (0, -K1), K1 = 100 km/s, 30 km/s wide, 2% noise:
+// the azimuthal mean of the MEM map about (0, -K1) peaks within one pixel of 420 km/s.
+TEST(Mem, RingAtItsRadius) {
+  const double R0 = 420, k1 = 100;
+  auto data = synthetic(ring(R0, k1, 30.0, 1.0), even_phases(24), kAxis, 0.0);
+  const double noise = 0.02 * peak_of(data);
+  add_noise(data, noise, 12);
+  const auto r = mem_reconstruct(data, std::vector<double>(24, noise), {}, kGrid, {});
+  EXPECT_TRUE(r.converged) << r.report;
+  const double px = kGrid.pixel_kms();
+  std::vector<double> sum(30, 0.0), cnt(30, 0.0);
+  for (int iy = 0; iy < kGrid.n; ++iy)
+    for (int ix = 0; ix < kGrid.n; ++ix) {
+      const double rad = std::hypot(kGrid.centre(ix), kGrid.centre(iy) + k1);
+      const int bin = static_cast<int>(rad / px);
+      if (bin < 30) sum[bin] += r.map.at(ix, iy), cnt[bin] += 1;
+    }
+  int best = 0;
+  for (int i = 1; i < 30; ++i)
+    if (sum[i] / cnt[i] > sum[best] / cnt[best]) best = i;
+  EXPECT_LE(std::abs((best + 0.5) * px - R0), px) << r.report;
+}
+
+// Noisy data (5% of the peak) of a disc-like image (ring + bright spot + a weaker spot): MEM
+// reaches the target chi^2/N = 1 to its 1% tolerance, with TEST small, and its map correlates with
+// the true image at r > 0.9 (measured 0.95-0.97; the rest is the resolution MEM trades for
+// smoothness at this noise). FBP of the same data correlates with MEM at r > 0.8 (FBP keeps the
+// noise that MEM does not fit; measured ~0.9).
+TEST(Mem, ReachesTargetChi2AndCorrelatesWithTruth) {
+  auto blobs = ring(400, 100, 40.0, 1.0);
+  blobs.push_back({-300.0, 250.0, 0.5, 50.0});  // bright-spot-like blob
+  blobs.push_back({0.0, 380.0, 0.15, 40.0});  // secondary-like blob
+  auto data = synthetic(blobs, even_phases(30), kAxis, 0.0);
+  const double noise = 0.05 * peak_of(data);
+  add_noise(data, noise, 13);
+  const auto r = mem_reconstruct(data, std::vector<double>(30, noise), {}, kGrid, {});
+  ASSERT_TRUE(r.converged) << r.report;
+  EXPECT_NEAR(r.chi2_reduced, 1.0, 0.01);
+  EXPECT_LT(r.test, 1e-2);
+  const auto truth = truth_map(blobs, kGrid);
+  const double c = correlation(r.map.image, truth.image);
+  EXPECT_GT(c, 0.9) << r.report;
+  const auto fbp = filtered_back_projection(data, kGrid);
+  const double cf = correlation(r.map.image, fbp.image);
+  EXPECT_GT(cf, 0.8);
+  std::printf("MEM vs truth r = %.4f, MEM vs FBP r = %.4f, chi2/N = %.4f, %d alpha steps, %d BFGS\n",
+              c, cf, r.chi2_reduced, r.alpha_steps, r.bfgs_iterations);
+}
+
+// The predicted spectra are R I and chi^2 is recomputed from them.
+TEST(Mem, PredictedSpectraReproduceChi2) {
+  auto data = synthetic({{0.0, 300.0, 1.0, 40.0}}, even_phases(16), kAxis, 25.0);
+  const double noise = 0.03 * peak_of(data);
+  add_noise(data, noise, 14);
+  const auto r = mem_reconstruct(data, std::vector<double>(16, noise), {}, kGrid, {});
+  double chi2 = 0;
+  for (std::size_t i = 0; i < data.flux.size(); ++i) {
+    const double d = (r.predicted.flux[i] - data.flux[i]) / noise;
+    chi2 += d * d;
+  }
+  EXPECT_NEAR(chi2, r.chi2, 1e-9 * r.chi2);
+  EXPECT_EQ(r.predicted.gamma_kms, 25.0);
+}
+
+TEST(Mem, BadArguments) {
+  auto data = synthetic({{0.0, 300.0, 1.0, 40.0}}, even_phases(8), kAxis, 0.0);
+  EXPECT_THROW(mem_reconstruct(data, std::vector<double>(8, 0.0), {}, kGrid, {}),
+               sphdisc::InputError);
+  EXPECT_THROW(mem_reconstruct(data, std::vector<double>(3, 1.0), {}, kGrid, {}),
+               sphdisc::InputError);
+  auto neg = data;
+  for (auto& f : neg.flux) f = -f;
+  EXPECT_THROW(mem_reconstruct(neg, std::vector<double>(8, 0.01), {}, kGrid, {}),
+               sphdisc::InputError);
+  EXPECT_THROW(parse_mem_default("blurred"), sphdisc::InputError);
+}
