@@ -129,11 +129,16 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
           vsig_max = std::max(vsig_max, pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / r));
         }
       }
+      const double Pi_term = p_i / (rho_i * rho_i);
       const double P = pair::pressure_term(p_i, rho_i, p.pressure[j], p.density[j], eta);
       ax -= m_j * P * gx;
       ay -= m_j * P * gy;
       az -= m_j * P * gz;
-      du += 0.5 * m_j * P * (vx * gx + vy * gy + vz * gz);  // Eq. 8
+      // Eq. 9 for the gas pressure (the exact SPH form of -(p/rho) div v with
+      // summation density), plus half the symmetric artificial-viscosity term,
+      // so that sum m (eps + v^2/2) is conserved pair by pair.
+      du += m_j * (Pi_term + 0.5 * (P - (Pi_term + p.pressure[j] / (p.density[j] * p.density[j])))) *
+            (vx * gx + vy * gy + vz * gz);
       if constexpr (Viscous) {
         const double Sj[6] = {vs.sxx[j], vs.syy[j], vs.szz[j], vs.sxy[j], vs.sxz[j], vs.syz[j]};
         const double T[6] = {Si[0] + Sj[0], Si[1] + Sj[1], Si[2] + Sj[2],

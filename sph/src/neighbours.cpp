@@ -45,6 +45,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d) {
   for (int k = 0; k < 3; ++k) {
     lo_[k] = lo[k];
     length_[k] = hi[k] - lo[k];
+    half_[k] = 0.5 * length_[k];
     if (k >= dim_) {
       n_[k] = 1;
       inv_cell_[k] = 0;

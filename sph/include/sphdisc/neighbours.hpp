@@ -48,7 +48,7 @@ class NeighbourGrid {
   double radius_ = 0, radius_sq_ = 0;
   int dim_ = 3;
   bool periodic_[3] = {false, false, false};
-  double lo_[3] = {0, 0, 0}, inv_cell_[3] = {1, 1, 1}, length_[3] = {0, 0, 0};
+  double lo_[3] = {0, 0, 0}, inv_cell_[3] = {1, 1, 1}, length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
   int n_[3] = {1, 1, 1};
   std::vector<std::size_t> cell_start_;  // size cells + 1
   std::vector<std::size_t> order_;       // particle indices sorted by cell
@@ -84,9 +84,10 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
           const std::size_t j = order_[s];
           if (j == skip) continue;
           double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
-          if (periodic_[0]) dx -= length_[0] * std::nearbyint(dx / length_[0]);
-          if (periodic_[1]) dy -= length_[1] * std::nearbyint(dy / length_[1]);
-          if (periodic_[2]) dz -= length_[2] * std::nearbyint(dz / length_[2]);
+          // Minimum image: positions lie inside the box, so one shift suffices.
+          if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
+          if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
+          if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
           const double r2 = dx * dx + dy * dy + dz * dz;
           if (r2 < radius_sq_) f(j, dx, dy, dz, r2);
         }

@@ -1,0 +1,113 @@
+// Kernels: normalisation and gradient in 1, 2 and 3 dimensions; the neighbour
+// grid against brute force.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+
+#include "sphdisc/kernel.hpp"
+#include "sphdisc/neighbours.hpp"
+
+using namespace sphdisc;
+
+namespace {
+// Integral of W over R^d by the radial quadrature S_d r^{d-1} (midpoint rule,
+// 20000 intervals on [0, 2h]: error ~1e-9, far below the tolerance).
+template <class K>
+double integral(int dim, double h) {
+  const Kernel<K> W(h, dim);
+  const int n = 20000;
+  const double dr = 2 * h / n;
+  double s = 0;
+  for (int i = 0; i < n; ++i) {
+    const double r = (i + 0.5) * dr;
+    const double shell = dim == 1 ? 2.0 : dim == 2 ? 2 * M_PI * r : 4 * M_PI * r * r;
+    s += W.W(r) * shell * dr;
+  }
+  return s;
+}
+template <class K>
+void check_gradient(int dim, double h) {
+  const Kernel<K> W(h, dim);
+  for (double q = 0.05; q < 2.0; q += 0.0731) {
+    const double r = q * h, e = 1e-6 * h;
+    const double fd = (W.W(r + e) - W.W(r - e)) / (2 * e);
+    // Central difference error ~ e^2 W''' / 6: relative 1e-9 of the scale W/h.
+    EXPECT_NEAR(W.dW_dr(r), fd, 1e-6 * W.W(0) / h) << "q = " << q << " dim " << dim;
+  }
+  EXPECT_EQ(W.W(2.0 * h), 0.0);
+  EXPECT_EQ(W.dW_dr(2.0 * h), 0.0);
+}
+}  // namespace
+
+TEST(Kernel, M4NormalisedIn1D2D3D) {
+  for (int d = 1; d <= 3; ++d) EXPECT_NEAR(integral<M4CubicSpline>(d, 0.37), 1.0, 1e-7) << d;
+}
+TEST(Kernel, WendlandNormalisedIn1D2D3D) {
+  EXPECT_NEAR(integral<WendlandC2Line>(1, 0.37), 1.0, 1e-7);
+  EXPECT_NEAR(integral<WendlandC2>(2, 0.37), 1.0, 1e-7);
+  EXPECT_NEAR(integral<WendlandC2>(3, 0.37), 1.0, 1e-7);
+}
+TEST(Kernel, GradientsMatchFiniteDifferences) {
+  for (int d = 1; d <= 3; ++d) check_gradient<M4CubicSpline>(d, 0.2);
+  check_gradient<WendlandC2Line>(1, 0.2);
+  check_gradient<WendlandC2>(2, 0.2);
+  check_gradient<WendlandC2>(3, 0.2);
+}
+
+namespace {
+void grid_equals_brute_force(const Domain& d, std::size_t n, double radius, unsigned seed) {
+  std::mt19937 rng(seed);
+  Particles p;
+  p.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uniform_real_distribution<double> U[3] = {
+        std::uniform_real_distribution<double>(d.box_min[0], d.box_max[0]),
+        std::uniform_real_distribution<double>(d.box_min[1], d.box_max[1]),
+        std::uniform_real_distribution<double>(d.box_min[2], d.box_max[2])};
+    p.x[i] = U[0](rng);
+    p.y[i] = d.dimensions > 1 ? U[1](rng) : 0;
+    p.z[i] = d.dimensions > 2 ? U[2](rng) : 0;
+  }
+  NeighbourGrid g;
+  g.build(p, radius, d);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::set<std::size_t> fast, slow;
+    g.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i,
+                         [&](std::size_t j, double, double, double, double) { EXPECT_TRUE(fast.insert(j).second); });
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double dx[3] = {p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]};
+      for (int k = 0; k < 3; ++k)
+        if (d.periodic[k]) {
+          const double L = d.box_max[k] - d.box_min[k];
+          dx[k] -= L * std::round(dx[k] / L);
+        }
+      if (dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2] < radius * radius) slow.insert(j);
+    }
+    ASSERT_EQ(fast, slow) << "particle " << i;
+  }
+}
+}  // namespace
+
+TEST(NeighbourGrid, EqualsBruteForceOpen3D) {
+  Domain d;
+  d.box_min[0] = -0.6; d.box_max[0] = 0.6;
+  d.box_min[1] = -0.5; d.box_max[1] = 0.4;
+  d.box_min[2] = -0.1; d.box_max[2] = 0.1;
+  grid_equals_brute_force(d, 3000, 0.04, 1);
+}
+TEST(NeighbourGrid, EqualsBruteForcePeriodic3D) {
+  Domain d;
+  for (int k = 0; k < 3; ++k) d.periodic[k] = true;
+  grid_equals_brute_force(d, 3000, 0.12, 2);
+}
+TEST(NeighbourGrid, EqualsBruteForceMixed2DAnd1D) {
+  Domain d2;
+  d2.dimensions = 2;
+  d2.periodic[0] = true;
+  grid_equals_brute_force(d2, 2000, 0.05, 3);
+  Domain d1;
+  d1.dimensions = 1;
+  grid_equals_brute_force(d1, 500, 0.01, 4);
+}
