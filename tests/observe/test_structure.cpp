@@ -355,6 +355,13 @@ std::string temp_path(const std::string& name) {
   return (dir / name).string();
 }
 void write_text(const std::string& p, const std::string& t) { std::ofstream(p) << t; }
+struct CleanUp : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(std::filesystem::path(temp_path("x")).parent_path(), ec);
+  }
+};
+const auto* const kCleanUp = ::testing::AddGlobalTestEnvironment(new CleanUp);
 }  // namespace
 
 TEST(Structure, DiagnosticsCsvByHeaderName) {

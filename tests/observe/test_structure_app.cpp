@@ -95,6 +95,14 @@ double val(const std::map<std::string, std::vector<std::string>>& m, const std::
   if (it == m.end() || it->second.size() <= col) ADD_FAILURE() << "no " << k;
   return it == m.end() || it->second.size() <= col ? NAN : std::stod(it->second[col]);
 }
+// Removes this process's scratch directory after the tests.
+struct CleanUp : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(work_dir(), ec);
+  }
+};
+const auto* const kCleanUp = ::testing::AddGlobalTestEnvironment(new CleanUp);
 }  // namespace
 
 TEST(StructureApp, WritesCsvAndSummaryAndComparesTwoModels) {
