@@ -19,6 +19,7 @@ using namespace sphdisc::observe;
 struct Options {
   std::string snapshot, out, compare, diagnostics, compare_diagnostics;
   std::optional<double> alpha_ss, compare_alpha_ss;
+  bool no_particle_files = false;
   StructureOptions structure;
 };
 
@@ -87,13 +88,13 @@ int run(const Options& o) {
 
   const Model a = measure(o.snapshot, o.alpha_ss, o.diagnostics, s);
   write_structure_csvs(o.out, a.snapshot, a.particles, a.result, a.history ? &*a.history : nullptr,
-                       a.accretion);
+                       a.accretion, !o.no_particle_files);
   std::string text = text_of(a);
   if (!o.compare.empty()) {
     const Model b = measure(o.compare, o.compare_alpha_ss, o.compare_diagnostics, s);
     const std::string dir_b = (fs::path(o.out) / "compare").string();
     write_structure_csvs(dir_b, b.snapshot, b.particles, b.result, b.history ? &*b.history : nullptr,
-                         b.accretion);
+                         b.accretion, !o.no_particle_files);
     write_file_atomic((fs::path(o.out) / "comparison.csv").string(),
                       comparison_csv(a.result, a.accretion, b.result, b.accretion));
     text += "\n" + comparison_text(a.result, a.accretion, b.result, b.accretion);
@@ -136,6 +137,8 @@ const sphdisc::app::Register reg{
        sub.add_option("--fit-rmax", o->structure.fit_rmax, "outer r_xy of the log J, log T fits (d12)");
        sub.add_option("--azimuth-bins", o->structure.azimuth_bins, "azimuth bins per Fig. 9 shell")
            ->capture_default_str();
+       sub.add_flag("--no-particle-files", o->no_particle_files,
+                    "skip particles.csv and radial_mach_selections.csv (one row per particle)");
        return [o] { return run(*o); };
      }}};
 }  // namespace

@@ -129,14 +129,14 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
 
 void write_structure_csvs(const std::string& dir, const Snapshot& s, const ParticleMeasures& pm,
                           const StructureResult& r, const AccretionHistory* history,
-                          const AccretionSummary& a) {
+                          const AccretionSummary& a, bool per_particle_files) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) throw IoError(dir + ": output directory cannot be created");
   auto path = [&](const char* name) { return (fs::path(dir) / name).string(); };
 
-  {  // Every particle with every per-particle quantity (Figs. 1, 4, 5, 9 are scatter plots).
+  if (per_particle_files) {  // Every particle, every quantity (Figs. 1, 4, 5, 9 are scatter plots).
     std::string t = "index,id,class,inside_lobe,x,y,z,r_xy,phi_deg,latitude_deg,v_r,v_phi,c_s,M_r,M_t,J,"
                     "energy,eccentricity,temperature_K,mass\n";
     t.reserve(t.size() + s.size() * 200);
@@ -161,6 +161,8 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
     for (const auto& sel : r.selections)
       append(t, "%s,%g,%g,%zu,%zu\n", sel.name.c_str(), sel.lo, sel.hi, sel.count_all, sel.count_disc);
     write_file_atomic(path("radial_mach_counts.csv"), t);
+  }
+  if (per_particle_files) {
     const auto sels = radial_mach_selections();
     std::string p = "selection,class,x,y,z,M_r\n";
     p.reserve(p.size() + s.size() * 80);

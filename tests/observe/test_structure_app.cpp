@@ -184,6 +184,12 @@ TEST(StructureApp, WritesCsvAndSummaryAndComparesTwoModels) {
   sphdisc::test::write_test_snapshot((d / "off.h5").string(), a.s, off);
   ASSERT_EQ(run((d / "off.h5").string() + " --out " + (d / "out3").string()), 0);
   EXPECT_NEAR(val(keyed(d / "out3" / "summary.csv"), "alpha_ss"), 0.0, 0);
+  // --no-particle-files leaves out the per-particle files only.
+  ASSERT_EQ(run((d / "off.h5").string() + " --out " + (d / "out4").string() + " --no-particle-files"), 0);
+  EXPECT_FALSE(fs::exists(d / "out4" / "particles.csv"));
+  EXPECT_FALSE(fs::exists(d / "out4" / "radial_mach_selections.csv"));
+  EXPECT_TRUE(fs::exists(d / "out4" / "radial_mach_counts.csv"));
+  EXPECT_TRUE(fs::exists(d / "out4" / "summary.txt"));
 
   // --alpha-ss overrides /Parameters.
   ASSERT_EQ(run((d / "inviscid" / "snap.h5").string() + " --out " + (d / "out2").string() + " --alpha-ss 0.5"), 0);

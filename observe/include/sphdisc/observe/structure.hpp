@@ -192,10 +192,12 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
 // Writes particles.csv, classes.csv, radial_mach_counts.csv,
 // radial_mach_selections.csv, profile.csv, fits.csv, azimuthal_mach_t.csv,
 // shells.csv, accretion.csv (when history is given) and summary.csv into dir
-// (created if missing), each atomically.
+// (created if missing), each atomically. per_particle_files = false leaves out the
+// two files with a row per particle (particles.csv, radial_mach_selections.csv:
+// ~250 bytes a particle).
 void write_structure_csvs(const std::string& dir, const Snapshot& s, const ParticleMeasures& pm,
                           const StructureResult& r, const AccretionHistory* history,
-                          const AccretionSummary& a);
+                          const AccretionSummary& a, bool per_particle_files = true);
 std::string summary_text(const StructureResult& r, const AccretionSummary& a);
 // Side-by-side table of two models (the paper's inviscid / viscous comparison).
 std::string comparison_text(const StructureResult& a, const AccretionSummary& aa,
