@@ -183,17 +183,22 @@ DopplerMap model_doppler_map(const Emitters& em, const Observer& obs, const MapG
   return map;
 }
 
-double max_radial_speed_kms(const Emitters& em, const Observer& obs, double instrumental_fwhm_kms) {
+double max_radial_speed_kms(const Emitters& em, const Observer& obs, double instrumental_fwhm_kms,
+                            double quantile) {
   const double si = obs.sin_i(), ci = std::abs(obs.cos_i());
   const double inst = instrumental_fwhm_kms * kFwhmToSigma;
-  double vmax = 0;
-#pragma omp parallel for reduction(max : vmax)
+  std::vector<double> reach;
+  reach.reserve(em.size());
   for (std::size_t i = 0; i < em.size(); ++i) {
     if (em.weight[i] == 0) continue;
     const double s = std::hypot(em.sigma_kms[i], inst);
-    vmax = std::max(vmax, std::hypot(em.vx[i], em.vy[i]) * si + std::abs(em.vz[i]) * ci + 4 * s);
+    reach.push_back(std::hypot(em.vx[i], em.vy[i]) * si + std::abs(em.vz[i]) * ci + 4 * s);
   }
-  return vmax + std::abs(obs.gamma_kms);
+  if (reach.empty()) return std::abs(obs.gamma_kms);
+  const double qn = std::clamp(quantile, 0.0, 1.0);
+  const std::size_t k = static_cast<std::size_t>(std::ceil(qn * (reach.size() - 1)));
+  std::nth_element(reach.begin(), reach.begin() + k, reach.end());
+  return reach[k] + std::abs(obs.gamma_kms);
 }
 
 }  // namespace sphdisc::observe

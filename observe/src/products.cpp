@@ -202,8 +202,12 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
   res.k2_kms = k2_kms(snap.q, em.v0_kms, obs.inclination_deg);
   double vmax = cfg.velocity_max_kms;
   if (vmax == 0) {
-    // 5% margin, rounded up to 50 km/s so that axes of similar snapshots agree.
-    vmax = std::ceil(1.05 * max_radial_speed_kms(em, obs, cfg.emission.instrumental_fwhm_kms) / 50.0) * 50.0;
+    // The reach of 99.5% of the emitting particles, 5% margin, rounded up to
+    // 50 km/s so that axes of similar snapshots agree. The few particles about
+    // to be accreted (v_K(0.02 d12) ~ 2600 km/s) fall off the axis: they would
+    // otherwise make it three times wider than the disc.
+    vmax = std::ceil(1.05 * max_radial_speed_kms(em, obs, cfg.emission.instrumental_fwhm_kms,
+                                                 0.995) / 50.0) * 50.0;
   }
   res.velocity_max_kms = vmax;
   const VelocityAxis axis = VelocityAxis::symmetric(vmax, cfg.velocity_bins);

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "observe_builders.hpp"
+#include "sphdisc/error.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 
 namespace fs = std::filesystem;
@@ -248,10 +249,20 @@ TEST_F(ObserveFiles, WrongAxesAreOneErrorAndNoOutput) {
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
   }
-  const Result cube = run("tomogram " + (work_dir() / "cube.fits").string() + " --out " + (dir / "map.fits").string());
-  EXPECT_NE(cube.err.find("3 axes"), std::string::npos) << cube.err;
-  const Result sky = run("tomogram " + (work_dir() / "sky.fits").string() + " --out " + (dir / "map.fits").string());
-  EXPECT_NE(sky.err.find("CTYPE1"), std::string::npos) << sky.err;
+  // The messages themselves, from the reader (the command may route files
+  // that are not velocity FITS to the observed-data reader of issue 5).
+  auto message = [](const fs::path& p) {
+    try {
+      observe::read_trailed_spectra_fits(p.string());
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(work_dir() / "cube.fits").find("HDU 1: image has 3 axes, expected 2"),
+            std::string::npos) << message(work_dir() / "cube.fits");
+  EXPECT_NE(message(work_dir() / "sky.fits").find("HDU 1 keyword CTYPE1: is 'RA---TAN'"),
+            std::string::npos) << message(work_dir() / "sky.fits");
   expect_only(dir, {});
 }
 

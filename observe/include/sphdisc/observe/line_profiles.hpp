@@ -86,7 +86,11 @@ TrailedSpectra line_profiles(const Emitters& em, const Observer& obs,
 DopplerMap model_doppler_map(const Emitters& em, const Observer& obs, const MapGrid& grid,
                              double n_sigma = 6.0);
 
-// Largest |v_r| any emitter reaches at any phase (plus 4 sigma): a default axis.
-double max_radial_speed_kms(const Emitters& em, const Observer& obs, double instrumental_fwhm_kms);
+// The |v_r| reach of the emitters at any phase (|v_xy| sin i + |v_z| cos i + 4 sigma
+// + |gamma|): its largest value for quantile = 1, else that quantile over the
+// emitting particles (so that a handful of particles near the accretion radius
+// does not set a default axis several times wider than the disc).
+double max_radial_speed_kms(const Emitters& em, const Observer& obs, double instrumental_fwhm_kms,
+                            double quantile = 1.0);
 
 }  // namespace sphdisc::observe

@@ -30,7 +30,7 @@ struct ObserveConfig {
   Observer observer;                  // inclination (deg), gamma (km/s)
   std::vector<double> phases = {0.5, 0.25, 0.75};  // line profiles: the paper's three
   int n_phases = 50;                  // trailed spectra at phases k / n_phases, k < n_phases
-  double velocity_max_kms = 0;        // axis [-v, v]; 0: from the particles' largest |v_r|
+  double velocity_max_kms = 0;        // axis [-v, v]; 0: 99.5% of the emitters' reach
   int velocity_bins = 256;
   int map_pixels = 0;                 // 0: velocity_bins
   double map_velocity_max_kms = 0;    // 0: the velocity axis' v_max
