@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "mem_options.hpp"  // MEM and observed (ASCII / wavelength) input: issue 5
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/observe/tomography.hpp"
@@ -16,9 +17,13 @@ struct Options {
   std::string input, out, method = "fbp", window = "hann";
   double cutoff = 1.0, v_max = 0;
   int pixels = 0;
+  sphdisc::app::ObservedCli observed;
 };
 
 int run(const Options& o) {
+  if (o.method == "mem" || !ob::is_velocity_fits(o.input))
+    return sphdisc::app::run_observed_tomogram_cli(o.input, o.out, o.method, o.pixels, o.v_max,
+                                                   o.window, o.cutoff, o.observed);
   if (o.method != "fbp")
     throw sphdisc::InputError("--method: '" + o.method + "' is not available here (expected fbp)");
   const ob::FbpWindow window = ob::parse_fbp_window(o.window);
@@ -50,7 +55,8 @@ const sphdisc::app::Register reg{
        sub.add_option("trailed", o->input, "trailed spectra FITS (velocity x phase, PHASES table)")
            ->required();
        sub.add_option("--out", o->out, "output map FITS")->required();
-       sub.add_option("--method", o->method, "reconstruction method: fbp");
+       sub.add_option("--method", o->method, "reconstruction method: fbp or mem");
+       sphdisc::app::add_observed_options(sub, o->observed);
        sub.add_option("--window", o->window, "FBP window: ram-lak shepp-logan cosine hamming hann");
        sub.add_option("--cutoff", o->cutoff, "FBP cut-off, fraction of Nyquist");
        sub.add_option("--pixels", o->pixels, "map pixels per side (default: velocity bins)");

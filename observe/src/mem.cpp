@@ -7,6 +7,7 @@
 #include <deque>
 #include <numeric>
 #include <random>
+#include <cstdlib>
 
 #include "sphdisc/error.hpp"
 
@@ -246,6 +247,11 @@ Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter
       step *= 0.5;
     }
     ++iterations;
+    if (!ok && std::getenv("SPHDISC_MEM_DEBUG")) {
+      double umin = 1e300, umax = -1e300;
+      for (double v : u) umin = std::min(umin, v), umax = std::max(umax, v);
+      std::fprintf(stderr, "line search failed: it %d f %.10e gp %.3e step %.3e umin %.2f umax %.2f qmax %.3e\n", it, e.f, gp, step, umin, umax, qmax);
+    }
     if (!ok) {
       // No decrease along this direction: restart from the scaled gradient once, then give up
       // (the objective is flat to rounding).
@@ -341,7 +347,6 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
   MemResult res;
   const double target = o.target_chi2_reduced;
   double lo = 0, hi = 0;            // alphas with chi2 below / above target (0: none yet)
-  std::vector<double> best_u = u, best_D = obj.D;
   Objective::Eval e;
   double prev_chi = -1;
   double prev_alpha = 0, prev_chi_for_secant = 0;  // the previous solve, for the secant
@@ -351,6 +356,12 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
   // moved D by less than 1%.
   bool update_default = false, updated_once = false;
   int stalls = 0;
+  struct Solve {
+    double alpha, chi;
+    Objective::Eval e;
+    std::vector<double> D;
+  };
+  std::vector<Solve> history;
   for (int step = 0; step < o.max_alpha_steps; ++step) {
     double dchange = 0;
     if (o.default_map == MemDefault::kFloating && update_default) {
@@ -380,6 +391,7 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
                       e.test) +
                   fmt("  stationarity %.2e", e.stationarity) +
                   fmt("  iterations %.0f  default change %.2e\n", it, dchange);
+    history.push_back({obj.alpha, chi, e, obj.D});
     const bool on_target = std::abs(chi / target - 1) < o.chi2_tolerance;
     res.alpha = obj.alpha;
     const bool default_settled = o.default_map == MemDefault::kUniform ||
@@ -397,7 +409,21 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
       if (prev_chi > 0 && chi > target && std::abs(prev_chi - chi) < 2e-3 * chi) ++stalls;
       else stalls = 0;
       if (stalls >= 3) {
-        res.report += fmt("chi2/N floor %.5f above the target %.5f: not converged\n", chi, target);
+        // Unreachable target: return the most regularised solve that fits within 2% of the
+        // floor, rather than the last one, which fits the noise at a vanishing alpha.
+        double floor = chi;
+        for (const auto& h : history) floor = std::min(floor, h.chi);
+        for (const auto& h : history)
+          if (h.chi <= 1.02 * floor) {
+            e = h.e;
+            obj.D = h.D;
+            res.alpha = h.alpha;
+            break;
+          }
+        image = e.image;
+        res.report += fmt("chi2/N floor %.5f above the target %.5f: not converged; returning the "
+                          "solve at alpha %.4e, chi2/N %.5f (within 2%% of the floor)\n",
+                          floor, target, res.alpha, e.chi2 / N);
         break;
       }
     }

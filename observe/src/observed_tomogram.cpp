@@ -1,0 +1,265 @@
+// Tomograms of any trailed spectra (see observed_tomogram.hpp).
+#include "sphdisc/observe/observed_tomogram.hpp"
+
+#include <fitsio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/observe/overlays.hpp"
+#include "sphdisc/observe/quicklook.hpp"
+
+namespace sphdisc::observe {
+namespace fs = std::filesystem;
+
+std::string sibling_path(const std::string& out, const std::string& suffix) {
+  fs::path p(out);
+  std::string stem = p.filename().string();
+  for (const char* ext : {".fits", ".fit", ".fts", ".json", ".png"})
+    if (stem.size() > std::string(ext).size() &&
+        stem.compare(stem.size() - std::string(ext).size(), std::string::npos, ext) == 0) {
+      stem.resize(stem.size() - std::string(ext).size());
+      break;
+    }
+  return (p.parent_path() / (stem + suffix)).string();
+}
+
+void write_text_atomically(const std::string& path, const std::string& text) {
+  AtomicOutput out(path);
+  {
+    std::ofstream f(out.temp_path());
+    f << text;
+    f.flush();
+    if (!f) throw IoError(path + ": cannot write");
+  }
+  out.commit();
+}
+
+bool is_velocity_fits(const std::string& path) {
+  fitsfile* f = nullptr;
+  int st = 0;
+  if (fits_open_file(&f, path.c_str(), READONLY, &st)) return false;
+  int nhdu = 0;
+  fits_get_num_hdus(f, &nhdu, &st);
+  bool velocity = false;
+  for (int h = 1; h <= nhdu && !st; ++h) {
+    int type = 0, naxis = 0;
+    fits_movabs_hdu(f, h, &type, &st);
+    if (st || type != IMAGE_HDU) continue;
+    fits_get_img_dim(f, &naxis, &st);
+    if (naxis != 2) continue;
+    char v[FLEN_VALUE] = {0};
+    int s2 = 0;
+    fits_read_key(f, TSTRING, "CTYPE1", v, nullptr, &s2);
+    const std::string c = s2 ? "" : std::string(v).substr(0, 4);
+    velocity = c == "VELO" || c == "VRAD" || c == "VOPT";
+    break;
+  }
+  int s3 = 0;
+  fits_close_file(f, &s3);
+  return velocity;
+}
+
+double reduced_chi2(const TrailedSpectra& model, const TrailedSpectra& data,
+                    const std::vector<double>& sigma) {
+  const std::size_t nv = data.velocity.n;
+  double c = 0;
+  for (std::size_t k = 0; k < data.phases.size(); ++k)
+    for (std::size_t j = 0; j < nv; ++j) {
+      const double sg = sigma.size() == data.flux.size() ? sigma[k * nv + j] : sigma[k];
+      const double r = (model.flux[k * nv + j] - data.flux[k * nv + j]) / sg;
+      c += r * r;
+    }
+  return c / data.flux.size();
+}
+
+TomogramData load_tomogram_data(const std::string& path, const ObservedTomogramOptions& o,
+                                double map_pixel_kms) {
+  if (!fs::exists(path)) throw InputError(path + ": file not found");
+  TomogramData d;
+  if (is_velocity_fits(path)) {
+    d.spectra = read_trailed_spectra_fits(path, &d.meta);
+    std::vector<std::string> where;
+    for (std::size_t k = 0; k < d.spectra.phases.size(); ++k)
+      where.push_back(path + " PHASES row " + std::to_string(k + 1));
+    check_phase_sequence(d.spectra.phases, where);
+    d.sigma.assign(d.spectra.phases.size(), 0.0);
+    d.phase_width.assign(d.spectra.phases.size(), o.observed.phase_width > 0 ? o.observed.phase_width : 0.0);
+    if (o.observed.phase_bins > 0)
+      throw InputError("--phase-bins applies to observed (ASCII or wavelength-axis) spectra only");
+  } else {
+    ObservedOptions oo = o.observed;
+    if (!(oo.dv_kms > 0) && map_pixel_kms > 0) oo.dv_kms = map_pixel_kms;
+    const ObservedSpectra obs = read_observed(path, oo);
+    d.observed = true;
+    d.spectra = to_trailed_spectra(obs, 0.0);
+    d.sigma = obs.sigma;
+    d.phase_width = obs.phase_width;
+    d.meta.snapshot = fs::path(path).filename().string();
+    d.meta.scene = "observed: " + fs::path(path).filename().string();
+    d.sigma_note = "sigma per spectrum from the scatter about the continuum fit";
+    if (o.photon_noise && obs.n_phases() && obs.sigma[0] > 0 &&
+        o.observed.continuum != ContinuumMode::kNone && o.observed.continuum != ContinuumMode::kSubtract) {
+      // Photon noise grows with the flux: in continuum units F / F_c = 1 + f, so the variance in
+      // the line is (1 + f) times that measured in the continuum (f from a 3-bin running mean,
+      // so that the noise of f does not feed back into its own weight).
+      const std::size_t nv = obs.n_velocities();
+      std::vector<double> sp(obs.flux.size());
+      for (std::size_t k = 0; k < obs.n_phases(); ++k)
+        for (std::size_t j = 0; j < nv; ++j) {
+          const std::size_t a = j ? j - 1 : j, b = std::min(nv - 1, j + 1);
+          double f = 0;
+          for (std::size_t i = a; i <= b; ++i) f += obs.at(k, i);
+          f /= (b - a + 1);
+          sp[k * nv + j] = obs.sigma[k] * std::sqrt(1.0 + std::max(0.0, f));
+        }
+      d.sigma = std::move(sp);
+      d.sigma_note += ", scaled by sqrt(1 + f) in the line (photon noise)";
+    }
+  }
+  if (std::isfinite(o.gamma_kms)) d.spectra.gamma_kms = o.gamma_kms;
+  d.meta.gamma_kms = d.spectra.gamma_kms;
+  if (o.q > 0) d.meta.q = o.q;
+  if (o.inclination_deg > 0) d.meta.inclination_deg = o.inclination_deg;
+  if (o.k1_kms > 0) {
+    d.meta.k1_kms = o.k1_kms;
+    if (d.meta.q > 0) d.meta.k2_kms = o.k1_kms / d.meta.q;  // K2 / K1 = M1 / M2 = 1 / q
+  }
+  // Noise: the given sigma, else the estimate, else 1% of the peak (noise-free synthetic data).
+  double peak = 0;
+  for (double f : d.spectra.flux) peak = std::max(peak, std::abs(f));
+  bool estimated = true;
+  for (double s : d.sigma) estimated = estimated && s > 0;
+  if (d.sigma.size() == d.spectra.flux.size() && d.sigma.size() != d.spectra.phases.size() &&
+      !(o.sigma > 0)) {
+    return d;  // per-point sigma from the photon-noise model
+  }
+  if (o.sigma > 0) {
+    d.sigma.assign(d.spectra.phases.size(), o.sigma);
+    d.sigma_note = "sigma given on the command line";
+  } else if (!estimated) {
+    if (!(peak > 0)) throw InputError(path + ": the spectra are all zero");
+    d.sigma.assign(d.spectra.phases.size(), 0.01 * peak);
+    d.sigma_note = "no noise estimate in the data: sigma = 1% of the peak flux (give --sigma)";
+  }
+  return d;
+}
+
+namespace {
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+std::string json_string(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\', o += c;
+    else if (c == '\n') o += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
+    else o += c;
+  }
+  return o + "\"";
+}
+}  // namespace
+
+TomogramOutcome run_observed_tomogram(const std::string& input, const std::string& out,
+                                      const std::string& method, int pixels, double v_max_kms,
+                                      FbpWindow window, double cutoff,
+                                      const ObservedTomogramOptions& o) {
+  if (method != "fbp" && method != "mem")
+    throw InputError("--method: '" + method + "' (expected fbp or mem)");
+  if (pixels < 0 || (pixels > 0 && pixels < 8)) throw InputError("--pixels: expected >= 8");
+  const bool observed_input = !is_velocity_fits(input);
+  // Observed data: default 100 pixels over the data's velocity range, and spectra rebinned to the
+  // pixel size (MEM's cost grows with bins x phases x pixels; finer bins add nothing the map keeps).
+  int n = pixels;
+  double vmax = v_max_kms;
+  if (observed_input) {
+    if (!(vmax > 0)) vmax = o.observed.v_max_kms;
+    if (!n) n = 100;
+  }
+  TomogramData d = load_tomogram_data(input, o, observed_input ? 2 * vmax / n : 0.0);
+  const TrailedSpectra& s = d.spectra;
+  if (!observed_input) {
+    const double span = std::max(std::abs(s.velocity.lower_edge(0) - s.gamma_kms),
+                                 std::abs(s.velocity.lower_edge(s.velocity.n) - s.gamma_kms));
+    if (!n) n = s.velocity.n;
+    if (!(vmax > 0)) vmax = span;
+  }
+  const MapGrid grid{n, vmax};
+  TomogramOutcome res;
+  std::string note;
+  if (method == "fbp") {
+    res.map = filtered_back_projection(s, grid, window, cutoff);
+    res.predicted = forward_project(res.map, s.velocity, s.phases, s.gamma_kms);
+    note = "Filtered back-projection of " + fs::path(input).filename().string() + ", window " +
+           to_string(window);
+  } else {
+    res.mem = mem_reconstruct(s, d.sigma, d.phase_width, grid, o.mem);
+    res.map = res.mem.map;
+    res.predicted = res.mem.predicted;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "MEM of %s: chi2/N %.4f (target %.4f), %s default, %s",
+                  fs::path(input).filename().string().c_str(), res.mem.chi2_reduced,
+                  o.mem.target_chi2_reduced, to_string(o.mem.default_map).c_str(),
+                  res.mem.converged ? "converged" : "NOT converged");
+    note = buf;
+  }
+  res.chi2_reduced = reduced_chi2(res.predicted, s, d.sigma);
+  FitsMetadata meta = d.meta;
+  write_doppler_map_fits(out, res.map, meta, method, note);
+  const std::string pred = sibling_path(out, "_predicted.fits");
+  const std::string data = sibling_path(out, "_data.fits");
+  write_trailed_spectra_fits(pred, res.predicted, meta);
+  write_trailed_spectra_fits(data, s, meta);
+  std::vector<OverlayCurve> overlays;
+  if (meta.q > 0 && meta.k1_kms > 0 && meta.inclination_deg > 0) {
+    // K1 = x_cm v0 sin i with x_cm = q / (1 + q) (design.md): v0 from K1.
+    const double si = std::sin(meta.inclination_deg * M_PI / 180.0);
+    overlays = make_overlays(meta.q, o.k1_kms * (1 + meta.q) / (meta.q * si), meta.inclination_deg);
+  }
+  const std::string png = sibling_path(out, ".png");
+  write_map_png(png, res.map, overlays);
+  write_trailed_png(sibling_path(out, "_predicted.png"), res.predicted);
+  write_trailed_png(sibling_path(out, "_data.png"), s);
+  std::string j = "{\n";
+  j += "  \"input\": " + json_string(input) + ",\n";
+  j += "  \"method\": " + json_string(method) + ",\n";
+  j += "  \"map_pixels\": " + std::to_string(n) + ",\n";
+  j += "  \"map_v_max_kms\": " + json_number(vmax) + ",\n";
+  j += "  \"spectra\": " + std::to_string(s.phases.size()) + ",\n";
+  j += "  \"velocity_bins\": " + std::to_string(s.velocity.n) + ",\n";
+  j += "  \"dv_kms\": " + json_number(s.velocity.dv_kms) + ",\n";
+  j += "  \"gamma_kms\": " + json_number(s.gamma_kms) + ",\n";
+  j += "  \"sigma_note\": " + json_string(d.sigma_note) + ",\n";
+  j += "  \"chi2_reduced\": " + json_number(res.chi2_reduced);
+  if (method == "mem") {
+    const auto& m = res.mem;
+    j += ",\n  \"mem\": {\n";
+    j += "    \"converged\": " + std::string(m.converged ? "true" : "false") + ",\n";
+    j += "    \"target_chi2_reduced\": " + json_number(o.mem.target_chi2_reduced) + ",\n";
+    j += "    \"chi2_reduced\": " + json_number(m.chi2_reduced) + ",\n";
+    j += "    \"default\": " + json_string(to_string(o.mem.default_map)) + ",\n";
+    j += "    \"entropy\": " + json_number(m.entropy) + ",\n";
+    j += "    \"alpha\": " + json_number(m.alpha) + ",\n";
+    j += "    \"test\": " + json_number(m.test) + ",\n";
+    j += "    \"alpha_steps\": " + std::to_string(m.alpha_steps) + ",\n";
+    j += "    \"bfgs_iterations\": " + std::to_string(m.bfgs_iterations) + ",\n";
+    j += "    \"report\": " + json_string(m.report) + "\n  }";
+  }
+  j += "\n}\n";
+  const std::string json = sibling_path(out, ".json");
+  write_text_atomically(json, j);
+  res.files = {out, pred, data, png, sibling_path(out, "_predicted.png"),
+               sibling_path(out, "_data.png"), json};
+  return res;
+}
+
+}  // namespace sphdisc::observe
