@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 
 #include "sphdisc/error.hpp"
@@ -12,6 +13,13 @@ namespace sphdisc::observe {
 namespace {
 
 constexpr double kTwoPi = 6.283185307179586476925;
+
+// FFTW's planner is not thread-safe (fftw_execute is): plans are made and
+// destroyed under this lock, so FBP may be called from several threads.
+std::mutex& fftw_planner_mutex() {
+  static std::mutex m;
+  return m;
+}
 
 // The two bins around velocity v and their linear-interpolation weights; a bin
 // index outside [0, n) means "no bin" (the S-wave left the axis there).
@@ -174,8 +182,12 @@ TrailedSpectra ramp_filter(const TrailedSpectra& s, FbpWindow window, double cut
   const int nf = L / 2 + 1;
   double* buf = fftw_alloc_real(L);
   fftw_complex* spec = fftw_alloc_complex(nf);
-  fftw_plan fwd = fftw_plan_dft_r2c_1d(L, buf, spec, FFTW_ESTIMATE);
-  fftw_plan inv = fftw_plan_dft_c2r_1d(L, spec, buf, FFTW_ESTIMATE);
+  fftw_plan fwd, inv;
+  {
+    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
+    fwd = fftw_plan_dft_r2c_1d(L, buf, spec, FFTW_ESTIMATE);
+    inv = fftw_plan_dft_c2r_1d(L, spec, buf, FFTW_ESTIMATE);
+  }
 
   // Band-limited ramp in the velocity domain (Kak & Slaney 1988, Eq. 3.61):
   // h(0) = 1/(4 dv^2), h(m odd) = -1/(m pi dv)^2, h(m even) = 0. Sampling it,
@@ -204,8 +216,11 @@ TrailedSpectra ramp_filter(const TrailedSpectra& s, FbpWindow window, double cut
     fftw_execute(inv);
     std::copy(buf, buf + nv, &out.flux[k * nv]);
   }
-  fftw_destroy_plan(fwd);
-  fftw_destroy_plan(inv);
+  {
+    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
+    fftw_destroy_plan(fwd);
+    fftw_destroy_plan(inv);
+  }
   fftw_free(buf);
   fftw_free(spec);
   return out;
