@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
+#include <string>
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/atomic_output.hpp"
@@ -44,6 +45,53 @@ struct Canvas {
       const int e2 = 2 * err;
       if (e2 >= dy) { err += dy; x0 += sx; }
       if (e2 <= dx) { err += dx; y0 += sy; }
+    }
+  }
+  // Text in a 3x5 pixel font scaled by `scale` (digits, '-', '.', '/', '+',
+  // space and the few letters the labels need); (x, y) is the top-left corner.
+  void text(int x, int y, const std::string& t, Rgb c, int scale = 2) {
+    for (char ch : t) {
+      const std::uint16_t g = glyph(ch);
+      for (int row = 0; row < 5; ++row)
+        for (int col = 0; col < 3; ++col)
+          if (g & (1u << (14 - (row * 3 + col))))
+            for (int a = 0; a < scale; ++a)
+              for (int b = 0; b < scale; ++b) set(x + col * scale + a, y + row * scale + b, c);
+      x += 4 * scale;
+    }
+  }
+  static std::uint16_t glyph(char ch) {
+    // Five rows of three bits, top row first, most significant bit left.
+    auto g = [](int r0, int r1, int r2, int r3, int r4) {
+      return static_cast<std::uint16_t>((r0 << 12) | (r1 << 9) | (r2 << 6) | (r3 << 3) | r4);
+    };
+    switch (ch) {
+      case '0': return g(7, 5, 5, 5, 7);
+      case '1': return g(2, 6, 2, 2, 7);
+      case '2': return g(7, 1, 7, 4, 7);
+      case '3': return g(7, 1, 7, 1, 7);
+      case '4': return g(5, 5, 7, 1, 1);
+      case '5': return g(7, 4, 7, 1, 7);
+      case '6': return g(7, 4, 7, 5, 7);
+      case '7': return g(7, 1, 1, 1, 1);
+      case '8': return g(7, 5, 7, 5, 7);
+      case '9': return g(7, 5, 7, 1, 7);
+      case '-': return g(0, 0, 7, 0, 0);
+      case '+': return g(0, 2, 7, 2, 0);
+      case '.': return g(0, 0, 0, 0, 2);
+      case '/': return g(1, 1, 2, 4, 4);
+      case 'k': return g(4, 5, 6, 5, 5);
+      case 'm': return g(0, 7, 7, 5, 5);
+      case 's': return g(0, 7, 6, 3, 7);
+      case 'V': return g(5, 5, 5, 5, 2);
+      case 'x': return g(0, 5, 2, 5, 5);
+      case 'y': return g(5, 5, 7, 1, 7);
+      case 'p': return g(0, 7, 5, 7, 4);
+      case 'h': return g(4, 4, 7, 5, 5);
+      case 'a': return g(0, 7, 3, 5, 7);
+      case 'e': return g(0, 7, 7, 4, 7);
+      case ',': return g(0, 0, 0, 2, 4);
+      default: return 0;
     }
   }
   void cross(double x, double y, int r, Rgb c) {
@@ -127,6 +175,9 @@ void write_map_png(const std::string& path, const DopplerMap& map,
     for (std::size_t i = 1; i < o.vx.size(); ++i)
       c.line(X(o.vx[i - 1]), Y(o.vy[i - 1]), X(o.vx[i]), Y(o.vy[i]), col, 2);
   }
+  char label[64];
+  std::snprintf(label, sizeof label, "Vx,Vy +-%.0f km/s", vm);
+  c.text(6, 6, label, {255, 255, 255});
   write_png(path, c);
 }
 
@@ -145,13 +196,19 @@ void write_trailed_png(const std::string& path, const TrailedSpectra& s) {
 }
 
 void write_profiles_png(const std::string& path, const TrailedSpectra& s) {
-  const int W = 720, H = 440, m = 30;
+  const int W = 720, H = 440, m = 30;  // margin: room for the labels
   Canvas c(W, H, {255, 255, 255});
   const double v0 = s.velocity.lower_edge(0), v1 = s.velocity.lower_edge(s.velocity.n);
   auto X = [&](double v) { return m + (v - v0) / (v1 - v0) * (W - 2 * m); };
   auto Y = [&](double f) { return H - m - f * (H - 2 * m); };
-  for (double v = std::ceil(v0 / 500) * 500; v <= v1; v += 500)
+  for (double v = std::ceil(v0 / 500) * 500; v <= v1; v += 500) {
     c.line(X(v), m, X(v), H - m, v == 0 ? Rgb{120, 120, 120} : Rgb{215, 215, 215}, 1);
+    char t[32];
+    std::snprintf(t, sizeof t, "%.0f", v);
+    c.text(static_cast<int>(X(v)) - 4 * static_cast<int>(std::string(t).size()), H - m + 6, t,
+           {0, 0, 0});
+  }
+  c.text(W - m - 32, H - 12, "km/s", {0, 0, 0});
   c.line(m, m, W - m, m, {0, 0, 0});
   c.line(m, H - m, W - m, H - m, {0, 0, 0});
   c.line(m, m, m, H - m, {0, 0, 0});
@@ -161,6 +218,9 @@ void write_profiles_png(const std::string& path, const TrailedSpectra& s) {
   for (std::size_t k = 0; k < s.phases.size(); ++k) {
     double peak = 0;
     for (int j = 0; j < s.velocity.n; ++j) peak = std::max(peak, s.at(k, j));
+    char t[32];
+    std::snprintf(t, sizeof t, "phase %.3g", s.phases[k]);
+    if (k < 12) c.text(m + 8, m + 8 + 14 * static_cast<int>(k), t, pal[k % 6]);
     if (!(peak > 0)) continue;
     for (int j = 1; j < s.velocity.n; ++j)
       c.line(X(s.velocity.centre(j - 1)), Y(s.at(k, j - 1) / peak), X(s.velocity.centre(j)),
