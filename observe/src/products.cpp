@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
 
@@ -221,7 +222,10 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
   meta.k2_kms = res.k2_kms;
   meta.gamma_kms = obs.gamma_kms;
   meta.snapshot = std::filesystem::path(snap.source).filename().string();
-  meta.scene = cfg.scene.empty() ? meta.snapshot : cfg.scene;
+  const auto scene_it = snap.parameters.find("scene_file");
+  meta.scene = !cfg.scene.empty() ? cfg.scene
+               : scene_it != snap.parameters.end() ? scene_it->second
+                                                   : meta.snapshot;
   meta.time = snap.time;
   meta.emissivity = emissivity_text(cfg);
 
@@ -237,7 +241,17 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
   std::vector<OverlayCurve> overlays;
   if (want.overlays || (want.png && (want.doppler_map || want.doppler_map_fbp))) {
     OverlayOptions oo;
-    oo.stream_v_start = cfg.stream_v_start_kms / em.v0_kms;
+    double v_start = cfg.stream_v_start_kms;
+    if (v_start < 0) {
+      v_start = 0;
+      const auto it = snap.parameters.find("injection.velocity_kms");
+      if (it != snap.parameters.end()) {
+        char* end = nullptr;
+        const double v = std::strtod(it->second.c_str(), &end);
+        if (end != it->second.c_str() && std::isfinite(v) && v >= 0) v_start = v;
+      }
+    }
+    oo.stream_v_start = v_start / em.v0_kms;
     overlays = make_overlays(snap.q, em.v0_kms, obs.inclination_deg, oo);
   }
   if (want.overlays) {

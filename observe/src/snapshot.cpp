@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "sphdisc/error.hpp"
@@ -87,6 +88,41 @@ std::vector<double> read_dataset(const std::string& file, hid_t gas, const char*
   return v;
 }
 
+// Every attribute of /Parameters as text: strings as they are, numbers printed.
+// Attributes of other types are skipped (they are informative, never required).
+herr_t read_parameter(hid_t obj, const char* name, const H5A_info_t*, void* data) {
+  auto& out = *static_cast<std::map<std::string, std::string>*>(data);
+  H5Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
+  if (a.id < 0) return 0;
+  H5Handle type(H5Aget_type(a.id), H5Tclose);
+  H5Handle space(H5Aget_space(a.id), H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.id) != 1) return 0;
+  const H5T_class_t cls = H5Tget_class(type.id);
+  if (cls == H5T_STRING && !H5Tis_variable_str(type.id)) {
+    const std::size_t n = H5Tget_size(type.id);
+    H5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.id, n + 1);
+    std::vector<char> buf(n + 1, '\0');
+    if (H5Aread(a.id, mem.id, buf.data()) >= 0) out[name] = std::string(buf.data());
+  } else if (cls == H5T_STRING) {
+    char* p = nullptr;
+    H5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.id, H5T_VARIABLE);
+    if (H5Aread(a.id, mem.id, &p) >= 0 && p) {
+      out[name] = p;
+      H5free_memory(p);
+    }
+  } else if (cls == H5T_FLOAT || cls == H5T_INTEGER) {
+    double v = 0;
+    if (H5Aread(a.id, H5T_NATIVE_DOUBLE, &v) >= 0) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.17g", v);
+      out[name] = b;
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 double Snapshot::temperature_K(std::size_t i) const {
@@ -151,6 +187,13 @@ Snapshot read_snapshot(const std::string& path) {
   s.smoothing_length = read_dataset(path, gas.id, layout::kSmoothingLength, 1, n, false, present);
   const auto ids = read_dataset(path, gas.id, layout::kParticleIDs, 1, n, false, present);
   s.ids.assign(ids.begin(), ids.end());
+  if (H5Lexists(f.id, layout::kParameters + 1, H5P_DEFAULT) > 0) {
+    H5Handle params(H5Gopen2(f.id, layout::kParameters, H5P_DEFAULT), H5Gclose);
+    if (params.id >= 0) {
+      hsize_t idx = 0;
+      H5Aiterate2(params.id, H5_INDEX_NAME, H5_ITER_NATIVE, &idx, read_parameter, &s.parameters);
+    }
+  }
   return s;
 }
 

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -90,7 +91,8 @@ inline observe::Snapshot constructed_disc(double q, int n, double T_K, unsigned 
 // Writes s in the snapshot layout; `skip` names a /PartType0 dataset to leave
 // out (to make a malformed file).
 inline void write_snapshot_h5(const std::string& path, const observe::Snapshot& s,
-                              const std::string& skip = "") {
+                              const std::string& skip = "",
+                              const std::map<std::string, std::string>& parameters = {}) {
   const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) throw std::runtime_error("cannot create " + path);
   auto attr = [](hid_t obj, const char* name, std::vector<double> v) {
@@ -114,6 +116,18 @@ inline void write_snapshot_h5(const std::string& path, const observe::Snapshot& 
   attr(u, layout::kUnitMass, {s.unit_mass_g});
   attr(u, layout::kUnitVelocity, {s.unit_velocity_cms});
   H5Gclose(u);
+  const hid_t p = H5Gcreate2(f, layout::kParameters, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  for (const auto& [k, v] : parameters) {  // fixed-length strings, as sphdisc writes them
+    const hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, v.size() + 1);
+    const hid_t sp = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(p, k.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, t, v.c_str());
+    H5Aclose(a);
+    H5Sclose(sp);
+    H5Tclose(t);
+  }
+  H5Gclose(p);
   const hid_t g = H5Gcreate2(f, layout::kGas, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   auto data = [&](const char* name, const std::vector<double>& v, std::size_t cols) {
     if (skip == name) return;

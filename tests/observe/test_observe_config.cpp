@@ -3,7 +3,9 @@
 // what is asked for.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "observe_builders.hpp"
 #include "sphdisc/error.hpp"
@@ -114,5 +116,34 @@ TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
   std::size_t n = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir)) n += e.is_regular_file();
   EXPECT_EQ(n, 2u);
+  std::filesystem::remove_all(dir);
+}
+
+// The snapshot's /Parameters set the defaults a scene would: the overlay stream
+// leaves L1 at the simulated injection speed, and the scene is recorded.
+TEST(ObserveConfig, SnapshotParametersSetStreamSpeedAndScene) {
+  const auto dir = std::filesystem::temp_directory_path() / "sphdisc_observe_params_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto path = (dir / "snap.h5").string();
+  obstest::write_snapshot_h5(path, obstest::constructed_disc(1.0, 500, 1e4), "",
+                             {{"injection.velocity_kms", "130"}, {"scene_file", "scenes/x.toml"}});
+  const Snapshot s = read_snapshot(path);
+  EXPECT_EQ(s.parameters.at("injection.velocity_kms"), "130");
+  ObserveConfig c;
+  c.observer.inclination_deg = 60;
+  c.products = ObserveProducts{false, false, false, false, true, false};
+  run_products(s, c, (dir / "out").string());
+  std::ifstream csv(dir / "out" / "overlays.csv");
+  std::string line;
+  double vx = 0;
+  while (std::getline(csv, line))
+    if (line.rfind("stream_ballistic,", 0) == 0) {
+      vx = std::stod(line.substr(17));
+      break;
+    }
+  // The first stream point is the start: v_rot = (-130 km/s, 0) at L1 (less
+  // 1e-4 d12), Vx = (v_rot,x - y) sin i = -130 sin 60 to rounding.
+  EXPECT_NEAR(vx, -130.0 * std::sin(M_PI / 3), 1e-6);
   std::filesystem::remove_all(dir);
 }

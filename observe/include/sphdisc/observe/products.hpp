@@ -38,9 +38,12 @@ struct ObserveConfig {
   std::string emitter = "H";          // for headers
   FbpWindow fbp_window = FbpWindow::Hann;
   double fbp_cutoff = 1.0;            // fraction of Nyquist
-  double stream_v_start_kms = 0.0;    // overlay stream's speed at L1
+  // Overlay stream's speed at L1, km/s; < 0: the snapshot's
+  // /Parameters "injection.velocity_kms" when present (the simulated stream), else 0.
+  double stream_v_start_kms = -1.0;
   ObserveProducts products;
-  std::string scene;                  // recorded in headers; default: the snapshot's name
+  std::string scene;                  // recorded in headers; default: the snapshot's
+                                      // /Parameters "scene_file", else its file name
 };
 
 // Reads the [observe] section of a parsed scene (absent section: defaults).

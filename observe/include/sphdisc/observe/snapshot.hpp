@@ -2,6 +2,7 @@
 // A disc snapshot as the observables library sees it: read from an HDF5 file in
 // the GADGET-4 layout (design.md "Files"), from sphdisc or any other SPH code.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct Snapshot {
   std::vector<double> x, y, z, vx, vy, vz, mass, internal_energy;
   std::vector<double> density, smoothing_length;  // empty when the file has none
   std::vector<std::uint64_t> ids;                 // empty when the file has none
+  // /Parameters attributes as text (e.g. "injection.velocity_kms" -> "130",
+  // "scene_file"); empty when the file has no such group. Numbers are printed
+  // with %.17g.
+  std::map<std::string, std::string> parameters;
 
   std::size_t size() const { return x.size(); }
   // Temperature in K from InternalEnergy: T = (gamma-1) mu m_p u / k_B (Eq. 4).
