@@ -274,3 +274,15 @@ TEST_F(ObserveFiles, BadOptionsAreOneError) {
   EXPECT_NE(r.err.find("inclination"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(work_dir() / "never"));
 }
+
+TEST_F(ObserveFiles, UnwritableOutputIsAnIoError) {
+  // /proc refuses new directories even to root: exit code 3 (docs: IoError).
+  const Result r = run("observe " + (work_dir() / "disc.h5").string() +
+                       " --out /proc/sphdisc_observe_nope --bins 16");
+  EXPECT_EQ(r.rc, 3);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  const Result t = run("tomogram " + (out() / "trailed_spectra.fits").string() +
+                       " --out /proc/sphdisc_nope.fits");
+  EXPECT_EQ(t.rc, 3) << t.err;
+  EXPECT_EQ(lines(t.err), 1) << t.err;
+}
