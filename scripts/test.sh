@@ -6,4 +6,7 @@ bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
 cd build
-ctest --output-on-failure -j"$(nproc)" --timeout 900
+# Tests run two at a time, each on one OpenMP thread (two-thread OpenMP loops
+# sharing two cores with another test would mostly wait at barriers); the tests
+# that compare thread counts set OMP_NUM_THREADS themselves.
+OMP_NUM_THREADS=1 ctest --output-on-failure -j"$(nproc)" --timeout 900

@@ -244,6 +244,7 @@ Scene parse_scene(const std::string& text, const std::string& source,
   s.xi = r.number("sph", "xi", 0.01, R{0, 1, true, false});
   s.dimensions = r.integer("sph", "dimensions", 3, 1, 3);
   s.particle_mass = r.number("sph", "particle_mass", 0.0, R{0, 1e30});
+  s.max_particles = static_cast<std::size_t>(r.integer("sph", "max_particles", 10000000, 1, 2000000000));
 
   // [physics]
   const std::string frame = r.choice("physics", "frame", "binary", {"binary", "point_mass", "none"});
@@ -299,6 +300,10 @@ Scene parse_scene(const std::string& text, const std::string& source,
   s.viscous_factor = r.number("time", "viscous_factor", 0.25, R{0, 1, true, false});
   s.max_dt = r.number("time", "max_dt", 0.05, R{0, 1e9, true, false});
   s.reorder_every = r.integer("time", "reorder_every", 25, 0, 1000000);
+  // Run health and restart checkpoints (docs/robustness.md).
+  s.min_dt = r.number("time", "min_dt", 1e-10, R{0, 1e9});
+  s.checkpoint_wall_s = r.number("time", "checkpoint_wall_s", 900.0, R{0, 1e9});
+  s.checkpoint_interval = r.number("time", "checkpoint_interval", 0.0, R{0, 1e9});
 
   // [initial]
   const std::string setup = r.choice("initial", "setup", "none", {"none", "sod", "shear_wave", "ring", "lattice"});
@@ -313,7 +318,7 @@ Scene parse_scene(const std::string& text, const std::string& source,
       {"rho_right", 0.125, R{0, 1e12, true}}, {"p_right", 0.1, R{0, 1e12, true}},
       {"x_min", -1.0, R{}}, {"x_max", 1.0, R{}},
       {"amplitude", 1e-3, R{0, 1e3}}, {"density", 1.0, R{0, 1e12, true}}, {"pressure", 1.0, R{0, 1e12, true}},
-      {"radius", 1.0, R{0, 1e6, true}}, {"width", 0.05, R{0, 1e6, true}}, {"ring_mass", 1e-3, R{0, 1e6, true}},
+      {"radius", 1.0, R{0, 1e6, true}}, {"tau0", 0.016, R{0, 10, true}}, {"ring_mass", 1e-3, R{0, 1e6, true}},
       {"particles", 20000, R{1, 1e8}}, {"thickness", 0.0, R{0, 1e6}}, {"seed", 1, R{0, 1e12}},
   };
   for (const auto& p : params)
@@ -321,6 +326,11 @@ Scene parse_scene(const std::string& text, const std::string& source,
       s.setup_params[p.key] = r.number("initial", p.key, p.def, p.range);
 
   r.check_unknown({"observe"});
+  if (const toml::table* obs = root["observe"].as_table()) {
+    std::ostringstream o;
+    o << toml::table{{"observe", *obs}};
+    s.foreign_toml = o.str();
+  }
   if (s.setup == InitialSetup::kNone && !s.injection)
     r.fail("initial", "setup", "no initial particles and no injection: the run would be empty");
   s.flat = r.flat();

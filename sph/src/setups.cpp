@@ -2,6 +2,7 @@
 #include <cmath>
 #include <random>
 
+#include "sphdisc/analytic.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/simulation.hpp"
 
@@ -91,26 +92,35 @@ Particles make_initial_particles(const Scene& s, const Units&) {
       break;
     }
     case InitialSetup::kRing: {
-      // A thin ring about a point mass (Lynden-Bell & Pringle 1974; Flebbe et al.
-      // 1994): Gaussian surface density of given width about `radius`, on
-      // concentric circles of the lattice spacing, Keplerian velocities.
+      // The spreading ring of Lynden-Bell & Pringle (1974), as Flebbe et al.
+      // (1994) used it: a point mass 1, Keplerian velocities, and the analytic
+      // surface density at tau0 = 12 nu t0 / R0^2 laid on concentric circles of
+      // the lattice spacing (particle masses carry Sigma).
       if (s.dimensions != 2) throw InputError(s.source + ": [initial] setup: ring needs [sph] dimensions = 2");
       if (s.frame != Frame::kPointMass) throw InputError(s.source + ": [initial] setup: ring needs [physics] frame = \"point_mass\"");
-      const double R0 = param(s, "radius"), w = param(s, "width"), M = param(s, "ring_mass");
-      const double dr = spacing_of(s), rho_cs2 = param(s, "pressure");  // pressure / density sets c_s
-      const double u = rho_cs2 / (g1 * param(s, "density"));
-      std::vector<double> radii, weights;
-      double total = 0;
-      for (double r = std::max(dr, R0 - 4 * w); r <= R0 + 4 * w; r += dr) {
-        const double sigma = std::exp(-0.5 * (r - R0) * (r - R0) / (w * w));
-        radii.push_back(r);
-        weights.push_back(sigma * 2 * M_PI * r * dr);
-        total += weights.back();
+      const double R0 = param(s, "radius"), tau0 = param(s, "tau0"), M = param(s, "ring_mass");
+      const double dr = spacing_of(s);
+      const double u = param(s, "pressure") / (g1 * param(s, "density"));
+      // Equal-mass particles (very unequal masses make the light tail particles
+      // take the heavy ones' stresses and scatter): circles spaced dr, each with
+      // a number of particles proportional to Sigma(r) r, the densest circle
+      // spaced dr in azimuth too.
+      double sigma_max = 0;
+      for (double r = 0.5 * dr; r <= 3.0 * R0; r += dr)
+        sigma_max = std::max(sigma_max, analytic::spreading_ring_sigma(r, tau0, R0, M));
+      const double m = sigma_max * dr * dr;
+      std::vector<std::pair<double, int>> circles;
+      double placed = 0;
+      for (double r = 0.5 * dr; r <= 3.0 * R0; r += dr) {
+        const double ring_mass = analytic::spreading_ring_sigma(r, tau0, R0, M) * 2 * M_PI * r * dr;
+        const int n_phi = static_cast<int>(std::lround(ring_mass / m));
+        if (n_phi < 1) continue;
+        circles.emplace_back(r, n_phi);
+        placed += n_phi * m;
       }
-      for (std::size_t k = 0; k < radii.size(); ++k) {
-        const double r = radii[k];
-        const int n_phi = std::max(8, static_cast<int>(std::lround(2 * M_PI * r / dr)));
-        const double m = M * weights[k] / total / n_phi;
+      const double m_eq = m * M / placed;  // total mass exactly M
+      for (std::size_t k = 0; k < circles.size(); ++k) {
+        const auto [r, n_phi] = circles[k];
         const double v = std::sqrt(1.0 / r);
         for (int j = 0; j < n_phi; ++j) {
           const double ph = 2 * M_PI * (j + 0.5 * (k % 2)) / n_phi;
@@ -119,7 +129,7 @@ Particles make_initial_particles(const Scene& s, const Units&) {
           p.y[i] = r * std::sin(ph);
           p.vx[i] = -v * std::sin(ph);
           p.vy[i] = v * std::cos(ph);
-          p.mass[i] = m;
+          p.mass[i] = m_eq;
           p.internal_energy[i] = u;
           p.id[i] = i;
         }

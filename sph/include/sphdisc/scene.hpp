@@ -2,6 +2,7 @@
 // A scene: everything a run needs, parsed once from TOML into typed, validated
 // values (the physics never sees a string). See docs/scenes.md for every key.
 #include <array>
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>
@@ -51,6 +52,7 @@ struct Scene {
   double xi = 0.01;  // in units of h^2 (Eq. 13)
   int dimensions = 3;
   double particle_mass = 0;  // 0: h^d (so rho ~ rho0 near the injectors)
+  std::size_t max_particles = 10000000;  // a run beyond this stops (runaway injection)
 
   // [viscosity] (physical, Eqs. 15-22)
   bool physical_viscosity = false;
@@ -76,6 +78,9 @@ struct Scene {
   double viscous_factor = 0.25;
   double max_dt = 0.05;
   int reorder_every = 25;  // steps between space-filling reorders of the arrays
+  double min_dt = 1e-10;           // a time-step below this stops the run (collapse)
+  double checkpoint_wall_s = 900;  // restart checkpoint every this many wall seconds (0: off)
+  double checkpoint_interval = 0;  // and every this much simulated time (0: off)
 
   // [physics]
   Frame frame = Frame::kBinary;
@@ -84,6 +89,10 @@ struct Scene {
   // [initial]
   InitialSetup setup = InitialSetup::kNone;
   std::map<std::string, double> setup_params;  // setup-specific numbers
+
+  // Sections owned by other consumers ([observe]), with the overrides applied,
+  // re-serialised as TOML text for them to parse and validate.
+  std::string foreign_toml;
 
   // Every value as key -> printable text, for /Parameters and logs.
   std::map<std::string, std::string> flat;
