@@ -115,12 +115,30 @@ TrailedSpectra model_at_observed(const TrailedSpectra& model, const TrailedSpect
   const int nov = observed.velocity.n;
   std::vector<double> edges(nov + 1);
   for (int j = 0; j <= nov; ++j) edges[j] = observed.velocity.lower_edge(j) - shift_kms;
-  // Each model spectrum rebinned once onto the (shifted) observed bins; bins off the model's
-  // axis get 0 (the model has no emission there).
+  // Each model spectrum resampled once onto the (shifted) observed bins: averaged over each bin
+  // (integral of the linear interpolant) when the model's bins are finer than 3/4 of the
+  // observed ones, else interpolated at the bin centres, so that a model on the observed axis
+  // is reproduced exactly at zero shift. Bins off the model's axis get 0 (no emission there).
+  const bool average = model.velocity.dv_kms < 0.75 * observed.velocity.dv_kms;
   std::vector<std::vector<double>> rebinned(nmp);
   for (std::size_t p = 0; p < nmp; ++p) {
     std::vector<double> y(broad.begin() + p * nmv, broad.begin() + (p + 1) * nmv);
-    rebinned[p] = rebin_linear(centres, y, edges);
+    if (average) {
+      rebinned[p] = rebin_linear(centres, y, edges);
+    } else {
+      rebinned[p].resize(nov);
+      for (int j = 0; j < nov; ++j) {
+        const double x = (observed.velocity.centre(j) - shift_kms - model.velocity.v_first_kms) /
+                         model.velocity.dv_kms;
+        if (x < 0 || x > nmv - 1) {
+          rebinned[p][j] = 0;
+          continue;
+        }
+        const int i = std::min(static_cast<int>(x), nmv - 2);
+        const double t = x - i;
+        rebinned[p][j] = (1 - t) * y[i] + t * y[i + 1];
+      }
+    }
     for (auto& v : rebinned[p])
       if (!std::isfinite(v)) v = 0.0;
   }
