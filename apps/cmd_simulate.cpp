@@ -1,24 +1,89 @@
-// sphdisc simulate SCENE.toml --out DIR: run a scene, write snapshots and diagnostics.
+// sphdisc simulate SCENE.toml --out DIR: run a scene, write snapshots, diagnostics
+// and restart checkpoints; sphdisc simulate --resume DIR: continue from the
+// newest intact checkpoint in DIR (docs/robustness.md).
+#include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <memory>
+#include <sstream>
 
 #include "command.hpp"
+#include "sphdisc/checkpoint.hpp"
+#include "sphdisc/error.hpp"
+#include "sphdisc/health.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
 
 namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+// SIGINT / SIGTERM: ask the run loop to checkpoint after the current step and
+// stop. SA_RESETHAND: a second signal of the same kind kills at once.
+extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
 struct Options {
   std::string scene;
   std::string out = "out";
+  std::string resume;
   std::vector<std::string> set;
+  double checkpoint_wall_s = -1;
+  double checkpoint_interval = -1;
   bool quiet = false;
 };
 
 int run(const Options& o) {
-  const sphdisc::Scene scene = sphdisc::load_scene(o.scene, o.set);
-  sphdisc::RunOptions ro;
+  using namespace sphdisc;
+  if (o.scene.empty() == o.resume.empty())
+    throw InputError("simulate: give either a scene file or --resume DIR (not both)");
+  RunOptions ro;
   ro.progress = !o.quiet;
-  const auto summary = sphdisc::run_scene(scene, o.out, ro);
+  ro.checkpoint_wall_s = o.checkpoint_wall_s;
+  ro.checkpoint_interval = o.checkpoint_interval;
+  ro.stop = &g_stop_signal;
+  Scene scene;
+  Checkpoint resumed;
+  std::string out_dir = o.out;
+  if (!o.resume.empty()) {
+    if (!o.set.empty()) throw InputError(o.resume + ": --set: a resumed run keeps the scene stored in its checkpoint");
+    std::vector<std::string> passed_over;
+    resumed = load_newest_checkpoint(o.resume, &passed_over);
+    for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
+    scene = scene_of(resumed);
+    ro.scene_source = resumed.scene;
+    ro.resume = &resumed;
+    out_dir = o.resume;
+    std::printf("resuming %s at t = %.10g (step %zu)\n", resumed.path.c_str(), resumed.state.time,
+                resumed.state.steps);
+  } else {
+    std::ifstream in(o.scene, std::ios::binary);
+    if (!in) throw InputError(o.scene + ": cannot open scene file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    ro.scene_source = {o.scene, ss.str(), o.set};
+    scene = parse_scene(ro.scene_source.text, o.scene, o.set);
+  }
+  const MemoryEstimate m = estimate_memory(scene);
+  std::printf("memory: about %.1f MiB for up to %zu particles (%s); %.0f MiB available\n",
+              m.bytes / 1048576.0, m.particles, m.basis.c_str(), m.available / 1048576.0);
+  std::fflush(stdout);
+  refuse_if_too_large(scene, m);
+  install_stop_handlers();
+  const auto summary = run_scene(scene, out_dir, ro);
+  if (summary.stopped_by_signal) {
+    std::printf("stopped by signal %d at step %zu; checkpoint: %s (continue with: sphdisc simulate --resume %s)\n",
+                summary.stopped_by_signal, summary.steps, summary.last_checkpoint.c_str(), out_dir.c_str());
+    return 128 + summary.stopped_by_signal;  // as a shell reports a signal (130 SIGINT, 143 SIGTERM)
+  }
   std::printf("%zu steps in %.1f s; %zu particles at t = %g\n", summary.steps, summary.wall_s,
               summary.final_particles, scene.end_time);
   for (const auto& s : summary.snapshots) std::printf("snapshot: %s\n", s.c_str());
@@ -26,14 +91,22 @@ int run(const Options& o) {
   return 0;
 }
 
-const sphdisc::app::Register reg{{"simulate", "Run an SPH scene (TOML) and write HDF5 snapshots",
-                                  [](CLI::App& sub) {
-                                    auto o = std::make_shared<Options>();
-                                    sub.add_option("scene", o->scene, "scene file (TOML)")->required();
-                                    sub.add_option("--out", o->out, "output directory");
-                                    sub.add_option("--set", o->set,
-                                                   "override a scene value: section.key=value (repeatable)");
-                                    sub.add_flag("--quiet", o->quiet, "no progress line");
-                                    return [o] { return run(*o); };
-                                  }}};
+const sphdisc::app::Register reg{
+    {"simulate", "Run an SPH scene (TOML) and write HDF5 snapshots and restart checkpoints",
+     [](CLI::App& sub) {
+       auto o = std::make_shared<Options>();
+       sub.add_option("scene", o->scene, "scene file (TOML)");
+       sub.add_option("--out", o->out, "output directory");
+       sub.add_option("--resume", o->resume,
+                      "continue the run in this directory from its newest intact checkpoint");
+       sub.add_option("--set", o->set, "override a scene value: section.key=value (repeatable)");
+       sub.add_option("--checkpoint-wall", o->checkpoint_wall_s,
+                      "checkpoint every this many wall-clock seconds (0: off; default: [time] checkpoint_wall_s)")
+           ->check(CLI::NonNegativeNumber);
+       sub.add_option("--checkpoint-every", o->checkpoint_interval,
+                      "checkpoint every this much simulated time (0: off; default: [time] checkpoint_interval)")
+           ->check(CLI::NonNegativeNumber);
+       sub.add_flag("--quiet", o->quiet, "no progress line");
+       return [o] { return run(*o); };
+     }}};
 }  // namespace

@@ -32,7 +32,23 @@ Simulation::Simulation(const Scene& s, Particles initial)
   init();
 }
 
-void Simulation::init() {
+Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& st)
+    : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(domain_of(s)),
+      hydro_(HydroConfig::from_scene(s)), p_(std::move(saved)) {
+  init_frame();
+  time_ = st.time;
+  steps_ = st.steps;
+  dt_next_ = st.dt_next;
+  counts_ = st.counts;
+  next_id_ = st.next_id;
+  particle_mass_ = st.particle_mass;
+}
+
+SimulationState Simulation::state() const {
+  return {time_, steps_, dt_next_, counts_, next_id_, particle_mass_};
+}
+
+void Simulation::init_frame() {
   coriolis_ = scene_.frame == Frame::kBinary;
   particle_mass_ = scene_.particle_mass > 0 ? scene_.particle_mass : std::pow(scene_.h, scene_.dimensions);
   u_injection_ = units_.internal_energy_from_temperature(scene_.injection_temperature_K);
@@ -40,6 +56,10 @@ void Simulation::init() {
     const double v_inj = scene_.injection_velocity_kms * cgs::km / units_.velocity_cms();
     injectors_ = make_injectors(scene_, binary_, v_inj);
   }
+}
+
+void Simulation::init() {
+  init_frame();
   for (std::size_t i = 0; i < p_.size(); ++i) {
     p_.smoothing_length[i] = scene_.h;
     next_id_ = std::max<std::uint64_t>(next_id_, p_.id[i] + 1);

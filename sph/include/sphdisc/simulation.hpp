@@ -32,6 +32,17 @@ struct DiagnosticsRow {
   double angular_momentum;    // z, about the primary, non-rotating velocities
 };
 
+// Everything besides the particles and the scene that determines the next
+// step: what a checkpoint must hold for a resumed run to be bitwise identical.
+struct SimulationState {
+  double time = 0;
+  std::size_t steps = 0;  // also phases the cell reorder (every reorder_every steps)
+  double dt_next = 0;
+  BoundaryCounts counts;
+  std::uint64_t next_id = 0;
+  double particle_mass = 0;
+};
+
 // Lays down the particles of the scene's [initial] setup (none: empty).
 Particles make_initial_particles(const Scene& s, const Units& u);
 
@@ -39,6 +50,12 @@ class Simulation {
  public:
   explicit Simulation(const Scene& s);
   Simulation(const Scene& s, Particles initial);
+  // Resumes a saved run: `saved` holds every field as it was after a step
+  // (forces, limits and half-step values included), so neither boundaries nor
+  // forces are applied again here; the next step() is the one the saved run
+  // would have taken.
+  Simulation(const Scene& s, Particles saved, const SimulationState& state);
+  SimulationState state() const;
 
   // Advances by one step of the global time-step (the minimum of the
   // per-particle limits, capped so as not to overrun `t_stop`). Returns dt.
@@ -66,6 +83,7 @@ class Simulation {
 
  private:
   void init();
+  void init_frame();         // what init() derives from the scene alone
   void apply_boundaries();   // accretion, ejection, injection (at synchronised time)
   void compute_forces();     // grid, hydro, external field, time-step limits
   void external_acceleration();

@@ -1,0 +1,288 @@
+// Checkpoints and resume (issue 6, item 1; docs/robustness.md).
+//
+// Bitwise means bitwise here: no tolerance anywhere in this file. A resumed run
+// takes the same steps on the same data in the same order (same thread count,
+// static OpenMP schedules), so any difference at all is a bug.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "robustness/h5_compare.hpp"
+#include "robustness/process.hpp"
+#include "sphdisc/checkpoint.hpp"
+#include "sphdisc/error.hpp"
+#include "sphdisc/output.hpp"
+#include "sphdisc/scene.hpp"
+
+namespace fs = std::filesystem;
+using namespace sphdisc;
+
+namespace {
+
+const std::string kScene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("sphdisc_ckpt_" + std::to_string(getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// The default scene, short: about 2 s of one core; the stream has reached the
+// primary and particles are being accreted, so all boundary paths run.
+std::vector<std::string> simulate_args(const fs::path& out) {
+  return {SPHDISC_BINARY, "simulate", kScene, "--out", out.string(), "--quiet",
+          "--set", "time.end=4", "--set", "time.snapshot_interval=1",
+          "--checkpoint-wall", "0.05", "--checkpoint-every", "0.25"};
+}
+std::vector<std::string> resume_args(const fs::path& out) {
+  return {SPHDISC_BINARY, "simulate", "--resume", out.string(), "--quiet",
+          "--checkpoint-wall", "0.05", "--checkpoint-every", "0.25"};
+}
+
+std::vector<std::string> snapshots_in(const fs::path& dir) {
+  std::vector<std::string> v;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("snapshot_", 0) == 0) v.push_back(e.path().filename().string());
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+void expect_same_outputs(const fs::path& ref, const fs::path& got) {
+  const auto a = snapshots_in(ref), b = snapshots_in(got);
+  ASSERT_EQ(a, b);
+  ASSERT_FALSE(a.empty());
+  for (const auto& name : a) {
+    EXPECT_EQ(test::h5_difference((ref / name).string(), (got / name).string()), "") << name;
+    EXPECT_GT(test::h5_item_count((ref / name).string()), 40u) << name;  // saw the content
+  }
+  EXPECT_EQ(test::slurp((ref / "diagnostics.csv").string()), test::slurp((got / "diagnostics.csv").string()));
+}
+
+Scene small_scene() {
+  return load_scene(kScene, {"time.end=1", "time.snapshot_interval=0"});
+}
+
+}  // namespace
+
+// Every field of SPHDISC_PARTICLE_FIELDS and all of SimulationState survive a
+// write and a read, bit for bit.
+TEST(Checkpoint, RoundTripsEveryFieldAndTheState) {
+  const fs::path dir = scratch("roundtrip");
+  Simulation sim(small_scene());
+  for (int k = 0; k < 120; ++k) sim.step(10.0);
+  ASSERT_GT(sim.particles().size(), 10u);
+  RunLoopState loop;
+  loop.next_output = 3;
+  loop.diagnostics_count = 7;
+  loop.next_diagnostics = 0.7;
+  loop.accreted_at_last = 5;
+  loop.t_last_diagnostics = 0.6;
+  loop.next_checkpoint = 0.75;
+  loop.rows = {sim.diagnostics(0.5), sim.diagnostics(1.5)};
+  const SceneSource src{kScene, test::slurp(kScene), {"time.end=1", "time.snapshot_interval=0"}};
+  const std::string path = (dir / checkpoint_file_name(sim.steps())).string();
+  write_checkpoint(path, sim, loop, src);
+  const Checkpoint c = read_checkpoint(path);
+  const Particles& p = sim.particles();
+#define SPHDISC_EXPECT_FIELD(type, name, what) EXPECT_EQ(c.particles.name, p.name) << #name;
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
+#undef SPHDISC_EXPECT_FIELD
+  const SimulationState s = sim.state();
+  EXPECT_EQ(c.state.time, s.time);
+  EXPECT_EQ(c.state.steps, s.steps);
+  EXPECT_EQ(c.state.dt_next, s.dt_next);
+  EXPECT_EQ(c.state.counts.injected, s.counts.injected);
+  EXPECT_EQ(c.state.counts.accreted, s.counts.accreted);
+  EXPECT_EQ(c.state.counts.ejected, s.counts.ejected);
+  EXPECT_EQ(c.state.next_id, s.next_id);
+  EXPECT_EQ(c.state.particle_mass, s.particle_mass);
+  EXPECT_EQ(c.loop.next_output, 3u);
+  EXPECT_EQ(c.loop.diagnostics_count, 7u);
+  EXPECT_EQ(c.loop.next_diagnostics, 0.7);
+  EXPECT_EQ(c.loop.accreted_at_last, 5u);
+  EXPECT_EQ(c.loop.t_last_diagnostics, 0.6);
+  EXPECT_EQ(c.loop.next_checkpoint, 0.75);
+  ASSERT_EQ(c.loop.rows.size(), 2u);
+  EXPECT_EQ(c.loop.rows[1].kinetic, loop.rows[1].kinetic);
+  EXPECT_EQ(c.loop.rows[1].particles, loop.rows[1].particles);
+  EXPECT_EQ(c.scene.text, src.text);
+  EXPECT_EQ(c.scene.overrides, src.overrides);
+  EXPECT_EQ(scene_of(c).flat, sim.scene().flat);
+}
+
+// In process: a Simulation rebuilt from a checkpoint steps exactly as the
+// original, across reorders (every 25 steps) and injections.
+TEST(Checkpoint, RestoredSimulationStepsIdentically) {
+  const fs::path dir = scratch("restore");
+  const Scene scene = small_scene();
+  Simulation a(scene);
+  for (int k = 0; k < 37; ++k) a.step(10.0);  // mid-way between two reorders
+  const std::string path = (dir / "c.h5").string();
+  write_checkpoint(path, a, RunLoopState{}, SceneSource{kScene, test::slurp(kScene), {}});
+  const Checkpoint c = read_checkpoint(path);
+  Simulation b(scene, c.particles, c.state);
+  for (int k = 0; k < 150; ++k) {
+    ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
+  }
+  const Particles &pa = a.particles(), &pb = b.particles();
+#define SPHDISC_EXPECT_FIELD(type, name, what) EXPECT_EQ(pa.name, pb.name) << #name;
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
+#undef SPHDISC_EXPECT_FIELD
+  EXPECT_EQ(a.counts().accreted, b.counts().accreted);
+  EXPECT_GT(a.counts().injected, 0u);
+}
+
+// A flipped byte inside a dataset's chunk fails its Fletcher32 checksum on
+// read; the message names the file and the dataset.
+TEST(Checkpoint, CorruptDatasetIsReportedByName) {
+  const fs::path dir = scratch("corrupt");
+  Simulation sim(small_scene());
+  for (int k = 0; k < 60; ++k) sim.step(10.0);
+  const std::string path = (dir / checkpoint_file_name(sim.steps())).string();
+  write_checkpoint(path, sim, RunLoopState{}, SceneSource{kScene, test::slurp(kScene), {}});
+  haddr_t addr = 0;
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t d = H5Dopen2(f, "/Particles/vx", H5P_DEFAULT);
+    hsize_t offset[1] = {0}, size = 0;
+    unsigned mask = 0;
+    const hid_t space = H5Dget_space(d);
+    ASSERT_GE(H5Dget_chunk_info(d, space, 0, offset, &mask, &addr, &size), 0);
+    H5Sclose(space);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  {
+    std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
+    io.seekg(static_cast<std::streamoff>(addr + 16));
+    char byte = 0;
+    io.read(&byte, 1);
+    byte = static_cast<char>(byte ^ 0x5a);
+    io.seekp(static_cast<std::streamoff>(addr + 16));
+    io.write(&byte, 1);
+  }
+  try {
+    read_checkpoint(path);
+    FAIL() << "a corrupt checkpoint was read";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(path), std::string::npos) << m;
+    EXPECT_NE(m.find("/Particles/vx"), std::string::npos) << m;
+    EXPECT_NE(m.find("checksum"), std::string::npos) << m;
+  }
+}
+
+// The test of the issue: SIGKILL at arbitrary moments (pseudo-random delays,
+// fixed seed), resume each time, and at the end every snapshot and the
+// diagnostics equal those of a run that never stopped.
+TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
+  const fs::path ref = scratch("ref"), run = scratch("killed"), logs = scratch("logs");
+  auto r = test::run(simulate_args(ref), (logs / "ref").string());
+  ASSERT_EQ(r.rc, 0) << r.err;
+
+  std::mt19937 rng(20031);
+  std::uniform_real_distribution<double> delay(0.1, 0.6);
+  int resumes = 0, kills = 0;
+  bool done = false;
+  for (int attempt = 0; attempt < 40 && !done; ++attempt) {
+    const bool can_resume = !list_checkpoints(run.string()).empty();
+    const auto args = can_resume ? resume_args(run) : simulate_args(run);
+    resumes += can_resume;
+    const auto child = test::spawn(args, 1, (logs / ("try" + std::to_string(attempt))).string());
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(delay(rng));
+    int rc = -1;
+    while (std::chrono::steady_clock::now() < until && !test::exited(child, &rc))
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (rc == -1) {
+      kill(child.pid, SIGKILL);
+      rc = test::wait_for(child);
+      ++kills;
+      if (rc != 128 + SIGKILL) {  // it finished just before the signal
+        ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
+        done = true;
+      }
+    } else {
+      ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
+      done = true;
+    }
+  }
+  ASSERT_TRUE(done);
+  EXPECT_GE(kills, 2);
+  EXPECT_GE(resumes, 2);
+  expect_same_outputs(ref, run);
+  for (const auto& e : fs::directory_iterator(run))  // no partial file left under any name
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+// SIGTERM (and SIGINT, the same handler): checkpoint after the current step,
+// exit 128 + signal; resuming finishes the run identically.
+TEST(Checkpoint, SigtermWritesACheckpointAndResumes) {
+  const fs::path ref = scratch("ref_term"), run = scratch("term"), logs = scratch("logs_term");
+  ASSERT_EQ(test::run(simulate_args(ref), (logs / "ref").string()).rc, 0);
+  std::vector<std::string> args = simulate_args(run);
+  args[args.size() - 3] = "0";  // no wall-clock checkpoints: the one found is SIGTERM's
+  args.back() = "0";            // nor interval ones
+  const auto child = test::spawn(args, 1, (logs / "term").string());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  kill(child.pid, SIGTERM);
+  const int rc = test::wait_for(child);
+  if (rc == 0) GTEST_SKIP() << "the run finished before SIGTERM arrived (machine too fast)";
+  ASSERT_EQ(rc, 128 + SIGTERM) << test::slurp(child.err_file);
+  ASSERT_EQ(list_checkpoints(run.string()).size(), 1u);
+  EXPECT_NE(test::slurp(child.out_file).find("--resume"), std::string::npos);
+  auto args2 = resume_args(run);
+  args2[args2.size() - 3] = "0";
+  args2.back() = "0";
+  const auto r = test::run(args2, (logs / "resume").string());
+  ASSERT_EQ(r.rc, 0) << r.err;
+  expect_same_outputs(ref, run);
+}
+
+// The newest checkpoint is corrupt: resume says so on stderr, falls back to the
+// previous one and still ends bitwise identical.
+TEST(Checkpoint, ResumeFallsBackPastACorruptCheckpoint) {
+  const fs::path ref = scratch("ref_fb"), run = scratch("fb"), logs = scratch("logs_fb");
+  ASSERT_EQ(test::run(simulate_args(ref), (logs / "ref").string()).rc, 0);
+  // Interval checkpoints only, and a run stopped by SIGTERM (one more checkpoint).
+  std::vector<std::string> args = simulate_args(run);
+  args[args.size() - 3] = "0";
+  const auto child = test::spawn(args, 1, (logs / "a").string());
+  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  kill(child.pid, SIGTERM);
+  const int rc = test::wait_for(child);
+  if (rc == 0) GTEST_SKIP() << "the run finished before SIGTERM arrived";
+  ASSERT_EQ(rc, 128 + SIGTERM);
+  const auto cks = list_checkpoints(run.string());
+  ASSERT_GE(cks.size(), 2u);
+  fs::resize_file(cks.front(), fs::file_size(cks.front()) / 2);  // a torn file
+  auto args2 = resume_args(run);
+  args2[args2.size() - 3] = "0";
+  const auto r = test::run(args2, (logs / "b").string());
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.err.find("skipped " + cks.front()), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("resuming " + cks[1]), std::string::npos) << r.out;
+  expect_same_outputs(ref, run);
+}
+
+TEST(Checkpoint, ResumeOfADirectoryWithoutCheckpointsIsBadInput) {
+  const fs::path dir = scratch("empty"), logs = scratch("logs_empty");
+  const auto r = test::run({SPHDISC_BINARY, "simulate", "--resume", dir.string()}, (logs / "e").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find(dir.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no checkpoint"), std::string::npos) << r.err;
+}
+
+namespace {
+// Scratch directories go when the suite ends (kept if a test failed, to look at).
+struct CleanScratch : ::testing::Environment {
+  void TearDown() override {
+    if (!::testing::UnitTest::GetInstance()->Failed())
+      fs::remove_all(fs::temp_directory_path() / ("sphdisc_ckpt_" + std::to_string(getpid())));
+  }
+};
+const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
+}  // namespace
