@@ -23,8 +23,10 @@ template <class Add>
 inline void gaussian_bins(double centre, double sigma, double e0, double de, int nbins,
                           double n_sigma, Add&& add) {
   const double lo = centre - n_sigma * sigma, hi = centre + n_sigma * sigma;
-  const int b0 = std::max(0, static_cast<int>(std::floor((lo - e0) / de)));
-  const int b1 = std::min(nbins - 1, static_cast<int>(std::floor((hi - e0) / de)));
+  // Clamped in floating point first, so that a particle far off the axis
+  // cannot overflow the integer conversion.
+  const int b0 = static_cast<int>(std::clamp(std::floor((lo - e0) / de), 0.0, double(nbins)));
+  const int b1 = static_cast<int>(std::clamp(std::floor((hi - e0) / de), -1.0, double(nbins - 1)));
   if (b1 < b0) return;
   const double inv = 1.0 / (sigma * std::sqrt(2.0));
   // Exact integral over each bin: differences of the cumulative distribution.

@@ -29,6 +29,7 @@ struct Hat {
 };
 inline Hat hat_weights(const VelocityAxis& a, double v) {
   const double u = (v - a.v_first_kms) / a.dv_kms;
+  if (!(u > -2.0 && u < a.n + 1.0)) return {-2, 0.0, 0.0};  // off the axis (and no int overflow)
   const double f = std::floor(u);
   const double t = u - f;
   return {static_cast<int>(f), 1.0 - t, t};
