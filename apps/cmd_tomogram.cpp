@@ -49,7 +49,7 @@ int run(const Options& o) {
 }
 
 const sphdisc::app::Register reg{
-    {"tomogram", "Doppler tomogram from trailed spectra (FITS) by filtered back-projection",
+    {"tomogram", "Doppler tomogram from trailed spectra (FITS or ASCII list) by FBP or maximum entropy",
      [](CLI::App& sub) {
        auto o = std::make_shared<Options>();
        sub.add_option("trailed", o->input, "trailed spectra FITS (velocity x phase, PHASES table)")

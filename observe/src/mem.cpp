@@ -154,7 +154,9 @@ struct Objective {
     Eval e;
     const std::size_t m = u.size();
     e.image.resize(m);
-    for (std::size_t j = 0; j < m; ++j) e.image[j] = D[j] * std::exp(std::clamp(u[j], -200.0, 200.0));
+    // exp(u) may underflow to 0 for pixels the data drive to zero (u ~ -g/alpha can be -1e3):
+    // then I = 0 and that pixel's gradient is 0, consistently; only overflow is guarded.
+    for (std::size_t j = 0; j < m; ++j) e.image[j] = D[j] * std::exp(std::min(u[j], 200.0));
     std::vector<double> r = R.forward(e.image);
     for (std::size_t k = 0; k < r.size(); ++k) {
       r[k] -= d[k];
@@ -166,7 +168,7 @@ struct Objective {
     double aa = 0, bb = 0, ab = 0, gg = 0;
     for (std::size_t j = 0; j < m; ++j) {
       const double I = e.image[j];
-      e.entropy += I - D[j] - I * u[j];  // Skilling & Bryan (1984) Eq. 2 with I = D e^u
+      e.entropy += I - D[j] - (I > 0 ? I * u[j] : 0.0);  // Skilling & Bryan (1984) Eq. 2, I = D e^u
       e.grad[j] = I * (alpha * u[j] + g[j]);
       // TEST in the entropy metric (1/I): a = sqrt(I) grad S, b = sqrt(I) grad(chi^2/2).
       const double a = -u[j], b = g[j];
@@ -190,9 +192,12 @@ struct Objective {
 // curvature along every pixel and the orders of magnitude between bright and empty pixels do not
 // have to be learnt by the BFGS updates. The step is capped at |du| <= 2 so that exp(u) cannot
 // overflow on a bad first guess.
+constexpr double kUFloor = -30.0;
+
 Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter, double test_tol,
-                      int& iterations) {
-  const int mem = 12;
+                      int& iterations, bool& stuck) {
+  stuck = false;
+  const int mem = 30;
   std::deque<std::vector<double>> S, Y;  // in scaled variables
   std::deque<double> rho;
   Objective::Eval e = obj(u);
@@ -231,14 +236,24 @@ Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter
       q = gv;
       gp = -dot(gv, q);
     }
-    double qmax = 0;
-    for (std::size_t j = 0; j < n; ++j) qmax = std::max(qmax, std::abs(p[j] * q[j]));
-    double step = qmax > 2 ? 2 / qmax : 1.0;
+    // Each pixel's step is clipped to |du| <= 2 (exp overflow on a bad step), and u is kept
+    // >= kUFloor: I = D e^-30 ~ 1e-13 D is no flux, and a pixel far below it would ask for a huge
+    // Newton step back up that, were the whole step scaled instead, would stall every pixel.
+    double step = 1.0;
     std::vector<double> un(n);
     Objective::Eval en;
     bool ok = false;
     for (int ls = 0; ls < 30; ++ls) {
-      for (std::size_t j = 0; j < n; ++j) un[j] = u[j] - step * p[j] * q[j];
+      for (std::size_t j = 0; j < n; ++j)
+        un[j] = std::max(kUFloor, u[j] + std::clamp(-step * p[j] * q[j], -2.0, 2.0));
+      // Armijo on the step actually taken (clipping and the floor change it).
+      gp = 0;
+      for (std::size_t j = 0; j < n; ++j) gp += e.grad[j] * (un[j] - u[j]);
+      gp /= step;
+      if (!(gp < 0)) {
+        step *= 0.5;
+        continue;
+      }
       en = obj(un);
       if (en.f <= e.f + 1e-4 * step * gp) {
         ok = true;
@@ -247,15 +262,13 @@ Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter
       step *= 0.5;
     }
     ++iterations;
-    if (!ok && std::getenv("SPHDISC_MEM_DEBUG")) {
-      double umin = 1e300, umax = -1e300;
-      for (double v : u) umin = std::min(umin, v), umax = std::max(umax, v);
-      std::fprintf(stderr, "line search failed: it %d f %.10e gp %.3e step %.3e umin %.2f umax %.2f qmax %.3e\n", it, e.f, gp, step, umin, umax, qmax);
-    }
     if (!ok) {
       // No decrease along this direction: restart from the scaled gradient once, then give up
       // (the objective is flat to rounding).
-      if (++failures > 1 || S.empty()) break;
+      if (++failures > 1 || S.empty()) {
+        stuck = true;
+        break;
+      }
       S.clear(); Y.clear(); rho.clear();
       continue;
     }
@@ -373,7 +386,7 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
         D[j] = std::max(D[j], 1e-3 * d0);
         num += std::abs(D[j] - obj.D[j]);
         den += obj.D[j];
-        u[j] = std::log(image[j] / D[j]);
+        u[j] = std::max(kUFloor, std::log(std::max(image[j], 1e-300) / D[j]));
       }
       dchange = num / den;
       obj.D = std::move(D);
@@ -382,7 +395,8 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
     const bool just_updated = update_default;
     update_default = false;
     int it = 0;
-    e = lbfgs(obj, u, o.max_bfgs_iterations, o.test_tolerance, it);
+    bool stuck = false;
+    e = lbfgs(obj, u, o.max_bfgs_iterations, o.test_tolerance, it, stuck);
     res.bfgs_iterations += it;
     res.alpha_steps = step + 1;
     image = e.image;
@@ -390,13 +404,19 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
     res.report += fmt("alpha %.4e  chi2/N %.5f  S %.4e  TEST %.2e", obj.alpha, chi, e.entropy,
                       e.test) +
                   fmt("  stationarity %.2e", e.stationarity) +
-                  fmt("  iterations %.0f  default change %.2e\n", it, dchange);
+                  fmt("  iterations %.0f  default change %.2e", it, dchange) +
+                  (stuck ? "  (line search stalled)\n" : "\n");
     history.push_back({obj.alpha, chi, e, obj.D});
     const bool on_target = std::abs(chi / target - 1) < o.chi2_tolerance;
     res.alpha = obj.alpha;
     const bool default_settled = o.default_map == MemDefault::kUniform ||
                                  (updated_once && just_updated && dchange < 1e-2);
-    if (on_target && e.stationarity < 10 * o.test_tolerance && default_settled) {
+    // Stationary: the gradient test passed, or Q cannot be decreased further at rounding level
+    // along the scaled gradient (then the stationarity left is reported, not hidden).
+    if (on_target && (e.stationarity < 10 * o.test_tolerance || stuck) && default_settled) {
+      if (e.stationarity >= 10 * o.test_tolerance)
+        res.report += fmt("stationary to rounding (no decrease along the gradient) with "
+                          "stationarity %.2e\n", e.stationarity);
       res.converged = true;
       break;
     }
@@ -406,9 +426,10 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
     }
     // Stall: chi^2 no longer falls as alpha falls; the data cannot be fitted to the target.
     if (hi == 0 || chi > target) {
-      if (prev_chi > 0 && chi > target && std::abs(prev_chi - chi) < 2e-3 * chi) ++stalls;
+      // Two alpha steps in a row (each a factor ~4) that moved chi^2 by less than 1%: a floor.
+      if (prev_chi > 0 && chi > target && std::abs(prev_chi - chi) < 1e-2 * chi) ++stalls;
       else stalls = 0;
-      if (stalls >= 3) {
+      if (stalls >= 2) {
         // Unreachable target: return the most regularised solve that fits within 2% of the
         // floor, rather than the last one, which fits the noise at a vanishing alpha.
         double floor = chi;
