@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "h5_memory_file.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/version.hpp"
@@ -141,15 +142,6 @@ struct Reader {
   }
 };
 
-void fsync_file(const std::string& tmp, const std::string& path) {
-  const int fd = ::open(tmp.c_str(), O_RDONLY);
-  if (fd < 0 || ::fsync(fd) != 0) {
-    if (fd >= 0) ::close(fd);
-    throw IoError(path + ": checkpoint write failed (fsync): disk full or unwritable?");
-  }
-  ::close(fd);
-}
-
 }  // namespace
 
 std::string checkpoint_file_name(std::size_t steps) {
@@ -162,11 +154,11 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const RunL
                       const SceneSource& scene) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const Writer w{path};
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  try {
+  {
     {
-      Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-      if (f.id < 0) throw IoError(path + ": cannot create checkpoint (directory missing or unwritable?)");
+      // Built in memory and written (fsync, rename) by commit_memory_h5.
+      Handle f(detail::create_memory_h5(path), H5Fclose);
+      if (f.id < 0) throw IoError(path + ": cannot create checkpoint in memory");
       const SimulationState st = sim.state();
       {
         Handle g(H5Gcreate2(f.id, kStateGroup, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
@@ -216,18 +208,12 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const RunL
         }
         w.dataset<double>(f.id, kDiagnostics, d.data(), loop.rows.size(), kDiagnosticsColumns);
       }
-      w.ok(H5Fflush(f.id, H5F_SCOPE_GLOBAL), "flush");
+      // fsync before the rename: a crash after it must not find the name
+      // pointing at unwritten blocks.
+      const hid_t id = f.id;
+      f.id = -1;
+      detail::commit_memory_h5(id, path);
     }
-    // On disk before it replaces anything: a crash after the rename must not
-    // find a name pointing at unwritten blocks.
-    fsync_file(tmp, path);
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) throw IoError(path + ": cannot move the finished checkpoint into place: " + ec.message());
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
   }
 }
 

@@ -13,6 +13,7 @@
 #include <memory>
 #include <sstream>
 
+#include "h5_memory_file.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
 #include "sphdisc/snapshot_layout.hpp"
@@ -156,15 +157,15 @@ void write_file_atomically(const std::string& path, const std::string& text) {
 
 void write_snapshot(const std::string& path, const Simulation& sim) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const std::string tmp = temp_name(path);
   {
-    H5File f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
-    if (f.id < 0) throw IoError(path + ": cannot create HDF5 file (directory missing or unwritable?)");
+    // Built in memory, written by commit_memory_h5 (h5_memory_file.hpp says why).
+    H5File f(detail::create_memory_h5(path));
+    if (f.id < 0) throw IoError(path + ": cannot create HDF5 file in memory");
     const Particles& p = sim.particles();
     const Scene& s = sim.scene();
     const Units& u = sim.units();
     const std::size_t n = p.size();
-    try {
+    {
       hid_t hdr = H5Gcreate2(f.id, layout::kHeader, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
       std::vector<unsigned int> npart(6, 0);
       npart[0] = static_cast<unsigned int>(n);
@@ -226,18 +227,11 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
       for (std::size_t i = 0; i < n; ++i) T[i] = u.temperature_from_internal_energy(p.internal_energy[i]);
       dataset(gas, "Temperature", T, 1, "K", 1.0, path);
       H5Gclose(gas);
-    } catch (...) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw;
     }
-    if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw IoError(path + ": HDF5 flush failed (disk full?)");
-    }
+    const hid_t id = f.id;
+    f.id = -1;  // commit_memory_h5 closes it
+    detail::commit_memory_h5(id, path);
   }
-  commit_temp(tmp, path);
 }
 
 void write_diagnostics_csv(const std::string& path, const std::vector<DiagnosticsRow>& rows) {

@@ -1,0 +1,106 @@
+// Reproducibility (issue 6, item 6; docs/robustness.md "Reproducibility").
+//
+// Same scene, same thread count: the same bits, always (static OpenMP
+// schedules, no atomics, no time- or address-dependent choices).
+//
+// 1 vs 2 threads: every hydro loop is a per-particle gather (particle i sums
+// over its neighbours j in the grid's fixed order and writes only its own
+// fields), so per-particle results do not depend on how particles are split
+// among threads. The only reductions are the global time-step (a min: exact
+// in any order) and the diagnostics' energy and mass sums (which never feed
+// back into the run). So snapshots must be bitwise identical across thread
+// counts too — measured, and asserted here — while diagnostics.csv may differ
+// by the rounding of a sum in a different association: relative 1e-12 is
+// N eps with N ~ 1e3 particles and a wide margin (the CSV prints 10 digits).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "robustness/h5_compare.hpp"
+#include "robustness/process.hpp"
+
+namespace fs = std::filesystem;
+using namespace sphdisc;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("sphdisc_repro_" + std::to_string(getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// The default scene to t = 4 (the stream hits the accretion radius; about
+// 400 particles, 1900 steps): a couple of seconds.
+void run_with_threads(const fs::path& out, int threads) {
+  const auto r = test::run({SPHDISC_BINARY, "simulate", std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
+                            "--out", out.string(), "--quiet", "--set", "time.end=4", "--set",
+                            "time.snapshot_interval=1", "--checkpoint-wall", "0"},
+                           out.string() + ".log", threads);
+  ASSERT_EQ(r.rc, 0) << r.err;
+}
+
+std::vector<std::vector<double>> csv(const fs::path& p) {
+  std::vector<std::vector<double>> rows;
+  std::istringstream in(test::slurp(p.string()));
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::stringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) r.push_back(std::stod(cell));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+void expect_same_snapshots(const fs::path& a, const fs::path& b) {
+  for (const char* name : {"snapshot_000.h5", "snapshot_001.h5", "snapshot_002.h5", "snapshot_003.h5"}) {
+    ASSERT_TRUE(fs::exists(a / name)) << a / name;
+    EXPECT_EQ(test::h5_difference((a / name).string(), (b / name).string()), "") << name;
+  }
+}
+
+}  // namespace
+
+TEST(Reproducible, SameThreadCountSameBits) {
+  const fs::path a = scratch("t2a"), b = scratch("t2b");
+  run_with_threads(a, 2);
+  run_with_threads(b, 2);
+  expect_same_snapshots(a, b);
+  EXPECT_EQ(test::slurp((a / "diagnostics.csv").string()), test::slurp((b / "diagnostics.csv").string()));
+}
+
+TEST(Reproducible, OneAndTwoThreadsAgree) {
+  const fs::path a = scratch("t1"), b = scratch("t2");
+  run_with_threads(a, 1);
+  run_with_threads(b, 2);
+  expect_same_snapshots(a, b);  // gather loops: bitwise (see the header comment)
+  const auto ra = csv(a / "diagnostics.csv"), rb = csv(b / "diagnostics.csv");
+  ASSERT_EQ(ra.size(), rb.size());
+  ASSERT_GT(ra.size(), 30u);
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    ASSERT_EQ(ra[i].size(), rb[i].size());
+    for (std::size_t k = 0; k < ra[i].size(); ++k)
+      EXPECT_LE(std::abs(ra[i][k] - rb[i][k]), 1e-12 * std::max(1.0, std::abs(ra[i][k])))
+          << "row " << i << " column " << k;
+  }
+  // Particle count and disc mass (columns 1 and 7) are counts and sums of equal
+  // masses: exact.
+  EXPECT_EQ(ra.back()[1], rb.back()[1]);
+  EXPECT_GT(ra.back()[1], 100);
+}
+
+namespace {
+struct CleanScratch : ::testing::Environment {
+  void TearDown() override {
+    if (!::testing::UnitTest::GetInstance()->Failed())
+      fs::remove_all(fs::temp_directory_path() / ("sphdisc_repro_" + std::to_string(getpid())));
+  }
+};
+const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
+}  // namespace
