@@ -1,0 +1,44 @@
+// sphdisc tradeoff SCENE.toml --out DIR [--ladder quick|full] [--end T] [--set k=v]:
+// the speed/accuracy trade of a scene (observe/include/sphdisc/observe/tradeoff.hpp,
+// docs/tradeoff.md): tradeoff.csv and tradeoff.png in DIR.
+#include <cstdio>
+#include <memory>
+
+#include "command.hpp"
+#include "sphdisc/observe/tradeoff.hpp"
+
+namespace {
+struct Options {
+  std::string scene;
+  std::string out = "tradeoff";
+  sphdisc::observe::TradeoffOptions t;
+  bool quiet = false;
+};
+
+int run(Options& o) {
+  o.t.progress = !o.quiet;
+  const auto r = sphdisc::observe::run_tradeoff(o.scene, o.t, o.out);
+  std::printf("%-32s %9s %7s %9s %9s %9s %9s %9s %s\n", "run", "wall_s", "steps", "particles", "line_l1",
+              "map_corr", "dr/r", "dmdot", "pareto");
+  for (const auto& w : r.rows)
+    std::printf("%-32s %9.2f %7zu %9zu %9.4f %9.5f %9.4f %9.4f %s\n", w.entry.name.c_str(), w.wall_s, w.steps,
+                w.particles, w.line_l1, w.map_corr, w.r_mean_err, w.mdot_err, w.pareto ? "*" : "");
+  for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());
+  return 0;
+}
+
+const sphdisc::app::Register reg{
+    {"tradeoff", "Run a scene over a ladder of h, time-step factor and kernel; time vs error table and plot",
+     [](CLI::App& sub) {
+       auto o = std::make_shared<Options>();
+       sub.add_option("scene", o->scene, "scene file (TOML)")->required();
+       sub.add_option("--out", o->out, "output directory (tradeoff.csv, tradeoff.png)");
+       sub.add_option("--ladder", o->t.ladder, "quick (5 runs) or full (9 runs)")
+           ->check(CLI::IsMember({"quick", "full"}));
+       sub.add_option("--end", o->t.end_time, "simulated time of every run (default: the scene's [time] end)");
+       sub.add_option("--set", o->t.overrides, "override a scene value: section.key=value (repeatable)");
+       sub.add_flag("--keep-runs", o->t.keep_runs, "keep each run's snapshot and diagnostics under DIR/runs");
+       sub.add_flag("--quiet", o->quiet, "no line per run on stderr");
+       return [o] { return run(*o); };
+     }}};
+}  // namespace

@@ -1,0 +1,242 @@
+// The speed/accuracy trade: see tradeoff.hpp for what is measured and how.
+#include "sphdisc/observe/tradeoff.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/observe/line_profiles.hpp"
+#include "sphdisc/observe/products.hpp"
+#include "sphdisc/observe/snapshot.hpp"
+#include "sphdisc/observe/structure.hpp"
+#include "sphdisc/observe/tomography.hpp"
+#include "sphdisc/output.hpp"
+#include "sphdisc/scene.hpp"
+
+namespace sphdisc::observe {
+namespace {
+
+std::string g(double v, const char* f = "%.6g") {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+// |a - ref| / |ref|; where the reference is 0, 0 if a is 0 too, else 1.
+double rel_err(double a, double ref) {
+  if (ref != 0) return std::abs(a - ref) / std::abs(ref);
+  return a == 0 ? 0.0 : 1.0;
+}
+
+struct Observed {
+  std::vector<double> profiles;  // phases x bins
+  std::vector<double> map;
+  std::size_t n_disc = 0;
+  double r_mean = 0, mdot_g_s = 0;
+};
+
+}  // namespace
+
+std::vector<std::string> LadderEntry::overrides(double base_courant, double base_force,
+                                                double base_energy, double accretion_radius) const {
+  const double f = courant / base_courant;
+  std::vector<std::string> o = {
+      "sph.h=" + g(h, "%.17g"),
+      "sph.kernel=\"" + std::string(kernel_name(kernel)) + "\"",
+      "time.courant=" + g(courant, "%.17g"),
+      "time.force_factor=" + g(std::min(1.0, base_force * f), "%.17g"),
+      "time.energy_factor=" + g(std::min(1.0, base_energy * f), "%.17g"),
+      "boundaries.accretion_radius_h=" + g(accretion_radius / h, "%.17g"),
+  };
+  // The default scheme needs no key; another one names itself (a scene key
+  // that the block time-step work adds).
+  if (stepping != "global") o.push_back("time.stepping=\"" + stepping + "\"");
+  return o;
+}
+
+std::vector<LadderEntry> make_ladder(const std::string& ladder, double h0, double c0) {
+  struct K { double hf, cf; KernelKind k; };
+  std::vector<K> ks;
+  const auto m4 = KernelKind::kM4CubicSpline, wc2 = KernelKind::kWendlandC2;
+  if (ladder == "quick") {
+    ks = {{1, 0.5, m4}, {1, 1, m4}, {1, 1, wc2}, {1.5, 1, m4}, {2, 1, m4}};
+  } else if (ladder == "full") {
+    ks = {{0.75, 0.5, m4}, {0.75, 1, m4}, {1, 1, m4},   {1.5, 1, m4},  {2, 1, m4},
+          {1, 0.5, m4},    {1, 1.5, m4},  {1, 1, wc2},  {1.5, 1, wc2}};
+  } else {
+    throw InputError("--ladder " + ladder + ": expected quick or full");
+  }
+  std::vector<LadderEntry> out;
+  for (const std::string& scheme : kSteppingSchemes)
+    for (const K& k : ks) {
+      // The reference is computed once, with the first scheme.
+      if (&k == &ks.front() && scheme != kSteppingSchemes.front()) continue;
+      LadderEntry e;
+      e.h = k.hf * h0;
+      e.courant = std::min(1.0, k.cf * c0);
+      e.kernel = k.k;
+      e.stepping = scheme;
+      e.name = "h" + g(e.h, "%.4f") + "_c" + g(e.courant, "%.3f") + "_" + kernel_name(e.kernel) + "_" + scheme;
+      out.push_back(e);
+    }
+  return out;
+}
+
+double profiles_l1(const std::vector<double>& a, const std::vector<double>& b, double dv,
+                   std::size_t n_phases) {
+  if (a.size() != b.size() || n_phases == 0) throw RuntimeError("profiles_l1: shapes differ");
+  double s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += std::abs(a[i] - b[i]);
+  return s * dv / static_cast<double>(n_phases);
+}
+
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size() || a.empty()) throw RuntimeError("correlation: shapes differ");
+  const double n = static_cast<double>(a.size());
+  double ma = 0, mb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= n;
+  mb /= n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  if (saa == 0 || sbb == 0) return saa == sbb ? 1.0 : 0.0;
+  return sab / std::sqrt(saa * sbb);
+}
+
+void mark_pareto(std::vector<TradeoffRow>& rows) {
+  for (auto& r : rows) {
+    r.pareto = true;
+    for (const auto& o : rows) {
+      if (&o == &r) continue;
+      const bool le = o.wall_s <= r.wall_s && o.error <= r.error;
+      const bool lt = o.wall_s < r.wall_s || o.error < r.error;
+      if (le && lt) {
+        r.pareto = false;
+        break;
+      }
+    }
+  }
+}
+
+TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions& opt,
+                            const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  const Scene base = load_scene(scene_path, opt.overrides);
+  const double end = opt.end_time > 0 ? opt.end_time : base.end_time;
+  const auto ladder = make_ladder(opt.ladder, base.h, base.courant);
+  toml::table observe_table;
+  if (!base.foreign_toml.empty()) observe_table = toml::parse(base.foreign_toml);
+  const ObserveConfig cfg = observe_config_from_toml(observe_table, base.source);
+  validate(cfg, base.source);
+  fs::create_directories(out_dir);
+
+  TradeoffResult res;
+  res.scene = scene_path;
+  res.end_time = end;
+  res.threads = omp_get_max_threads();
+  VelocityAxis axis;
+  MapGrid grid;
+  Observed ref;
+  for (std::size_t k = 0; k < ladder.size(); ++k) {
+    const LadderEntry& e = ladder[k];
+    std::vector<std::string> ov = opt.overrides;
+    for (const auto& o : e.overrides(base.courant, base.force_factor, base.energy_factor,
+                                     base.accretion_radius()))
+      ov.push_back(o);
+    for (const char* o : {"time.snapshot_interval=0", "time.snapshots=[]", "time.checkpoint_wall_s=0",
+                          "time.checkpoint_interval=0"})
+      ov.push_back(o);
+    ov.push_back("time.end=" + g(end, "%.17g"));
+    const Scene s = load_scene(scene_path, ov);
+    const std::string dir = (fs::path(out_dir) / "runs" / e.name).string();
+    RunOptions ro;
+    ro.progress = false;
+    const RunSummary sum = run_scene(s, dir, ro);
+    if (sum.snapshots.empty()) throw RuntimeError(e.name + ": the run wrote no snapshot");
+
+    const Snapshot snap = read_snapshot(sum.snapshots.back());
+    TradeoffRow row;
+    row.entry = e;
+    row.wall_s = sum.wall_s;
+    row.steps = sum.steps;
+    row.particles = sum.final_particles;
+    Observed ob;
+    const auto pm = measure_particles(snap);
+    const auto st = measure_structure(snap, pm);
+    ob.n_disc = st.n_disc;
+    // No disc yet: radius 0 (a missing disc against a present one is error 1).
+    ob.r_mean = st.n_disc > 0 && std::isfinite(st.r_mean) ? st.r_mean : 0.0;
+    const auto acc = summarise_accretion(read_diagnostics(sum.diagnostics), snap.time);
+    ob.mdot_g_s = std::isfinite(acc.mean_rate_g_s) ? acc.mean_rate_g_s : 0.0;
+    const Emitters em = make_emitters(snap, cfg.emission);
+    if (k == 0) {
+      double vmax = cfg.velocity_max_kms;
+      if (vmax == 0)
+        vmax = std::ceil(1.05 * max_radial_speed_kms(em, cfg.observer, cfg.emission.instrumental_fwhm_kms,
+                                                     0.995) / 50.0) * 50.0;
+      axis = VelocityAxis::symmetric(vmax, cfg.velocity_bins);
+      grid = MapGrid{cfg.map_pixels ? cfg.map_pixels : cfg.velocity_bins,
+                     cfg.map_velocity_max_kms > 0 ? cfg.map_velocity_max_kms : vmax};
+    }
+    ob.profiles = line_profiles(em, cfg.observer, cfg.phases, axis, cfg.emission.instrumental_fwhm_kms).flux;
+    ob.map = model_doppler_map(em, cfg.observer, grid).image;
+    if (k == 0) ref = ob;
+    row.disc_particles = ob.n_disc;
+    row.r_mean = ob.r_mean;
+    row.mdot_g_s = ob.mdot_g_s;
+    row.line_l1 = profiles_l1(ob.profiles, ref.profiles, axis.dv_kms, cfg.phases.size());
+    row.map_corr = correlation(ob.map, ref.map);
+    row.r_mean_err = rel_err(ob.r_mean, ref.r_mean);
+    row.mdot_err = rel_err(ob.mdot_g_s, ref.mdot_g_s);
+    row.error = std::max({row.line_l1, 1.0 - row.map_corr, row.r_mean_err, row.mdot_err});
+    res.rows.push_back(row);
+    if (opt.progress)
+      std::fprintf(stderr, "tradeoff %zu/%zu %s: %.1f s, %zu steps, %zu particles, error %.4g\n", k + 1,
+                   ladder.size(), e.name.c_str(), row.wall_s, row.steps, row.particles, row.error);
+    if (!opt.keep_runs) fs::remove_all(dir);
+  }
+  if (!opt.keep_runs) {
+    std::error_code ec;
+    fs::remove(fs::path(out_dir) / "runs", ec);  // only if empty
+  }
+  mark_pareto(res.rows);
+  const std::string csv = (fs::path(out_dir) / "tradeoff.csv").string();
+  write_file_atomic(csv, tradeoff_csv(res));
+  res.files.push_back(csv);
+  const std::string png = (fs::path(out_dir) / "tradeoff.png").string();
+  write_tradeoff_png(png, res);
+  res.files.push_back(png);
+  return res;
+}
+
+std::string tradeoff_csv(const TradeoffResult& r) {
+  std::ostringstream o;
+  o << "# sphdisc tradeoff: scene " << r.scene << ", end " << g(r.end_time) << ", threads " << r.threads
+    << "; errors against the first row (the reference)\n";
+  o << "name,h,courant,kernel,stepping,wall_s,steps,particles,disc_particles,r_mean,mdot_g_s,"
+       "line_l1,map_corr,r_mean_err,mdot_err,error,pareto,reference\n";
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const auto& w = r.rows[i];
+    o << w.entry.name << ',' << g(w.entry.h) << ',' << g(w.entry.courant) << ',' << kernel_name(w.entry.kernel)
+      << ',' << w.entry.stepping << ',' << g(w.wall_s, "%.3f") << ',' << w.steps << ',' << w.particles << ','
+      << w.disc_particles << ',' << g(w.r_mean) << ',' << g(w.mdot_g_s) << ',' << g(w.line_l1) << ','
+      << g(w.map_corr) << ',' << g(w.r_mean_err) << ',' << g(w.mdot_err) << ',' << g(w.error) << ','
+      << (w.pareto ? 1 : 0) << ',' << (i == 0 ? 1 : 0) << '\n';
+  }
+  return o.str();
+}
+
+}  // namespace sphdisc::observe

@@ -1,0 +1,71 @@
+#pragma once
+// Stability at the extremes (issue 7 part 7): short runs of a base scene with
+// one parameter pushed to an extreme (gamma, alpha_ss, the injection Mach
+// number at L1, q, h), each checked to run cleanly or to stop naming the limit
+// it hit. docs/stability.md has the matrix and the measured outcomes;
+// `sphdisc stability` runs it.
+//
+// A case passes ("ok") when it reaches its end time with
+//  * every particle value finite (check_health after every step),
+//  * the particle count never above [sph] max_particles (check_health) nor
+//    above the bound given here,
+//  * the time-step never below [time] min_dt (check_health) nor below
+//    min_dt_ratio times the first step's,
+//  * the energy budget closed within energy_tolerance: with E = sum m (v^2/2 +
+//    eps + Phi_eff) (Simulation::energies), the residual E(t) - E(0) - A(t) + D(t),
+//    where A sums m e of every particle over the step in which it first appears
+//    (injected) and D sums m e of every particle over the last step it was seen
+//    in (accreted or ejected), divided by the energy throughput
+//    |E(0)| + sum |m e| over A and D and the particles present at the end.
+// It "stopped" when check_health (or the integrator) threw: the message names
+// the limit (NaN/infinite field, min_dt, max_particles). It "failed" when it
+// ran to the end but broke one of the bounds above.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace sphdisc {
+
+struct StabilityCase {
+  std::string name;                    // e.g. "gamma=1.0001"
+  std::string varied;                  // the parameter pushed: gamma, alpha_ss, mach, q, h
+  std::vector<std::string> overrides;  // section.key=value on the base scene
+  bool fast = false;                   // cheap enough for the unit tests
+};
+
+struct StabilityBounds {
+  double end_time = 1.0;
+  std::size_t max_particles = 200000;
+  double min_dt_ratio = 1e-4;
+  double energy_tolerance = 0.05;
+};
+
+struct StabilityOutcome {
+  StabilityCase c;
+  std::string status;     // "ok", "stopped", "failed"
+  std::string message;    // for stopped/failed: what was hit
+  double time_reached = 0;
+  std::size_t steps = 0;
+  std::size_t particles_final = 0, particles_max = 0;
+  std::size_t injected = 0, accreted = 0, ejected = 0;
+  double dt_first = 0, dt_min = 0;
+  double energy_residual = 0;  // relative, see above
+  double wall_s = 0;
+};
+
+// The matrix around a base scene: each extreme alone, the rest as the base
+// has it. Mach cases set injection.velocity_kms = M c_s(T_inj) with
+// c_s = sqrt(gamma k T_inj / (mu m_p)); q cases set binary.m2_msun = q m1 and
+// keep the base scene's other numbers (outer radius included); h cases scale
+// h with the accretion radius kept in code units.
+// `gamma`, `mu`, `t_inj_K`, `m1_msun`, `h`, `r_acc` are the base scene's.
+std::vector<StabilityCase> stability_matrix(double gamma, double mu, double t_inj_K, double m1_msun,
+                                            double h, double r_acc);
+
+// Runs one case of the scene file `scene_path` (base overrides first).
+StabilityOutcome run_stability_case(const std::string& scene_path, const std::vector<std::string>& base_overrides,
+                                    const StabilityCase& c, const StabilityBounds& b);
+
+std::string stability_csv(const std::vector<StabilityOutcome>& rows);
+
+}  // namespace sphdisc

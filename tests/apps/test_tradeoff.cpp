@@ -1,0 +1,108 @@
+// sphdisc tradeoff on a tiny version of the default scene (h = 0.02, to t = 2,
+// quick ladder): the table is complete, the reference row has zero error and
+// map correlation 1, the Pareto front holds the reference, the plot is a PNG.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/observe/tradeoff.hpp"
+
+namespace fs = std::filesystem;
+using namespace sphdisc::observe;
+
+namespace {
+std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+}  // namespace
+
+TEST(Tradeoff, LadderShapes) {
+  const auto q = make_ladder("quick", 0.01, 0.3);
+  ASSERT_EQ(q.size(), 5u);
+  EXPECT_DOUBLE_EQ(q[0].courant, 0.15);  // the reference: smallest step, finest h
+  for (const auto& e : q) EXPECT_GE(e.h, q[0].h);
+  const auto f = make_ladder("full", 0.01, 0.3);
+  ASSERT_EQ(f.size(), 9u);
+  for (const auto& e : f) EXPECT_GE(e.h, f[0].h);
+  EXPECT_THROW(make_ladder("medium", 0.01, 0.3), sphdisc::InputError);
+  // The global scheme needs no scene key; another one names itself.
+  LadderEntry e = q[1];
+  for (const auto& o : e.overrides(0.3, 0.25, 0.3, 0.02)) EXPECT_EQ(o.find("stepping"), std::string::npos);
+  e.stepping = "block";
+  const auto ov = e.overrides(0.3, 0.25, 0.3, 0.02);
+  EXPECT_EQ(ov.back(), "time.stepping=\"block\"");
+}
+
+TEST(Tradeoff, Measures) {
+  EXPECT_DOUBLE_EQ(correlation({1, 2, 3}, {2, 4, 6}), 1.0);
+  EXPECT_DOUBLE_EQ(correlation({1, 2, 3}, {3, 2, 1}), -1.0);
+  EXPECT_DOUBLE_EQ(profiles_l1({1, 0, 0, 1}, {0, 1, 0, 1}, 0.5, 2), 0.5);
+  std::vector<TradeoffRow> rows(3);
+  rows[0].wall_s = 10, rows[0].error = 0;
+  rows[1].wall_s = 1, rows[1].error = 0.1;
+  rows[2].wall_s = 2, rows[2].error = 0.2;  // slower and worse than rows[1]
+  mark_pareto(rows);
+  EXPECT_TRUE(rows[0].pareto);
+  EXPECT_TRUE(rows[1].pareto);
+  EXPECT_FALSE(rows[2].pareto);
+}
+
+TEST(Tradeoff, QuickLadderEndToEnd) {
+  const fs::path out = fs::temp_directory_path() / ("sphdisc_tradeoff_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const std::string cmd = std::string(SPHDISC_BINARY) + " tradeoff " + SPHDISC_SOURCE_DIR +
+                          "/data/scenes/default.toml --out " + out.string() +
+                          " --ladder quick --end 2 --set sph.h=0.02 --quiet > " + (out.string() + ".log") + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const auto rows = read_csv(out / "tradeoff.csv");
+  ASSERT_EQ(rows.size(), 6u);  // header + 5 runs
+  const auto& head = rows[0];
+  auto col = [&](const std::string& name) {
+    for (std::size_t i = 0; i < head.size(); ++i)
+      if (head[i] == name) return i;
+    ADD_FAILURE() << "no column " << name;
+    return std::size_t{0};
+  };
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    ASSERT_EQ(rows[r].size(), head.size()) << "row " << r;
+    EXPECT_GT(std::stod(rows[r][col("wall_s")]), 0.0);
+    EXPECT_GT(std::stoul(rows[r][col("particles")]), 0ul);
+    for (const char* c : {"line_l1", "map_corr", "r_mean_err", "mdot_err", "error"})
+      EXPECT_TRUE(std::isfinite(std::stod(rows[r][col(c)]))) << c << " row " << r;
+  }
+  EXPECT_EQ(rows[1][col("reference")], "1");
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][col("line_l1")]), 0.0);
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][col("map_corr")]), 1.0);
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][col("r_mean_err")]), 0.0);
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][col("mdot_err")]), 0.0);
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][col("error")]), 0.0);
+  EXPECT_EQ(rows[1][col("pareto")], "1");
+  // A coarser run differs from the reference.
+  EXPECT_GT(std::stod(rows[5][col("line_l1")]), 0.0);
+  std::ifstream png(out / "tradeoff.png", std::ios::binary);
+  char sig[8] = {};
+  png.read(sig, 8);
+  EXPECT_EQ(std::string(sig + 1, 3), "PNG");
+  EXPECT_FALSE(fs::exists(out / "runs"));
+  fs::remove_all(out);
+  fs::remove(out.string() + ".log");
+}
