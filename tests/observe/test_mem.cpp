@@ -3,6 +3,7 @@
 // the tests do not commit the "inverse crime" of fitting data made by the model's own operator.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -218,4 +219,37 @@ TEST(Mem, BadArguments) {
   EXPECT_THROW(mem_reconstruct(neg, std::vector<double>(8, 0.01), {}, kGrid, {}),
                sphdisc::InputError);
   EXPECT_THROW(parse_mem_default("blurred"), sphdisc::InputError);
+}
+
+// Exposures of 0.05 in phase smear an emitter at 500 km/s along its S-wave by 2 pi 0.05 500 =
+// 157 km/s (spectra made by averaging 64 instants across each exposure; 40 km/s bins and pixels,
+// to keep it fast). With the widths, MEM's projection averages over each exposure too: it reaches
+// chi^2/N = 1 with the peak within a pixel. Treating exposures as instants also fits (a smear along
+// the S-wave is the projection of an arc in the map), but with the flux spread along that arc: the
+// map's peak is lower by more than 20% (measured: 1.9 times lower).
+TEST(Mem, ExposureWidthIsModelled) {
+  const VelocityAxis axis{-780.0, 40.0, 40};
+  const Blob b{-300.0, 400.0, 1.0, 30.0};
+  const auto ph = even_phases(20);
+  TrailedSpectra data(axis, ph, 0.0);
+  for (int s = 0; s < 64; ++s) {
+    std::vector<double> p(ph.size());
+    for (std::size_t k = 0; k < ph.size(); ++k) p[k] = ph[k] + 0.05 * ((s + 0.5) / 64 - 0.5);
+    const auto t = synthetic({b}, p, axis, 0.0);
+    for (std::size_t i = 0; i < t.flux.size(); ++i) data.flux[i] += t.flux[i] / 64;
+  }
+  const double noise = 0.02 * peak_of(data);
+  add_noise(data, noise, 15);
+  const auto with = mem_reconstruct(data, std::vector<double>(20, noise), std::vector<double>(20, 0.05), kCoarse, {});
+  EXPECT_TRUE(with.converged) << with.report;
+  int ix = 0, iy = 0;
+  argmax(with.map, ix, iy);
+  EXPECT_LE(std::abs(kCoarse.centre(ix) - b.vx), kCoarse.pixel_kms());
+  EXPECT_LE(std::abs(kCoarse.centre(iy) - b.vy), kCoarse.pixel_kms());
+  const auto without = mem_reconstruct(data, std::vector<double>(20, noise), {}, kCoarse, {});
+  const double pw = *std::max_element(with.map.image.begin(), with.map.image.end());
+  const double po = *std::max_element(without.map.image.begin(), without.map.image.end());
+  std::printf("exposure modelled: chi2/N %.3f, peak %.3g; ignored: chi2/N %.3f, peak %.3g\n",
+              with.chi2_reduced, pw, without.chi2_reduced, po);
+  EXPECT_GT(pw, 1.2 * po);
 }
