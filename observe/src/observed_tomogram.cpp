@@ -213,6 +213,8 @@ TomogramOutcome run_observed_tomogram(const std::string& input, const std::strin
     note = buf;
   }
   res.chi2_reduced = reduced_chi2(res.predicted, s, d.sigma);
+  if (d.observed)
+    note += "; observed data: flux in units of the continuum (F/Fc - 1), not a fraction of the line";
   FitsMetadata meta = d.meta;
   write_doppler_map_fits(out, res.map, meta, method, note);
   const std::string pred = sibling_path(out, "_predicted.fits");
