@@ -3,6 +3,7 @@
 // newest intact checkpoint in DIR (docs/robustness.md).
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -65,6 +66,9 @@ int run(const Options& o) {
     std::printf("resuming %s at t = %.10g (step %zu)\n", resumed.path.c_str(), resumed.state.time,
                 resumed.state.steps);
   } else {
+    std::error_code ec;
+    if (std::filesystem::exists(o.scene, ec) && !std::filesystem::is_regular_file(o.scene, ec))
+      throw sphdisc::InputError(o.scene + ": not a regular file (expected a scene TOML file)");
     std::ifstream in(o.scene, std::ios::binary);
     if (!in) throw InputError(o.scene + ": cannot open scene file");
     std::stringstream ss;

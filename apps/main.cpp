@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <iostream>
 #include <map>
+#include <string>
 
 #include "command.hpp"
 #include "sphdisc/error.hpp"
@@ -27,12 +28,28 @@ int main(int argc, char** argv) {
     CLI::App* sub = cli.add_subcommand(c.name, c.description);
     actions[sub] = c.setup(*sub);
   }
+  std::string names;
+  bool known = false;
+  for (auto& c : commands) {
+    names += (names.empty() ? "" : ", ") + c.name;
+    known = known || (argc > 1 && c.name == argv[1]);
+  }
+  if (argc > 1 && argv[1][0] != '-' && !known) {
+    std::cerr << "sphdisc: error: unknown subcommand '" << argv[1] << "' (expected one of: " << names
+              << ")\n";
+    return static_cast<int>(ExitCode::kBadInput);
+  }
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0; usage errors are bad input (exit code 2).
-    const int rc = cli.exit(e);
-    return rc == 0 ? 0 : static_cast<int>(ExitCode::kBadInput);
+    // --help and --version exit 0; usage errors are bad input (exit code 2),
+    // reported like every other error: one line on stderr.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return cli.exit(e);
+    std::string what = e.what();
+    for (char& c : what)
+      if (c == '\n') c = ' ';
+    std::cerr << "sphdisc: error: " << what << " (see sphdisc --help)\n";
+    return static_cast<int>(ExitCode::kBadInput);
   }
   try {
     for (auto& [sub, action] : actions)
