@@ -113,10 +113,10 @@ TEST(UGem, Ingests) {
 // km/s (at the full resolution of docs/observed-data.md: 612 km/s FBP, 648 km/s MEM; v_K sin i at
 // the disc edge, R ~ 0.35 a, is ~610 km/s), and compact emission at the secondary: the map
 // within 100 km/s of (0, +K2) is brighter than the ring's mean by more than 1.3 (measured 1.44
-// FBP, 1.71 MEM here), and the brightest pixel there lies inside the secondary's Roche lobe (at
+// FBP, 1.70 MEM here), and the brightest pixel there lies inside the secondary's Roche lobe (at
 // full resolution it sits on the inner face, Vy = 216-252 km/s; 60 km/s pixels cannot say that). MEM reaches
 // chi^2/N = 2.1 (the floor at 60 km/s bins is ~2.0: line variability and flickering that no fixed
-// map fits) and correlates with FBP at r > 0.7 (measured 0.84).
+// map fits; uniform default here) and correlates with FBP at r > 0.7 (measured 0.91).
 TEST(UGem, FbpAndMemShowRingAndSecondary) {
   ObservedTomogramOptions o = ugem_options();
   const MapGrid grid{40, 1200.0};
@@ -125,6 +125,7 @@ TEST(UGem, FbpAndMemShowRingAndSecondary) {
   const DopplerMap fbp = filtered_back_projection(d.spectra, grid);
   MemOptions mo;
   mo.target_chi2_reduced = 2.1;
+  mo.default_map = MemDefault::kUniform;  // the floating default runs in the command test below
   const MemResult mem = mem_reconstruct(d.spectra, d.sigma, d.phase_width, grid, mo);
   EXPECT_TRUE(mem.converged) << mem.report;
   const double rf = ring_radius(fbp), rm = ring_radius(mem.map);
