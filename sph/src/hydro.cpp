@@ -32,15 +32,18 @@ void ViscousState::resize(std::size_t n) {
   for (auto* v : {&sxx, &syy, &szz, &sxy, &sxz, &syz, &nu}) v->assign(n, 0.0);
 }
 
+
 namespace {
 
 // Eq. 11: rho_i = sum_j m_j W_ij (self term included); then Eq. 4.
 template <class K>
-void density_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, double gamma) {
-  const std::size_t n = p.size();
+void density_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, double gamma,
+                  const ActiveSet* active) {
+  const std::size_t n = active ? active->size() : p.size();
   const double w0 = W.W(0.0);
 #pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = active ? (*active)[k] : k;
     double rho = p.mass[i] * w0;
     grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i,
                             [&](std::size_t j, double, double, double, double r2) {
@@ -57,12 +60,13 @@ void density_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, d
 // stress of Eq. 16, stored divided by rho_i^2 as Eq. 20 uses it.
 template <class K>
 void gradient_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, ViscousState& vs,
-                   const HydroConfig& c) {
-  const std::size_t n = p.size();
-  vs.resize(n);
+                   const HydroConfig& c, const ActiveSet* active) {
+  vs.resize(p.size());
+  const std::size_t n = active ? active->size() : p.size();
   const double trace_factor = 2.0 / c.dimensions;  // 2/3 in 3D (Eq. 17)
 #pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = active ? (*active)[k] : k;
     double V[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
     grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i,
                             [&](std::size_t j, double dx, double dy, double dz, double r2) {
@@ -99,11 +103,12 @@ void gradient_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, 
 //   du_i/dt += -sum_j m_j v_ij . (t_i / rho_i^2) . grad_i W_ij.
 template <class K, bool AV, bool Viscous>
 void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, ViscousState& vs,
-                const HydroConfig& c) {
-  const std::size_t n = p.size();
+                const HydroConfig& c, const ActiveSet* active) {
+  const std::size_t n = active ? active->size() : p.size();
   const double h = c.h;
 #pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = active ? (*active)[k] : k;
     const double rho_i = p.density[i], p_i = p.pressure[i], c_i = p.sound_speed[i];
     const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
     double ax = 0, ay = 0, az = 0, du = 0, vsig_max = c_i;
@@ -166,23 +171,21 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
 
 template <class K>
 void compose(const HydroConfig& c,
-             std::function<void(Particles&, const NeighbourGrid&)>& density,
-             std::function<void(Particles&, const NeighbourGrid&, ViscousState&)>& gradient,
-             std::function<void(Particles&, const NeighbourGrid&, ViscousState&)>& force) {
+             Hydro::DensityPass& density, Hydro::ViscousPass& gradient, Hydro::ViscousPass& force) {
   const Kernel<K> W(c.h, c.dimensions);
-  density = [W, c](Particles& p, const NeighbourGrid& g) { density_pass<K>(p, g, W, c.gamma); };
+  density = [W, c](Particles& p, const NeighbourGrid& g, const ActiveSet* a) { density_pass<K>(p, g, W, c.gamma, a); };
   if (c.physical_viscosity)
-    gradient = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs) { gradient_pass<K>(p, g, W, vs, c); };
+    gradient = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs, const ActiveSet* a) { gradient_pass<K>(p, g, W, vs, c, a); };
   else
     gradient = nullptr;
   if (c.artificial_viscosity && c.physical_viscosity)
-    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs) { force_pass<K, true, true>(p, g, W, vs, c); };
+    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs, const ActiveSet* a) { force_pass<K, true, true>(p, g, W, vs, c, a); };
   else if (c.artificial_viscosity)
-    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs) { force_pass<K, true, false>(p, g, W, vs, c); };
+    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs, const ActiveSet* a) { force_pass<K, true, false>(p, g, W, vs, c, a); };
   else if (c.physical_viscosity)
-    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs) { force_pass<K, false, true>(p, g, W, vs, c); };
+    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs, const ActiveSet* a) { force_pass<K, false, true>(p, g, W, vs, c, a); };
   else
-    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs) { force_pass<K, false, false>(p, g, W, vs, c); };
+    force = [W, c](Particles& p, const NeighbourGrid& g, ViscousState& vs, const ActiveSet* a) { force_pass<K, false, false>(p, g, W, vs, c, a); };
 }
 
 }  // namespace
@@ -193,12 +196,15 @@ Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
   else compose<WendlandC2>(c, density_pass_, gradient_pass_, force_pass_);
 }
 
-void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) { density_pass_(p, grid); }
+void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) { density_pass_(p, grid, nullptr); }
 
-void Hydro::compute(Particles& p, const NeighbourGrid& grid) {
-  density_pass_(p, grid);
-  if (gradient_pass_) gradient_pass_(p, grid, visc_);
-  force_pass_(p, grid, visc_);
+void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active) {
+  density_pass_(p, grid, active);
+  // The stress of every particle is recomputed (from its current, predicted
+  // velocity): active particles need their inactive neighbours' stresses, and
+  // per-index state would not survive the removals between block substeps.
+  if (gradient_pass_) gradient_pass_(p, grid, visc_, nullptr);
+  force_pass_(p, grid, visc_, active);
 }
 
 double Hydro::kernel_w(double r) const {

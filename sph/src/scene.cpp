@@ -205,6 +205,10 @@ Scene parse_scene(const std::string& text, const std::string& source,
     m << source << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
     throw InputError(m.str());
   }
+  // An empty file is a mistake (a truncated copy, a wrong path), not a request
+  // for every default: say so rather than run a 22-orbit-time default scene.
+  if (root.empty() && overrides.empty())
+    throw InputError(source + ": empty scene (no [section] at all; expected e.g. [binary], [sph], [time])");
   for (const auto& ov : overrides) apply_override(root, ov, source);
 
   Reader r(root, source);
@@ -300,6 +304,7 @@ Scene parse_scene(const std::string& text, const std::string& source,
   s.viscous_factor = r.number("time", "viscous_factor", 0.25, R{0, 1, true, false});
   s.max_dt = r.number("time", "max_dt", 0.05, R{0, 1e9, true, false});
   s.reorder_every = r.integer("time", "reorder_every", 25, 0, 1000000);
+  s.block_steps = r.choice("time", "stepping", "global", {"global", "block"}) == "block";
   // Run health and restart checkpoints (docs/robustness.md).
   s.min_dt = r.number("time", "min_dt", 1e-10, R{0, 1e9});
   s.checkpoint_wall_s = r.number("time", "checkpoint_wall_s", 900.0, R{0, 1e9});

@@ -68,11 +68,12 @@ void Simulation::init() {
   compute_forces();
 }
 
-void Simulation::external_acceleration() {
-  const std::size_t n = p_.size();
+void Simulation::external_acceleration(const ActiveSet* active) {
+  const std::size_t n = active ? active->size() : p_.size();
   if (scene_.frame == Frame::kBinary) {
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = active ? (*active)[k] : k;
       // Eq. 2 without the Coriolis term (applied in the kicks): -grad Phi_eff.
       const Vec3 g = -binary_.effective_potential_gradient(Vec3(p_.x[i], p_.y[i], p_.z[i]));
       p_.ax[i] += g.x();
@@ -81,7 +82,8 @@ void Simulation::external_acceleration() {
     }
   } else if (scene_.frame == Frame::kPointMass) {
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = active ? (*active)[k] : k;
       const double r2 = p_.x[i] * p_.x[i] + p_.y[i] * p_.y[i] + p_.z[i] * p_.z[i];
       const double f = -1.0 / (r2 * std::sqrt(r2));
       p_.ax[i] += f * p_.x[i];
@@ -101,12 +103,24 @@ void Simulation::compute_forces() {
   grid_.build(p_, support, domain_);
   hydro_.compute(p_, grid_);
   external_acceleration();
-  // Time-step: Courant and viscous limits come from the hydro; add the force
+  time_step_limits(nullptr);
+}
+
+void Simulation::compute_forces(const ActiveSet& active) {
+  grid_.build(p_, hydro_.support_radius(), domain_);
+  hydro_.compute(p_, grid_, &active);
+  external_acceleration(&active);
+  time_step_limits(&active);
+}
+
+void Simulation::time_step_limits(const ActiveSet* active) {
+  // Courant and viscous limits come from the hydro; add the force
   // (C_f sqrt(h / |a|)) and energy-change (C_u eps / |d eps/dt|) limits.
-  const std::size_t n = p_.size();
+  const std::size_t n = active ? active->size() : p_.size();
   double dt_min = scene_.max_dt;
 #pragma omp parallel for reduction(min : dt_min) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = active ? (*active)[k] : k;
     double ax = p_.ax[i], ay = p_.ay[i], az = p_.az[i];
     if (coriolis_) {  // -2 Omega x v
       ax += 2.0 * p_.vy[i];
@@ -151,6 +165,7 @@ void Simulation::kick(double c, const std::vector<double>& ax, const std::vector
 }
 
 double Simulation::step(double t_stop) {
+  if (scene_.block_steps) return step_block(t_stop);
   double dt = std::min(dt_next_, t_stop - time_);
   if (!(dt > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(dt) + " at t = " + std::to_string(time_));
   const double half = 0.5 * dt;
@@ -162,19 +177,7 @@ double Simulation::step(double t_stop) {
   std::size_t n = p_.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
-  // Drift.
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p_.x[i] += dt * p_.vhx[i];
-    p_.y[i] += dt * p_.vhy[i];
-    p_.z[i] += dt * p_.vhz[i];
-  }
-  for (int k = 0; k < 3; ++k) {
-    if (!domain_.periodic[k]) continue;
-    auto& c = k == 0 ? p_.x : k == 1 ? p_.y : p_.z;
-    const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
-    for (std::size_t i = 0; i < n; ++i) c[i] -= len * std::floor((c[i] - lo) / len);
-  }
+  drift(dt);
   time_ = (t_stop - time_ - dt) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + dt;
   // Accretion, ejection and injection at the new positions, before the forces,
   // so that new particles get forces in this step.
@@ -200,6 +203,22 @@ double Simulation::step(double t_stop) {
     p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
   ++steps_;
   return dt;
+}
+
+void Simulation::drift(double dt) {
+  const std::size_t n = p_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.x[i] += dt * p_.vhx[i];
+    p_.y[i] += dt * p_.vhy[i];
+    p_.z[i] += dt * p_.vhz[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (!domain_.periodic[k]) continue;
+    auto& c = k == 0 ? p_.x : k == 1 ? p_.y : p_.z;
+    const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
+    for (std::size_t i = 0; i < n; ++i) c[i] -= len * std::floor((c[i] - lo) / len);
+  }
 }
 
 void Simulation::advance_to(double t) {

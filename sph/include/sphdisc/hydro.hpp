@@ -62,6 +62,10 @@ struct HydroConfig {
 };
 
 // Per-particle viscous quantities, allocated only when physical viscosity is on.
+// Indices of the particles whose forces are due (block time-steps); nullptr
+// everywhere means all particles.
+using ActiveSet = std::vector<std::size_t>;
+
 struct ViscousState {
   // Stress t_i / rho_i^2 (symmetric: xx, yy, zz, xy, xz, yz), Eqs. 16, 19.
   std::vector<double> sxx, syy, szz, sxy, sxz, syz;
@@ -75,7 +79,9 @@ class Hydro {
   // Density, pressure, sound speed, (shear), accelerations, du/dt and the
   // Courant / viscous time-step limits (into p.dt_limit). Uses p.vx.. as the
   // velocities at the force time.
-  void compute(Particles& p, const NeighbourGrid& grid);
+  // With `active`, only those particles get new densities and forces; the
+  // others' densities and pressures are their last ones.
+  void compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active = nullptr);
   // Density and equation of state only.
   void compute_density(Particles& p, const NeighbourGrid& grid);
   const HydroConfig& config() const { return cfg_; }
@@ -83,12 +89,15 @@ class Hydro {
   double support_radius() const { return 2.0 * cfg_.h; }
   double kernel_w(double r) const;  // W(r, h), for tests and boundaries
 
+  using DensityPass = std::function<void(Particles&, const NeighbourGrid&, const ActiveSet*)>;
+  using ViscousPass = std::function<void(Particles&, const NeighbourGrid&, ViscousState&, const ActiveSet*)>;
+
  private:
   HydroConfig cfg_;
   ViscousState visc_;
-  std::function<void(Particles&, const NeighbourGrid&)> density_pass_;
-  std::function<void(Particles&, const NeighbourGrid&, ViscousState&)> gradient_pass_;
-  std::function<void(Particles&, const NeighbourGrid&, ViscousState&)> force_pass_;
+  DensityPass density_pass_;
+  ViscousPass gradient_pass_;
+  ViscousPass force_pass_;
 };
 
 }  // namespace sphdisc

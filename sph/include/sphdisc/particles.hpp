@@ -31,7 +31,9 @@ namespace sphdisc {
   X(double, vhy, "half-step velocity y")                                        \
   X(double, vhz, "half-step velocity z")                                        \
   X(double, u_half, "half-step thermal energy")                                 \
-  X(std::uint64_t, id, "unique particle id")
+  X(std::uint64_t, id, "unique particle id")                                    \
+  X(std::uint64_t, tick_start, "block steps: start of the current step, ticks") \
+  X(std::uint64_t, tick_length, "block steps: length of the current step, ticks")
 
 struct Particles {
 #define SPHDISC_DECLARE(type, name, what) std::vector<type> name;

@@ -86,7 +86,12 @@ class Simulation {
   void init_frame();         // what init() derives from the scene alone
   void apply_boundaries();   // accretion, ejection, injection (at synchronised time)
   void compute_forces();     // grid, hydro, external field, time-step limits
-  void external_acceleration();
+  // The same for the particles in `active` only (block steps; grid over all).
+  void compute_forces(const ActiveSet& active);
+  void external_acceleration(const ActiveSet* active = nullptr);
+  void time_step_limits(const ActiveSet* active);  // force and energy limits; sets dt_next_
+  double step_block(double t_stop);  // block_steps.cpp
+  void drift(double dt);             // all particles with their half-step velocities
   void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
             const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
             std::vector<double>& vz) const;

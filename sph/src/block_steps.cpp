@@ -1,0 +1,136 @@
+// Individual block time-steps ([time] stepping = "block"), as Phantom and
+// GADGET use them: each particle steps with the largest power-of-two fraction
+// of the big step that its own limit allows, so the inner disc (orbits ~100x
+// faster than the outer disc and the stream) does not set the pace for all.
+//
+// Each particle runs its own kick-drift-kick: a half kick when its step starts,
+// a drift every substep (all particles, with their half-step velocities), and
+// forces plus the closing half kick when its step ends. Between, its velocity
+// and energy are predicted linearly from the step's midpoint for the neighbours
+// that need them; its density and pressure are those of its last force time.
+// Steps are counted in integer ticks (2^30 per big step), so the block
+// hierarchy is exact; a particle may lengthen its step only where the new step
+// is aligned on the hierarchy.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/simulation.hpp"
+
+namespace sphdisc {
+namespace {
+
+constexpr std::uint64_t kTicks = std::uint64_t{1} << 30;
+
+// The longest power-of-two step (ticks) that starts at `now` on the hierarchy,
+// ends by the end of the big step and does not exceed dt_limit.
+std::uint64_t block_length(double dt_limit, double tick_dt, std::uint64_t now) {
+  std::uint64_t len = now == 0 ? kTicks : (now & (~now + 1));  // alignment of `now`
+  while (len > 1 && static_cast<double>(len) * tick_dt > dt_limit) len >>= 1;
+  return len;
+}
+
+// Half kick with the implicit Coriolis rotation (see Simulation::kick).
+inline void half_kick(double c, bool coriolis, double ax, double ay, double az, double& vx, double& vy,
+                      double& vz) {
+  if (coriolis) {
+    const double bx = vx + c * ax + c * vy, by = vy + c * ay - c * vx;
+    const double inv = 1.0 / (1.0 + c * c);
+    vx = (bx + c * by) * inv;
+    vy = (by - c * bx) * inv;
+  } else {
+    vx += c * ax;
+    vy += c * ay;
+  }
+  vz += c * az;
+}
+
+}  // namespace
+
+double Simulation::step_block(double t_stop) {
+  const double big = std::min(scene_.max_dt, t_stop - time_);
+  if (!(big > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(big) + " at t = " + std::to_string(time_));
+  const double tick_dt = big / static_cast<double>(kTicks);
+  auto& p = p_;
+  if (scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0 && p.size() > 1) {
+    grid_.build(p, hydro_.support_radius(), domain_);
+    p.permute(grid_.cell_order());
+  }
+  // Everyone starts a step now (synchronised).
+  auto start_step = [&](std::size_t i, std::uint64_t now) {
+    p.tick_start[i] = now;
+    p.tick_length[i] = block_length(p.dt_limit[i], tick_dt, now);
+    const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
+    p.vhx[i] = p.vx[i];
+    p.vhy[i] = p.vy[i];
+    p.vhz[i] = p.vz[i];
+    half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vhx[i], p.vhy[i], p.vhz[i]);
+    p.u_half[i] = p.internal_energy[i] + half * p.du_dt[i];
+  };
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < p.size(); ++i) start_step(i, 0);
+
+  ActiveSet ending;
+  std::uint64_t now = 0;
+  while (now < kTicks) {
+    std::uint64_t next = kTicks;
+    const std::size_t n0 = p.size();
+#pragma omp parallel for reduction(min : next) schedule(static)
+    for (std::size_t i = 0; i < n0; ++i) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
+    drift(static_cast<double>(next - now) * tick_dt);
+    now = next;
+    apply_boundaries();
+    const std::size_t n = p.size();
+    ending.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p.tick_length[i] == 0) p.tick_start[i] = now;  // injected just now: a step of length 0 ends now
+      if (p.tick_start[i] + p.tick_length[i] == now) ending.push_back(i);
+    }
+    // Velocities and energies at `now`: closing values for the particles whose
+    // step ends, linear predictions from the midpoint for the others.
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
+      double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
+      double e = half;  // time since the midpoint
+      if (p.tick_start[i] + p.tick_length[i] == now) {
+        half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);
+      } else {
+        e = static_cast<double>(now - p.tick_start[i]) * tick_dt - half;
+        double ax = p.ax[i], ay = p.ay[i];
+        if (coriolis_) {
+          ax += 2.0 * vy;
+          ay -= 2.0 * vx;
+        }
+        vx += e * ax;
+        vy += e * ay;
+        vz += e * p.az[i];
+      }
+      p.vx[i] = vx;
+      p.vy[i] = vy;
+      p.vz[i] = vz;
+      p.internal_energy[i] = std::max(p.u_half[i] + e * p.du_dt[i], 1e-3 * p.u_half[i]);
+    }
+    compute_forces(ending);
+    // Close the ending steps with the new forces and open the next ones.
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < ending.size(); ++k) {
+      const std::size_t i = ending[k];
+      const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
+      p.vx[i] = p.vhx[i];
+      p.vy[i] = p.vhy[i];
+      p.vz[i] = p.vhz[i];
+      half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
+      p.internal_energy[i] = std::max(p.u_half[i] + half * p.du_dt[i], 1e-3 * p.u_half[i]);
+      if (now < kTicks) start_step(i, now);
+    }
+  }
+  // All steps end together at the end of the big step: the last substep gave
+  // every particle its forces and limits (dt_next_ is the global minimum).
+  time_ = (t_stop - time_ - big) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + big;
+  ++steps_;
+  return big;
+}
+
+}  // namespace sphdisc
