@@ -7,7 +7,6 @@
 #include <deque>
 #include <numeric>
 #include <random>
-#include <cstdlib>
 
 #include "sphdisc/error.hpp"
 

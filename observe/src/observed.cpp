@@ -146,17 +146,18 @@ ObservedSpectra process(std::vector<RawSpectrum> raws, bool wavelength_axis, dou
       throw InputError(s.where + ": spectrum range " + range +
                        "; check the rest wavelength or reduce the velocity range");
     }
-    // Continuum points: the given bands (in the input's axis units), else beyond the grid.
+    // Continuum pixel: inside a given band (input axis units), or by default just beyond the
+    // grid on either side (see ObservedOptions::continuum_bands).
+    auto in_band = [&](std::size_t i) {
+      if (o.continuum_bands.empty())
+        return std::abs(v[i]) > vlim + 1.5 * dv && std::abs(v[i]) < 2.5 * vlim;
+      for (auto [lo, hi] : o.continuum_bands)
+        if (s.x[i] >= std::min(lo, hi) && s.x[i] <= std::max(lo, hi)) return true;
+      return false;
+    };
     std::vector<double> cv, cf;
     for (std::size_t i = 0; i < v.size(); ++i) {
-      bool in = false;
-      if (o.continuum_bands.empty()) {
-        in = std::abs(v[i]) > vlim + 1.5 * dv && std::abs(v[i]) < 2.5 * vlim;
-      } else {
-        for (auto [lo, hi] : o.continuum_bands)
-          if (s.x[i] >= std::min(lo, hi) && s.x[i] <= std::max(lo, hi)) in = true;
-      }
-      if (in) {
+      if (in_band(i)) {
         cv.push_back(v[i]);
         cf.push_back(s.f[i]);
       }
@@ -195,14 +196,7 @@ ObservedSpectra process(std::vector<RawSpectrum> raws, bool wavelength_axis, dou
       // when the continuum was divided or subtracted; for mode none it removes a flat offset).
       std::vector<double> rv, rf;
       for (std::size_t i = 0; i < v.size(); ++i) {
-        bool in = false;
-        if (o.continuum_bands.empty()) {
-          in = std::abs(v[i]) > vlim + 1.5 * dv && std::abs(v[i]) < 2.5 * vlim;
-        } else {
-          for (auto [lo, hi] : o.continuum_bands)
-            if (s.x[i] >= std::min(lo, hi) && s.x[i] <= std::max(lo, hi)) in = true;
-        }
-        if (in) {
+        if (in_band(i)) {
           rv.push_back(v[i]);
           rf.push_back(norm[i]);
           if (i > 0) {
