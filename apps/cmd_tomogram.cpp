@@ -21,7 +21,7 @@ struct Options {
 };
 
 int run(const Options& o) {
-  if (o.method == "mem" || !ob::is_velocity_fits(o.input))
+  if (sphdisc::app::wants_observed_path(o.input, o.method, o.observed))
     return sphdisc::app::run_observed_tomogram_cli(o.input, o.out, o.method, o.pixels, o.v_max,
                                                    o.window, o.cutoff, o.observed);
   if (o.method != "fbp")

@@ -57,6 +57,14 @@ inline void add_observed_options(CLI::App& sub, ObservedCli& c) {
   sub.add_option("--inclination", o.inclination_deg, "inclination, degrees (headers, overlays)");
 }
 
+// Whether `tomogram` takes the observed-data path: MEM, input that is not a velocity-axis FITS,
+// or normalisation / phase binning asked for.
+inline bool wants_observed_path(const std::string& input, const std::string& method,
+                                const ObservedCli& c) {
+  return method == "mem" || !observe::is_velocity_fits(input) || c.continuum == "divide" ||
+         c.continuum == "subtract" || c.o.observed.phase_bins > 0;
+}
+
 // Runs the tomogram through the library and prints what it did.
 inline int run_observed_tomogram_cli(const std::string& input, const std::string& out,
                                      const std::string& method, int pixels, double v_max,

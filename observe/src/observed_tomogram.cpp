@@ -82,7 +82,12 @@ TomogramData load_tomogram_data(const std::string& path, const ObservedTomogramO
                                 double map_pixel_kms) {
   if (!fs::exists(path)) throw InputError(path + ": file not found");
   TomogramData d;
-  if (is_velocity_fits(path)) {
+  // A velocity-axis FITS is line-only spectra in the design.md layout unless the user asks for
+  // continuum normalisation or phase binning: then it is observed data and goes the same way as
+  // a wavelength axis (read_observed handles both axes).
+  const bool normalise = o.observed.continuum == ContinuumMode::kDivide ||
+                         o.observed.continuum == ContinuumMode::kSubtract || o.observed.phase_bins > 0;
+  if (is_velocity_fits(path) && !normalise) {
     d.spectra = read_trailed_spectra_fits(path, &d.meta);
     std::vector<std::string> where;
     for (std::size_t k = 0; k < d.spectra.phases.size(); ++k)
@@ -90,8 +95,6 @@ TomogramData load_tomogram_data(const std::string& path, const ObservedTomogramO
     check_phase_sequence(d.spectra.phases, where);
     d.sigma.assign(d.spectra.phases.size(), 0.0);
     d.phase_width.assign(d.spectra.phases.size(), o.observed.phase_width > 0 ? o.observed.phase_width : 0.0);
-    if (o.observed.phase_bins > 0)
-      throw InputError("--phase-bins applies to observed (ASCII or wavelength-axis) spectra only");
   } else {
     ObservedOptions oo = o.observed;
     if (!(oo.dv_kms > 0) && map_pixel_kms > 0) oo.dv_kms = map_pixel_kms;
@@ -176,7 +179,9 @@ TomogramOutcome run_observed_tomogram(const std::string& input, const std::strin
   if (method != "fbp" && method != "mem")
     throw InputError("--method: '" + method + "' (expected fbp or mem)");
   if (pixels < 0 || (pixels > 0 && pixels < 8)) throw InputError("--pixels: expected >= 8");
-  const bool observed_input = !is_velocity_fits(input);
+  const bool observed_input =
+      !is_velocity_fits(input) || o.observed.continuum == ContinuumMode::kDivide ||
+      o.observed.continuum == ContinuumMode::kSubtract || o.observed.phase_bins > 0;
   // Observed data: default 100 pixels over the data's velocity range, and spectra rebinned to the
   // pixel size (MEM's cost grows with bins x phases x pixels; finer bins add nothing the map keeps).
   int n = pixels;

@@ -12,7 +12,9 @@
 #include <random>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/observe/observed.hpp"
+#include "sphdisc/observe/observed_tomogram.hpp"
 
 namespace fs = std::filesystem;
 using namespace sphdisc::observe;
@@ -282,4 +284,31 @@ TEST(ObservedBadInput, MalformedLines) {
   std::ofstream(l2.parent_path() / "spec1", std::ios::app) << "6651.0 12,5\n";
   expect_input_error([&] { read_observed(l2.string(), options()); }, {"spec1:", "expected two numbers"});
   expect_input_error([&] { read_observed(tmp("absent.lst").string(), options()); }, {"absent.lst", "not found"});
+}
+
+// A velocity-axis FITS of observed (not line-only) spectra: with continuum division asked for it
+// goes through the observed path, so the continuum of 5 is divided out (wings 0, peak 2 / 5 + ...).
+TEST(ObservedFits, VelocityAxisWithContinuumIsNormalisedOnRequest) {
+  VelocityAxis ax{-2000.0, 10.0, 401};
+  TrailedSpectra t(ax, {0.1, 0.4, 0.7}, 0.0);
+  for (std::size_t k = 0; k < 3; ++k)
+    for (int j = 0; j < ax.n; ++j) {
+      const double v = ax.centre(j) - line_velocity(t.phases[k]);
+      t.at(k, j) = 5.0 * (1.0 + 2.0 * std::exp(-0.5 * v * v / (80.0 * 80.0)));
+    }
+  const fs::path f = tmp("velocity_continuum.fits");
+  write_trailed_spectra_fits(f.string(), t, FitsMetadata{});
+  ObservedTomogramOptions o;
+  o.observed.v_max_kms = 700;
+  const auto raw = load_tomogram_data(f.string(), o);
+  EXPECT_FALSE(raw.observed);
+  EXPECT_NEAR(raw.spectra.flux[0], 5.0, 1e-9);  // unchanged: line-only reading
+  o.observed.continuum = ContinuumMode::kDivide;
+  const auto d = load_tomogram_data(f.string(), o);
+  EXPECT_TRUE(d.observed);
+  const auto& s = d.spectra;
+  double peak = 0;
+  for (int j = 0; j < s.velocity.n; ++j) peak = std::max(peak, s.at(1, j));
+  EXPECT_NEAR(peak, 2.0, 0.02);
+  EXPECT_NEAR(s.at(1, 0), 0.0, 1e-6);  // the continuum (exactly flat here) divided out
 }
