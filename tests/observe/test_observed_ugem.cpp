@@ -196,6 +196,13 @@ TEST(UGem, TomogramAndCompareCommands) {
                            dir);
     EXPECT_EQ(a.rc, 0) << a.out;
   }
+  // The JSON summaries parse, and MEM's says it converged on its target.
+  for (const auto& j : {(dir / "ugem_mem.json").string(), (cmp / "compare.json").string()}) {
+    const Result p = shell("/usr/bin/python3 -c \"import json,sys; d=json.load(open(sys.argv[1])); "
+                           "print(d.get('mem', {}).get('converged'), d['chi2_reduced'])\" " + j, dir);
+    EXPECT_EQ(p.rc, 0) << j << "\n" << p.out;
+    if (j.find("ugem_mem.json") != std::string::npos) EXPECT_EQ(p.out.rfind("True", 0), 0u) << p.out;
+  }
   // The bad-input path through the command: no rest wavelength for an ASCII set is one clear
   // error with exit code 2 and no map written.
   const std::string none = (dir / "none.fits").string();
