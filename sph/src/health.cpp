@@ -99,9 +99,11 @@ MemoryEstimate estimate_memory(const Scene& s) {
   n = std::min(n, 1e18);
   m.particles = static_cast<std::size_t>(n);
   // Per particle: the fields, the grid's cell order, one field-sized copy while
-  // reordering or compacting, and the viscous stress arrays when present.
-  double per = static_cast<double>(Particles::bytes_per_particle()) + 8.0 + 8.0 +
-               (s.physical_viscosity ? 7.0 * 8.0 : 0.0);
+  // reordering or compacting, the viscous stress arrays when present, and a
+  // checkpoint's file image twice while it is written (built in memory, then
+  // copied out: h5_memory_file.hpp).
+  const double fields = static_cast<double>(Particles::bytes_per_particle());
+  double per = fields + 8.0 + 8.0 + (s.physical_viscosity ? 7.0 * 8.0 : 0.0) + 2.0 * fields;
   // Grid: one offset per cell, cells 2h wide over the domain (the sphere of
   // outer_radius in the binary frame, the box otherwise).
   double cells = 1;

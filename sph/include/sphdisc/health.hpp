@@ -32,7 +32,8 @@ struct MemoryEstimate {
 // the particles that fill a flared disc of radius outer_radius and half
 // thickness max(3 h, 0.1 outer_radius) at one particle per h^3, capped at
 // max_particles. Bytes per particle: Particles::bytes_per_particle() plus the
-// cell order, a reorder copy and (physical viscosity) the stress arrays.
+// cell order, a reorder copy, (physical viscosity) the stress arrays and twice
+// the in-memory image of a checkpoint while it is written.
 MemoryEstimate estimate_memory(const Scene& s);
 
 // MemAvailable in bytes, 0 if /proc/meminfo cannot be read.
