@@ -21,8 +21,9 @@ struct Options {
   std::string only;
 };
 
-int run(const Options& o) {
+int run(Options& o) {
   namespace fs = std::filesystem;
+  if (o.bounds.stepping == "scene") o.bounds.stepping.clear();
   const sphdisc::Scene base = sphdisc::load_scene(o.scene, o.set);
   const auto cases = sphdisc::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
                                                base.m1_msun, base.h, base.accretion_radius());
@@ -44,7 +45,8 @@ int run(const Options& o) {
   fs::create_directories(o.out);
   const std::string csv = (fs::path(o.out) / "stability.csv").string();
   sphdisc::write_file_atomically(csv, sphdisc::stability_csv(rows));
-  std::printf("wrote %s\n", csv.c_str());
+  std::printf("stepping: %s; wrote %s\n", o.bounds.stepping.empty() ? "the scene's" : o.bounds.stepping.c_str(),
+              csv.c_str());
   return failed ? 1 : 0;
 }
 
@@ -59,6 +61,9 @@ const sphdisc::app::Register reg{
        sub.add_option("--max-particles", o->bounds.max_particles, "bound on the particle count (default 200000)");
        sub.add_option("--energy-tolerance", o->bounds.energy_tolerance,
                       "bound on the relative energy-budget residual (default 0.05)");
+       sub.add_option("--stepping", o->bounds.stepping,
+                      "[time] stepping for every case: global (default), block, or scene (the base scene's)")
+           ->check(CLI::IsMember({"global", "block", "scene"}));
        sub.add_option("--only", o->only, "only the cases varying this parameter (gamma, alpha_ss, mach, q, h)");
        sub.add_flag("--fast", o->fast, "only the cases the unit tests run");
        return [o] { return run(*o); };

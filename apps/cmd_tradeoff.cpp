@@ -33,7 +33,7 @@ const sphdisc::app::Register reg{
        auto o = std::make_shared<Options>();
        sub.add_option("scene", o->scene, "scene file (TOML)")->required();
        sub.add_option("--out", o->out, "output directory (tradeoff.csv, tradeoff.png)");
-       sub.add_option("--ladder", o->t.ladder, "quick (5 runs) or full (9 runs)")
+       sub.add_option("--ladder", o->t.ladder, "quick (6 runs) or full (17 runs)")
            ->check(CLI::IsMember({"quick", "full"}));
        sub.add_option("--end", o->t.end_time, "simulated time of every run (default: the scene's [time] end)");
        sub.add_option("--set", o->t.overrides, "override a scene value: section.key=value (repeatable)");

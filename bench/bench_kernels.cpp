@@ -58,6 +58,11 @@ void common_counters(benchmark::State& st, std::size_t n, double nb) {
   st.counters["ns_per_update"] = benchmark::Counter(
       static_cast<double>(n) * 1e-9,
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // The same per neighbour pair visited (neighbour counts differ a little with N
+  // where the disc is only a few h thick).
+  st.counters["ns_per_pair"] = benchmark::Counter(
+      static_cast<double>(n) * nb * 1e-9,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void BM_Density(benchmark::State& st) {
@@ -90,22 +95,25 @@ void BM_DensityForce(benchmark::State& st) {
 }
 
 // Part 8: physical viscosity [viscosity] enabled = false (0), enabled with
-// alpha_ss = 0 (1), enabled with alpha_ss = 1 (2).
+// alpha_ss = 0 (1), enabled with alpha_ss = 1 (2); and (3) [physics]
+// artificial_viscosity = false with the physical viscosity off.
 void BM_Viscosity(benchmark::State& st) {
   const std::size_t n = static_cast<std::size_t>(st.range(0));
   const Fixture& f = fixture(n);
   Particles p = f.p;
   Scene s = f.scene;
   const int mode = static_cast<int>(st.range(1));
-  s.physical_viscosity = mode > 0;
+  s.physical_viscosity = mode == 1 || mode == 2;
   s.alpha_ss = mode == 2 ? 1.0 : 0.0;
+  s.artificial_viscosity = mode != 3;
   Hydro hydro(HydroConfig::from_scene(s));
   for (auto _ : st) {
     hydro.compute(p, f.grid);
     benchmark::DoNotOptimize(p.ax.data());
   }
   common_counters(st, n, f.mean_neighbours);
-  st.SetLabel(mode == 0 ? "viscosity off" : mode == 1 ? "on, alpha_ss=0" : "on, alpha_ss=1");
+  st.SetLabel(mode == 0 ? "viscosity off" : mode == 1 ? "on, alpha_ss=0" : mode == 2 ? "on, alpha_ss=1"
+                                                                         : "no artificial viscosity either");
 }
 
 // One whole step of Simulation (two half kicks, drift, boundaries, grid,
@@ -124,6 +132,9 @@ void BM_Step(benchmark::State& st) {
   st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
   st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates) * 1e-9,
                                                     benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  st.counters["neighbours"] = f.mean_neighbours;
+  st.counters["ns_per_pair"] = benchmark::Counter(static_cast<double>(updates) * f.mean_neighbours * 1e-9,
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_GridBuild(benchmark::State& st) {
@@ -159,7 +170,7 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_Density)->Apply(sizes)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DensityForce)->Apply(sizes)->Args({100000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Viscosity)->Args({100000, 0})->Args({100000, 1})->Args({100000, 2})
+BENCHMARK(BM_Viscosity)->Args({100000, 0})->Args({100000, 1})->Args({100000, 2})->Args({100000, 3})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Step)->Apply(sizes)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GridBuild)->Args({100000, 0})->Args({1000000, 0})->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -1,7 +1,7 @@
 // Whole-run timings of scenes: Simulation stepped from t = 0, counting the
 // particle-updates (the particles of every step: all of them with global
 // time-steps) and the wall time of the stepping alone (no output).
-//   BM_DefaultSceneOneOrbit   data/scenes/default.toml to t = 2 pi
+//   BM_DefaultSceneOneOrbit   data/scenes/default.toml to t = 2 pi, global (0) and block (1) steps
 //   BM_Scene                  any scene: SPHDISC_BENCH_SCENE=path,
 //                             SPHDISC_BENCH_END=t, SPHDISC_BENCH_SET="k=v;k=v"
 //                             (skipped when SPHDISC_BENCH_SCENE is unset)
@@ -43,17 +43,26 @@ void run(benchmark::State& st, const std::string& path, double end, const std::v
     st.counters["steps"] = static_cast<double>(sim.steps());
     st.counters["N_end"] = static_cast<double>(sim.particles().size());
     st.counters["N_max"] = static_cast<double>(n_max);
-    st.counters["updates"] = static_cast<double>(updates);
-    st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
-    st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates) * 1e-9,
-                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    // With block steps a step() is a big step whose substeps move only the
+    // particles due: their count is not visible from here, so particle-updates
+    // are reported for global steps only.
+    if (!s.block_steps) {
+      st.counters["updates"] = static_cast<double>(updates);
+      st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+      st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates) * 1e-9,
+                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    }
+    st.counters["block"] = s.block_steps ? 1 : 0;
     st.counters["sim_time"] = s.end_time;
     st.counters["threads"] = omp_get_max_threads();
   }
 }
 
+// Arg 0: global steps, 1: block steps (whatever the scene file says).
 void BM_DefaultSceneOneOrbit(benchmark::State& st) {
-  run(st, std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml", 2.0 * M_PI, {});
+  run(st, std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml", 2.0 * M_PI,
+      {st.range(0) ? "time.stepping=\"block\"" : "time.stepping=\"global\""});
+  st.SetLabel(st.range(0) ? "block" : "global");
 }
 
 void BM_Scene(benchmark::State& st) {
@@ -78,6 +87,6 @@ void BM_Scene(benchmark::State& st) {
 
 }  // namespace
 
-BENCHMARK(BM_DefaultSceneOneOrbit)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_DefaultSceneOneOrbit)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_Scene)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK_MAIN();

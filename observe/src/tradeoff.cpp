@@ -54,37 +54,40 @@ std::vector<std::string> LadderEntry::overrides(double base_courant, double base
       "time.energy_factor=" + g(std::min(1.0, base_energy * f), "%.17g"),
       "boundaries.accretion_radius_h=" + g(accretion_radius / h, "%.17g"),
   };
-  // The default scheme needs no key; another one names itself (a scene key
-  // that the block time-step work adds).
-  if (stepping != "global") o.push_back("time.stepping=\"" + stepping + "\"");
+  // Always explicit: a scene may choose either scheme itself.
+  o.push_back("time.stepping=\"" + stepping + "\"");
   return o;
 }
 
 std::vector<LadderEntry> make_ladder(const std::string& ladder, double h0, double c0) {
-  struct K { double hf, cf; KernelKind k; };
+  struct K { double hf, cf; KernelKind k; bool every_scheme; };
   std::vector<K> ks;
   const auto m4 = KernelKind::kM4CubicSpline, wc2 = KernelKind::kWendlandC2;
   if (ladder == "quick") {
-    ks = {{1, 0.5, m4}, {1, 1, m4}, {1, 1, wc2}, {1.5, 1, m4}, {2, 1, m4}};
+    ks = {{1, 0.5, m4, false}, {1, 1, m4, true}, {1, 1, wc2, false}, {1.5, 1, m4, false}, {2, 1, m4, false}};
   } else if (ladder == "full") {
-    ks = {{0.75, 0.5, m4}, {0.75, 1, m4}, {1, 1, m4},   {1.5, 1, m4},  {2, 1, m4},
-          {1, 0.5, m4},    {1, 1.5, m4},  {1, 1, wc2},  {1.5, 1, wc2}};
+    ks = {{0.5, 0.5, m4, false}, {0.5, 1, m4, true}, {0.75, 1, m4, true}, {1, 1, m4, true},
+          {1.5, 1, m4, true},    {2, 1, m4, true},   {1, 0.5, m4, true},  {1, 1.5, m4, true},
+          {1, 1, wc2, false},    {1.5, 1, wc2, false}};
   } else {
     throw InputError("--ladder " + ladder + ": expected quick or full");
   }
   std::vector<LadderEntry> out;
-  for (const std::string& scheme : kSteppingSchemes)
-    for (const K& k : ks) {
-      // The reference is computed once, with the first scheme.
-      if (&k == &ks.front() && scheme != kSteppingSchemes.front()) continue;
+  for (std::size_t j = 0; j < ks.size(); ++j) {
+    const K& k = ks[j];
+    // The reference and the kernel rungs use the first scheme (global, the
+    // most accurate); the others are run with every scheme.
+    const std::size_t n_schemes = j > 0 && k.every_scheme ? kSteppingSchemes.size() : 1;
+    for (std::size_t si = 0; si < n_schemes; ++si) {
       LadderEntry e;
       e.h = k.hf * h0;
       e.courant = std::min(1.0, k.cf * c0);
       e.kernel = k.k;
-      e.stepping = scheme;
-      e.name = "h" + g(e.h, "%.4f") + "_c" + g(e.courant, "%.3f") + "_" + kernel_name(e.kernel) + "_" + scheme;
+      e.stepping = kSteppingSchemes[si];
+      e.name = "h" + g(e.h, "%.4f") + "_c" + g(e.courant, "%.3f") + "_" + kernel_name(e.kernel) + "_" + e.stepping;
       out.push_back(e);
     }
+  }
   return out;
 }
 

@@ -193,6 +193,8 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
     if (!(w.wall_s > 0)) continue;
     const Rgb col = i == 0 ? black : w.entry.kernel == KernelKind::kWendlandC2 ? orange : blue;
     c.disc(X(w.wall_s), Yv(w.error), 5, col);
+    // Schemes other than the first are hollow.
+    if (w.entry.stepping != kSteppingSchemes.front()) c.disc(X(w.wall_s), Yv(w.error), 2, Rgb{255, 255, 255});
     if (!std::isfinite(w.error)) c.disc(X(w.wall_s), Yv(w.error), 2, red);
   }
   c.text(W - mr - 190, mt + 8, "ref", black);
@@ -203,6 +205,9 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   c.disc(W - mr - 200, mt + 45, 5, orange);
   c.text(W - mr - 190, mt + 56, "pareto front", green);
   c.line(W - mr - 206, mt + 61, W - mr - 194, mt + 61, green, 2);
+  c.text(W - mr - 190, mt + 72, "hollow = block steps", black);
+  c.disc(W - mr - 200, mt + 77, 5, blue);
+  c.disc(W - mr - 200, mt + 77, 2, Rgb{255, 255, 255});
   write_png(path, c);
 }
 

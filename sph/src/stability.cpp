@@ -61,6 +61,7 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
   ov.insert(ov.end(), c.overrides.begin(), c.overrides.end());
   ov.push_back("time.end=" + num(b.end_time, "%.17g"));
   ov.push_back("time.checkpoint_wall_s=0");
+  if (!b.stepping.empty()) ov.push_back("time.stepping=\"" + b.stepping + "\"");
   const Scene s = load_scene(scene_path, ov);
   StabilityOutcome out;
   out.c = c;
@@ -140,7 +141,7 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
     }
     for (const auto& [id, e] : prev) through += std::abs(e);
     out.energy_residual = through > 0 ? std::abs(E - E0 - A + D) / through : 0.0;
-    if (!(out.energy_residual <= b.energy_tolerance))
+    if (!s.block_steps && !(out.energy_residual <= b.energy_tolerance))
       return finish("failed", "energy budget residual " + num(out.energy_residual) + " above " + num(b.energy_tolerance));
     return finish("ok", "");
   } catch (const HealthError& e) {

@@ -37,19 +37,19 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
 
 TEST(Tradeoff, LadderShapes) {
   const auto q = make_ladder("quick", 0.01, 0.3);
-  ASSERT_EQ(q.size(), 5u);
+  ASSERT_EQ(q.size(), 6u);
   EXPECT_DOUBLE_EQ(q[0].courant, 0.15);  // the reference: smallest step, finest h
   for (const auto& e : q) EXPECT_GE(e.h, q[0].h);
   const auto f = make_ladder("full", 0.01, 0.3);
-  ASSERT_EQ(f.size(), 9u);
+  ASSERT_EQ(f.size(), 17u);
   for (const auto& e : f) EXPECT_GE(e.h, f[0].h);
   EXPECT_THROW(make_ladder("medium", 0.01, 0.3), sphdisc::InputError);
-  // The global scheme needs no scene key; another one names itself.
-  LadderEntry e = q[1];
-  for (const auto& o : e.overrides(0.3, 0.25, 0.3, 0.02)) EXPECT_EQ(o.find("stepping"), std::string::npos);
-  e.stepping = "block";
-  const auto ov = e.overrides(0.3, 0.25, 0.3, 0.02);
-  EXPECT_EQ(ov.back(), "time.stepping=\"block\"");
+  // Every scheme is named, reference global; the h = h0, C0 rung has both.
+  EXPECT_EQ(q[0].stepping, "global");
+  EXPECT_EQ(q[1].stepping, "global");
+  EXPECT_EQ(q[2].stepping, "block");
+  EXPECT_EQ(q[1].overrides(0.3, 0.25, 0.3, 0.02).back(), "time.stepping=\"global\"");
+  EXPECT_EQ(q[2].overrides(0.3, 0.25, 0.3, 0.02).back(), "time.stepping=\"block\"");
 }
 
 TEST(Tradeoff, Measures) {
@@ -74,7 +74,7 @@ TEST(Tradeoff, QuickLadderEndToEnd) {
                           " --ladder quick --end 2 --set sph.h=0.02 --quiet > " + (out.string() + ".log") + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const auto rows = read_csv(out / "tradeoff.csv");
-  ASSERT_EQ(rows.size(), 6u);  // header + 5 runs
+  ASSERT_EQ(rows.size(), 7u);  // header + 6 runs
   const auto& head = rows[0];
   auto col = [&](const std::string& name) {
     for (std::size_t i = 0; i < head.size(); ++i)
@@ -97,7 +97,7 @@ TEST(Tradeoff, QuickLadderEndToEnd) {
   EXPECT_DOUBLE_EQ(std::stod(rows[1][col("error")]), 0.0);
   EXPECT_EQ(rows[1][col("pareto")], "1");
   // A coarser run differs from the reference.
-  EXPECT_GT(std::stod(rows[5][col("line_l1")]), 0.0);
+  EXPECT_GT(std::stod(rows[6][col("line_l1")]), 0.0);
   std::ifstream png(out / "tradeoff.png", std::ios::binary);
   char sig[8] = {};
   png.read(sig, 8);

@@ -16,7 +16,8 @@
 //    where A sums m e of every particle over the step in which it first appears
 //    (injected) and D sums m e of every particle over the last step it was seen
 //    in (accreted or ejected), divided by the energy throughput
-//    |E(0)| + sum |m e| over A and D and the particles present at the end.
+//    |E(0)| + sum |m e| over A and D and the particles present at the end
+//    (global steps only, see StabilityBounds::stepping).
 // It "stopped" when check_health (or the integrator) threw: the message names
 // the limit (NaN/infinite field, min_dt, max_particles). It "failed" when it
 // ran to the end but broke one of the bounds above.
@@ -35,6 +36,13 @@ struct StabilityCase {
 
 struct StabilityBounds {
   double end_time = 1.0;
+  // [time] stepping for every case; empty: the base scene's. The energy bound
+  // applies to global steps only: with block steps the budget is closed at
+  // big-step boundaries (max_dt apart), so particles injected or removed inside
+  // a big step are counted with energies up to a big step away from the event
+  // and the residual measures that bookkeeping more than the integrator (it is
+  // still reported).
+  std::string stepping = "global";
   std::size_t max_particles = 200000;
   double min_dt_ratio = 1e-4;
   double energy_tolerance = 0.05;

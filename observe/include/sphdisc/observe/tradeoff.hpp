@@ -19,10 +19,11 @@
 // value in code units, so h changes resolution, not the inner boundary), the
 // time-step factor (courant, with force_factor and energy_factor scaled by the
 // same ratio so that whichever limit binds is tightened or relaxed alike), the
-// kernel, and the time-stepping scheme. Only "global" exists now; a scheme
-// other than "global" is passed to the scene as `[time] stepping = "NAME"` when
-// that key exists (kSteppingSchemes lists what the ladders use), so a "block"
-// scheme joins the ladder by adding its name there.
+// kernel, and the time-stepping scheme, passed as [time] stepping (every entry
+// sets it, whatever the scene says). kSteppingSchemes lists the schemes; the
+// reference uses the first ("global": every particle on the smallest step, the
+// most accurate), and the h and Courant rungs are run with each scheme, so a
+// new scheme joins the ladders by adding its name there.
 #include <string>
 #include <vector>
 
@@ -30,7 +31,7 @@
 
 namespace sphdisc::observe {
 
-inline const std::vector<std::string> kSteppingSchemes = {"global"};
+inline const std::vector<std::string> kSteppingSchemes = {"global", "block"};
 
 struct LadderEntry {
   std::string name;        // e.g. "h0.0100_c0.30_m4_global"
@@ -43,12 +44,13 @@ struct LadderEntry {
                                      double accretion_radius) const;
 };
 
-// Ladders relative to the scene's h0 and courant C0 (reference first):
-//  quick: ref (h0, C0/2, m4); (h0, C0, m4); (h0, C0, wendland_c2); (1.5 h0, C0, m4);
-//         (2 h0, C0, m4)                                                      5 runs
-//  full:  ref (0.75 h0, C0/2, m4); h in {0.75, 1, 1.5, 2} h0 at (C0, m4); C in
-//         {C0/2, 1.5 C0} at (h0, m4); wendland_c2 at (h0, C0) and (1.5 h0, C0);
-//         each of those for every scheme in kSteppingSchemes                 9 runs
+// Ladders relative to the scene's h0 and courant C0 (reference first, m4 and
+// "global" unless said):
+//  quick: ref (h0, C0/2); (h0, C0) global and block; (h0, C0, wendland_c2);
+//         (1.5 h0, C0); (2 h0, C0)                                        6 runs
+//  full:  ref (0.5 h0, C0/2); h in {0.5, 0.75, 1, 1.5, 2} h0 at C0 and C in
+//         {C0/2, 1.5 C0} at h0, each global and block; wendland_c2 at (h0, C0)
+//         and (1.5 h0, C0)                                               17 runs
 std::vector<LadderEntry> make_ladder(const std::string& ladder, double h0, double courant0);
 
 struct TradeoffOptions {
