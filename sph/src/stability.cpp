@@ -135,7 +135,9 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
       if (p.size() > b.max_particles)
         return finish("failed", std::to_string(p.size()) + " particles at t = " + num(sim.time()) +
                                     " exceed the bound " + std::to_string(b.max_particles));
-      if (sim.time() < b.end_time && sim.next_dt() < b.min_dt_ratio * out.dt_first)
+      // With block steps one particle's short step does not pace the others:
+      // only the health check's [time] min_dt applies there.
+      if (!s.block_steps && sim.time() < b.end_time && sim.next_dt() < b.min_dt_ratio * out.dt_first)
         return finish("failed", "time-step " + num(sim.next_dt()) + " at t = " + num(sim.time()) + " fell below " +
                                     num(b.min_dt_ratio) + " x the first step's " + num(out.dt_first));
     }

@@ -9,8 +9,9 @@
 //  * every particle value finite (check_health after every step),
 //  * the particle count never above [sph] max_particles (check_health) nor
 //    above the bound given here,
-//  * the time-step never below [time] min_dt (check_health) nor below
-//    min_dt_ratio times the first step's,
+//  * the time-step never below [time] min_dt (check_health) nor, with global
+//    steps, below min_dt_ratio times the first step's (with block steps the
+//    smallest particle step paces only that particle),
 //  * the energy budget closed within energy_tolerance: with E = sum m (v^2/2 +
 //    eps + Phi_eff) (Simulation::energies), the residual E(t) - E(0) - A(t) + D(t),
 //    where A sums m e of every particle over the step in which it first appears
