@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -34,11 +35,34 @@ double rel_err(double a, double ref) {
   return a == 0 ? 0.0 : 1.0;
 }
 
+// The injected count of the last row of a diagnostics CSV (column "injected").
+std::size_t last_injected(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) head.push_back(c);
+  }
+  const auto it = std::find(head.begin(), head.end(), "injected");
+  if (it == head.end()) throw InputError(path + ": column injected: missing");
+  const std::size_t col = static_cast<std::size_t>(it - head.begin());
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  std::stringstream ss(last);
+  std::string c;
+  for (std::size_t k = 0; std::getline(ss, c, ','); ++k)
+    if (k == col) return static_cast<std::size_t>(std::stod(c));
+  return 0;
+}
+
 struct Observed {
   std::vector<double> profiles;  // phases x bins
   std::vector<double> map;
   std::size_t n_disc = 0;
-  double r_mean = 0, mdot_g_s = 0;
+  double r_mean = 0, mdot_g_s = 0, mdot_frac = 0;
 };
 
 }  // namespace
@@ -184,6 +208,11 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
     ob.r_mean = st.n_disc > 0 && std::isfinite(st.r_mean) ? st.r_mean : 0.0;
     const auto acc = summarise_accretion(read_diagnostics(sum.diagnostics), snap.time);
     ob.mdot_g_s = std::isfinite(acc.mean_rate_g_s) ? acc.mean_rate_g_s : 0.0;
+    // The mass a run transfers through L1 scales with its particle mass and h
+    // (particles of h^3 made at a rate ~ v_inj / h): compare the accretion rate
+    // as a fraction of the mean injection rate, which does not.
+    const double inj_rate = static_cast<double>(last_injected(sum.diagnostics)) / snap.time;
+    ob.mdot_frac = inj_rate > 0 && std::isfinite(acc.mean_rate) ? acc.mean_rate / inj_rate : 0.0;
     const Emitters em = make_emitters(snap, cfg.emission);
     if (k == 0) {
       double vmax = cfg.velocity_max_kms;
@@ -200,10 +229,11 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
     row.disc_particles = ob.n_disc;
     row.r_mean = ob.r_mean;
     row.mdot_g_s = ob.mdot_g_s;
+    row.mdot_frac = ob.mdot_frac;
     row.line_l1 = profiles_l1(ob.profiles, ref.profiles, axis.dv_kms, cfg.phases.size());
     row.map_corr = correlation(ob.map, ref.map);
     row.r_mean_err = rel_err(ob.r_mean, ref.r_mean);
-    row.mdot_err = rel_err(ob.mdot_g_s, ref.mdot_g_s);
+    row.mdot_err = rel_err(ob.mdot_frac, ref.mdot_frac);
     row.error = std::max({row.line_l1, 1.0 - row.map_corr, row.r_mean_err, row.mdot_err});
     res.rows.push_back(row);
     if (opt.progress)
@@ -229,13 +259,13 @@ std::string tradeoff_csv(const TradeoffResult& r) {
   std::ostringstream o;
   o << "# sphdisc tradeoff: scene " << r.scene << ", end " << g(r.end_time) << ", threads " << r.threads
     << "; errors against the first row (the reference)\n";
-  o << "name,h,courant,kernel,stepping,wall_s,steps,particles,disc_particles,r_mean,mdot_g_s,"
+  o << "name,h,courant,kernel,stepping,wall_s,steps,particles,disc_particles,r_mean,mdot_g_s,mdot_frac,"
        "line_l1,map_corr,r_mean_err,mdot_err,error,pareto,reference\n";
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& w = r.rows[i];
     o << w.entry.name << ',' << g(w.entry.h) << ',' << g(w.entry.courant) << ',' << kernel_name(w.entry.kernel)
       << ',' << w.entry.stepping << ',' << g(w.wall_s, "%.3f") << ',' << w.steps << ',' << w.particles << ','
-      << w.disc_particles << ',' << g(w.r_mean) << ',' << g(w.mdot_g_s) << ',' << g(w.line_l1) << ','
+      << w.disc_particles << ',' << g(w.r_mean) << ',' << g(w.mdot_g_s) << ',' << g(w.mdot_frac) << ',' << g(w.line_l1) << ','
       << g(w.map_corr) << ',' << g(w.r_mean_err) << ',' << g(w.mdot_err) << ',' << g(w.error) << ','
       << (w.pareto ? 1 : 0) << ',' << (i == 0 ? 1 : 0) << '\n';
   }

@@ -179,7 +179,7 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   c.line(ml, H - mb, W - mr, H - mb, black, 2);
   c.line(ml, mt, ml, H - mb, black, 2);
   c.text(W / 2 - 60, H - 24, "wall time (s)", black);
-  c.text(8, 12, "error = max(line l1, 1-map corr, dr/r, dmdot/mdot)", black);
+  c.text(8, 12, "error = max(line l1, 1-map corr, dr/r, dmdot/mdot) vs wall time", black);
   auto Yv = [&](double e) { return e > 0 && std::isfinite(e) ? Y(e) : Y(std::pow(10.0, ey0)); };
   // Pareto front, in order of wall time.
   std::vector<const TradeoffRow*> front;

@@ -9,8 +9,12 @@
 //   map_corr    Pearson correlation of the model Doppler maps on one grid;
 //   r_mean      mass-weighted mean radius of the disc particles
 //               (measure_structure), relative error;
-//   mdot        mean accretion rate in g/s over the last orbit (or the whole
-//               run if shorter), relative error.
+//   mdot        accretion rate as a fraction of the injection rate: the mean
+//               accretion rate (particles per unit time) over the last orbit, or
+//               over the whole run if it is shorter, divided by the injected
+//               count over the run time. Relative error. The rate in g/s is
+//               tabulated too but not compared: the mass a run transfers scales
+//               with its particle mass h^3 and its injection rate ~ v_inj / h.
 // error = max(line_l1, 1 - map_corr, |dr/r|, |dmdot/mdot|) orders the runs; the
 // Pareto front is the set of runs that no other run beats in both wall time and
 // error.
@@ -69,6 +73,7 @@ struct TradeoffRow {
   std::size_t disc_particles = 0;
   double r_mean = 0;          // d12
   double mdot_g_s = 0;
+  double mdot_frac = 0;       // accretion rate / injection rate
   double line_l1 = 0;
   double map_corr = 1;
   double r_mean_err = 0;      // relative
