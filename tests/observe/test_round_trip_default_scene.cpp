@@ -2,8 +2,7 @@
 // data/scenes/default.toml with `sphdisc simulate`, observe its last snapshot
 // with the scene's own [observe] section, and compare the model Doppler map
 // with the filtered back-projection of the trailed spectra the same particles
-// make. Skipped (not failed) when the simulation itself cannot run: this test
-// is about the observables, test_tomography's constructed disc covers the rest.
+// make. A simulation that fails fails the test (the main job must run).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -64,7 +63,7 @@ TEST(RoundTrip, DefaultSceneModelMapVersusFbp) {
   const std::string cmd = std::string(SPHDISC_BINARY) + " simulate " + scene + " --out " +
                           (dir / "sim").string() + " --quiet >" + (dir.string() + ".log") + " 2>&1";
   const int st = std::system(cmd.c_str());
-  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) GTEST_SKIP() << "sphdisc simulate failed: " << cmd;
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "sphdisc simulate failed: " << cmd;
   std::vector<fs::path> snaps;
   for (const auto& e : fs::directory_iterator(dir / "sim"))
     if (e.path().extension() == ".h5") snaps.push_back(e.path());

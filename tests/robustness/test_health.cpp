@@ -27,7 +27,8 @@ fs::path scratch(const std::string& name) {
 }
 
 Scene short_scene(std::vector<std::string> extra = {}) {
-  extra.insert(extra.begin(), {"time.end=2", "time.snapshot_interval=0.5"});
+  // Global steps: the run-health test counts steps (block steps count big steps).
+  extra.insert(extra.begin(), {"time.end=2", "time.snapshot_interval=0.5", "time.stepping=\"global\""});
   return load_scene(kScene, extra);
 }
 
