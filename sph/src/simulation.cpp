@@ -183,24 +183,22 @@ double Simulation::step(double t_stop) {
   // so that new particles get forces in this step.
   apply_boundaries();
   n = p_.size();
-  // Predict v and eps at the end of the step with the old accelerations, for
-  // the velocity-dependent terms (viscosities) and the pressure.
-  p_.vx = p_.vhx;
-  p_.vy = p_.vhy;
-  p_.vz = p_.vhz;
-  kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
+  // v and eps at the end of the step from the half-step values and the current
+  // accelerations.
+  auto close_step = [&] {
+    p_.vx = p_.vhx;
+    p_.vy = p_.vhy;
+    p_.vz = p_.vhz;
+    kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i)
-    p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+    for (std::size_t i = 0; i < n; ++i)
+      p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+  };
+  // First predicted with the old accelerations, for the velocity-dependent
+  // terms (viscosities) and the pressure; then closed with the new ones.
+  close_step();
   compute_forces();
-  // Kick (half) with the new accelerations.
-  p_.vx = p_.vhx;
-  p_.vy = p_.vhy;
-  p_.vz = p_.vhz;
-  kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i)
-    p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+  close_step();
   ++steps_;
   return dt;
 }
