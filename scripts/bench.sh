@@ -87,7 +87,7 @@ for t in threads:
     if not r: continue
     for b in r["benchmarks"]:
         if b.get("error_occurred"): continue
-            ups = f", {b['updates_per_s']:.0f} updates/s" if 'updates_per_s' in b else ""
+        ups = f", {b['updates_per_s']:.0f} updates/s" if 'updates_per_s' in b else ""
         print(f"{b['name']} ({b.get('label', '')}) threads={t}: {b['real_time']:.2f} s for t = {b['sim_time']:.4f}, "
               f"{b['steps']:.0f} (big) steps, N_end {b['N_end']:.0f}{ups}")
 for t in threads:
