@@ -38,7 +38,42 @@ void write(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary) << text;
 }
 
-std::string default_scene_text() { return sphdisc::test::slurp(kScene); }
+// The scene the scene rows break, one line at a time (fixed here, so that
+// edits to the shipped scenes cannot move the anchors the rows replace).
+std::string default_scene_text() {
+  return R"([binary]
+m1_msun = 1.0
+m2_msun = 1.0
+separation_cm = 1e11
+
+[gas]
+gamma = 1.01
+
+[injection]
+velocity_kms = 130.0
+temperature_K = 1e4
+injectors = 7
+aperture_deg = 57.0
+distance_h = 2.0
+
+[sph]
+kernel = "m4"
+h = 0.01
+alpha = 1.0
+
+[boundaries]
+accretion_radius_h = 2.0
+outer_radius = 0.6
+
+[time]
+end = 8.0
+snapshot_interval = 2.0
+diagnostics_interval = 0.1
+
+[physics]
+frame = "binary"
+)";
+}
 
 // A valid snapshot, made once by the real binary.
 fs::path good_snapshot() {
@@ -203,7 +238,7 @@ std::vector<Case> cases() {
        {"scene.toml", "[sph] h", "expected a number"}},
       {"scene_nan_value", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "\nh = 0.01", "\nh = nan")); },
        {"scene.toml", "[sph] h", "got nan"}},
-      {"scene_inf_value", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "end = 22.0", "end = inf")); },
+      {"scene_inf_value", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "end = 8.0", "end = inf")); },
        {"scene.toml", "[time] end"}},
       {"scene_negative_temperature", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "temperature_K = 1e4", "temperature_K = -5")); },
        {"scene.toml", "[injection] temperature_K"}},
@@ -221,7 +256,7 @@ std::vector<Case> cases() {
        {"scene.toml", "[turbulence]", "unknown section"}},
       {"scene_duplicate_key", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "\nh = 0.01", "\nh = 0.01\nh = 0.02")); },
        {"scene.toml:", "TOML syntax error"}},
-      {"scene_negative_snapshot_time", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "snapshot_interval = 5.5", "snapshots = [1.0, -2.0]")); },
+      {"scene_negative_snapshot_time", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "snapshot_interval = 2.0", "snapshots = [1.0, -2.0]")); },
        {"scene.toml", "[time] snapshots"}},
       {"scene_integer_out_of_range", [S](auto& d, auto& o) { return simulate_scene_text(d, o, replace_line(S, "injectors = 7", "injectors = 0")); },
        {"scene.toml", "[injection] injectors"}},

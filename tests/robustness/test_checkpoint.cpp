@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <omp.h>
 #include <random>
 
 #include "robustness/h5_compare.hpp"
@@ -61,6 +62,13 @@ void expect_same_outputs(const fs::path& ref, const fs::path& got) {
   }
   EXPECT_EQ(test::slurp((ref / "diagnostics.csv").string()), test::slurp((got / "diagnostics.csv").string()));
 }
+
+// In-process runs on one thread, as the CLI runs here are (OMP_NUM_THREADS=1):
+// on a machine shared with other builds, spinning OpenMP threads only slow down.
+struct OneThread : ::testing::Environment {
+  void SetUp() override { omp_set_num_threads(1); }
+};
+const auto* const kOneThread = ::testing::AddGlobalTestEnvironment(new OneThread);
 
 Scene small_scene() {
   return load_scene(kScene, {"time.end=1", "time.snapshot_interval=0"});
@@ -181,14 +189,18 @@ TEST(Checkpoint, CorruptDatasetIsReportedByName) {
 // diagnostics equal those of a run that never stopped.
 TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
   const fs::path ref = scratch("ref"), run = scratch("killed"), logs = scratch("logs");
+  const auto t0 = std::chrono::steady_clock::now();
   auto r = test::run(simulate_args(ref), (logs / "ref").string());
   ASSERT_EQ(r.rc, 0) << r.err;
+  // Delays relative to the uninterrupted run's wall time, so that the run is
+  // killed a few times wherever it runs (a loaded machine, a sanitizer build).
+  const double ref_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::mt19937 rng(20031);
-  std::uniform_real_distribution<double> delay(0.1, 0.6);
+  std::uniform_real_distribution<double> delay(0.05 * ref_s, 0.35 * ref_s);
   int resumes = 0, kills = 0;
   bool done = false;
-  for (int attempt = 0; attempt < 40 && !done; ++attempt) {
+  for (int attempt = 0; attempt < 80 && !done; ++attempt) {
     const bool can_resume = !list_checkpoints(run.string()).empty();
     const auto args = can_resume ? resume_args(run) : simulate_args(run);
     resumes += can_resume;
@@ -222,12 +234,14 @@ TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
 // exit 128 + signal; resuming finishes the run identically.
 TEST(Checkpoint, SigtermWritesACheckpointAndResumes) {
   const fs::path ref = scratch("ref_term"), run = scratch("term"), logs = scratch("logs_term");
+  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(test::run(simulate_args(ref), (logs / "ref").string()).rc, 0);
+  const auto ref_time = std::chrono::steady_clock::now() - t0;
   std::vector<std::string> args = simulate_args(run);
   args[args.size() - 3] = "0";  // no wall-clock checkpoints: the one found is SIGTERM's
   args.back() = "0";            // nor interval ones
   const auto child = test::spawn(args, 1, (logs / "term").string());
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::this_thread::sleep_for(ref_time * 0.3);
   kill(child.pid, SIGTERM);
   const int rc = test::wait_for(child);
   if (rc == 0) GTEST_SKIP() << "the run finished before SIGTERM arrived (machine too fast)";
@@ -246,12 +260,14 @@ TEST(Checkpoint, SigtermWritesACheckpointAndResumes) {
 // previous one and still ends bitwise identical.
 TEST(Checkpoint, ResumeFallsBackPastACorruptCheckpoint) {
   const fs::path ref = scratch("ref_fb"), run = scratch("fb"), logs = scratch("logs_fb");
+  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(test::run(simulate_args(ref), (logs / "ref").string()).rc, 0);
+  const auto ref_time = std::chrono::steady_clock::now() - t0;
   // Interval checkpoints only, and a run stopped by SIGTERM (one more checkpoint).
   std::vector<std::string> args = simulate_args(run);
   args[args.size() - 3] = "0";
   const auto child = test::spawn(args, 1, (logs / "a").string());
-  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  std::this_thread::sleep_for(ref_time * 0.5);
   kill(child.pid, SIGTERM);
   const int rc = test::wait_for(child);
   if (rc == 0) GTEST_SKIP() << "the run finished before SIGTERM arrived";

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <omp.h>
 
 #include "robustness/process.hpp"
 #include "sphdisc/checkpoint.hpp"
@@ -32,11 +33,24 @@ Scene short_scene(std::vector<std::string> extra = {}) {
   return load_scene(kScene, extra);
 }
 
+std::string diagnostic_name(std::size_t steps) {
+  char b[64];
+  std::snprintf(b, sizeof b, "diagnostic_%012zu.h5", steps);
+  return b;
+}
+
 int lines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';
   return n;
 }
+
+// In-process runs on one thread, as the CLI runs here are (OMP_NUM_THREADS=1):
+// on a machine shared with other builds, spinning OpenMP threads only slow down.
+struct OneThread : ::testing::Environment {
+  void SetUp() override { omp_set_num_threads(1); }
+};
+const auto* const kOneThread = ::testing::AddGlobalTestEnvironment(new OneThread);
 
 }  // namespace
 
@@ -83,8 +97,13 @@ TEST(Health, NaNInARunWritesDiagnosticSnapshotAndKeepsCheckpoint) {
   o.progress = false;
   o.checkpoint_wall_s = 0;
   o.checkpoint_interval = 0.2;
-  o.after_step = [](Simulation& s) {
-    if (s.steps() == 700) s.particles().vy[3] = std::nan("");
+  // Half-way through, after a few interval checkpoints.
+  std::size_t poisoned_at = 0;
+  o.after_step = [&](Simulation& s) {
+    if (!poisoned_at && s.time() >= 1.0 && s.particles().size() > 3) {
+      s.particles().vy[3] = std::nan("");
+      poisoned_at = s.steps();
+    }
   };
   try {
     run_scene(short_scene(), out.string(), o);
@@ -92,16 +111,16 @@ TEST(Health, NaNInARunWritesDiagnosticSnapshotAndKeepsCheckpoint) {
   } catch (const HealthError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("field vy"), std::string::npos) << m;
-    EXPECT_NE(m.find("step 700"), std::string::npos) << m;
-    EXPECT_NE(m.find("diagnostic snapshot " + (out / "diagnostic_000000000700.h5").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("(step " + std::to_string(poisoned_at) + ")"), std::string::npos) << m;
+    EXPECT_NE(m.find("diagnostic snapshot " + (out / diagnostic_name(poisoned_at)).string()), std::string::npos) << m;
     EXPECT_NE(m.find("last good checkpoint"), std::string::npos) << m;
     EXPECT_EQ(m.find('\n'), std::string::npos) << "one line";
   }
-  EXPECT_TRUE(fs::exists(out / "diagnostic_000000000700.h5"));
+  EXPECT_TRUE(fs::exists(out / diagnostic_name(poisoned_at)));
   const auto cks = list_checkpoints(out.string());
   ASSERT_FALSE(cks.empty());
   const Checkpoint c = read_checkpoint(cks.front());
-  EXPECT_LT(c.state.steps, 700u);
+  EXPECT_LT(c.state.steps, poisoned_at);
   for (double v : c.particles.vy) EXPECT_TRUE(std::isfinite(v));
 }
 
