@@ -126,6 +126,23 @@ struct FitsReader {
     if (!std::filesystem::exists(p)) throw InputError(p + ": file: does not exist");
     fits_open_diskfile(&f, p.c_str(), READONLY, &status);
     if (status) fail("file", "cannot be opened as FITS (" + fits_message(status) + ")");
+    verify_checksums();
+  }
+  // Every HDU that carries CHECKSUM/DATASUM must match them (a file changed on
+  // disk after it was written); HDUs without them (observed data) pass.
+  void verify_checksums() {
+    int n = 0, s = 0;
+    fits_get_num_hdus(f, &n, &s);
+    for (int h = 1; h <= n && !s; ++h) {
+      int type = 0, data_ok = 0, hdu_ok = 0;
+      if (fits_movabs_hdu(f, h, &type, &s)) break;
+      if (fits_verify_chksum(f, &data_ok, &hdu_ok, &s)) break;
+      if (data_ok < 0 || hdu_ok < 0)
+        fail("HDU " + std::to_string(h), std::string(data_ok < 0 ? "DATASUM" : "CHECKSUM") +
+                                             " does not match the data (file corrupted after writing)");
+    }
+    s = 0;
+    fits_movabs_hdu(f, 1, nullptr, &s);
   }
   ~FitsReader() {
     int s = 0;

@@ -345,6 +345,19 @@ std::vector<Case> cases() {
        {"blue.fits"}},
       {"fits_bad_axis_unit", [](auto& d, auto& o) { FitsSpec s; s.cunit1 = "furlong/fortnight"; return tomogram(write_fits(d / "unit.fits", s), o); },
        {"unit.fits", "CUNIT1"}},
+      {"fits_checksum_mismatch", [](auto& d, auto& o) {
+         // A product of our own (CHECKSUM/DATASUM set), one data byte changed.
+         const auto r = sphdisc::test::run({kSphdisc, "observe", good_snapshot().string(), "--out", (d / "obs").string(),
+                                            "--bins", "32", "--n-phases", "8", "--products", "trailed_spectra"},
+                                           (d / "obs").string());
+         EXPECT_EQ(r.rc, 0) << r.err;
+         const fs::path p = d / "corrupt.fits";
+         fs::copy_file(d / "obs" / "trailed_spectra.fits", p);
+         std::fstream io(p, std::ios::in | std::ios::out | std::ios::binary);
+         io.seekp(2880 * 2 + 100);  // inside the primary image's data (after a 2-block header)
+         io.put('\x7f');
+         return tomogram(p, o); },
+       {"corrupt.fits", "HDU 1", "does not match"}},
       {"fits_no_phases", [](auto& d, auto& o) { FitsSpec s; s.phases_table = false; s.image = true; return tomogram(write_fits(d / "nophase.fits", s), o, {"--method", "mem"}); },
        {"nophase.fits"}},
       // ---- ASCII observed sets (tomogram) ----
