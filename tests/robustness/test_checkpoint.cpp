@@ -230,10 +230,14 @@ TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
     EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
 }
 
-// SIGTERM (and SIGINT, the same handler): checkpoint after the current step,
-// exit 128 + signal; resuming finishes the run identically.
-TEST(Checkpoint, SigtermWritesACheckpointAndResumes) {
-  const fs::path ref = scratch("ref_term"), run = scratch("term"), logs = scratch("logs_term");
+// SIGINT and SIGTERM: checkpoint after the current step, exit 128 + signal
+// (130, 143); resuming finishes the run identically.
+class StopSignal : public ::testing::TestWithParam<int> {};
+
+TEST_P(StopSignal, WritesACheckpointExitsWith128PlusSignalAndResumes) {
+  const int sig = GetParam();
+  const std::string tag = std::to_string(sig);
+  const fs::path ref = scratch("ref_term" + tag), run = scratch("term" + tag), logs = scratch("logs_term" + tag);
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(test::run(simulate_args(ref), (logs / "ref").string()).rc, 0);
   const auto ref_time = std::chrono::steady_clock::now() - t0;
@@ -242,10 +246,10 @@ TEST(Checkpoint, SigtermWritesACheckpointAndResumes) {
   args.back() = "0";            // nor interval ones
   const auto child = test::spawn(args, 1, (logs / "term").string());
   std::this_thread::sleep_for(ref_time * 0.3);
-  kill(child.pid, SIGTERM);
+  kill(child.pid, sig);
   const int rc = test::wait_for(child);
-  if (rc == 0) GTEST_SKIP() << "the run finished before SIGTERM arrived (machine too fast)";
-  ASSERT_EQ(rc, 128 + SIGTERM) << test::slurp(child.err_file);
+  if (rc == 0) GTEST_SKIP() << "the run finished before the signal arrived (machine too fast)";
+  ASSERT_EQ(rc, 128 + sig) << test::slurp(child.err_file);
   ASSERT_EQ(list_checkpoints(run.string()).size(), 1u);
   EXPECT_NE(test::slurp(child.out_file).find("--resume"), std::string::npos);
   auto args2 = resume_args(run);
@@ -255,6 +259,9 @@ TEST(Checkpoint, SigtermWritesACheckpointAndResumes) {
   ASSERT_EQ(r.rc, 0) << r.err;
   expect_same_outputs(ref, run);
 }
+
+INSTANTIATE_TEST_SUITE_P(Checkpoint, StopSignal, ::testing::Values(SIGINT, SIGTERM),
+                         [](const auto& info) { return info.param == SIGINT ? "SIGINT" : "SIGTERM"; });
 
 // The newest checkpoint is corrupt: resume says so on stderr, falls back to the
 // previous one and still ends bitwise identical.
