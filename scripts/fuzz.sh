@@ -16,9 +16,10 @@ seconds=${FUZZ_SECONDS:-20}
 jobs=${FUZZ_BUILD_JOBS:-$(nproc)}
 targets=(${FUZZ_TARGETS:-fuzz_scene fuzz_snapshot fuzz_fits fuzz_ascii})
 bash scripts/install-deps.sh --fuzz
+mkdir -p build-fuzz
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DSPHDISC_FUZZ=ON -DSPHDISC_BUILD_TESTS=OFF \
-  -DSPHDISC_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo > build-fuzz.log 2>&1 ||
-  { cat build-fuzz.log; exit 1; }
+  -DSPHDISC_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo > build-fuzz/configure.log 2>&1 ||
+  { cat build-fuzz/configure.log; exit 1; }
 for t in "${targets[@]}"; do cmake --build build-fuzz -j"$jobs" --target "$t"; done
 export OMP_NUM_THREADS=1
 # Leaks in the C libraries' one-time global state are not ours. An absurd
