@@ -20,6 +20,11 @@ out=${BENCH_OUT:-$build/bench-results}
 threads=${BENCH_THREADS:-1 2}
 filter=${BENCH_FILTER:-.}
 py=/usr/bin/python3
+# libgomp's default spin-wait (300,000 spins at every barrier) makes a waiting
+# thread burn the core another process needs; on a shared machine that turns a
+# 2-thread speed-up of 1.95 into a slowdown (docs/performance.md). Short spins,
+# as scripts/test.sh and run-default.sh use:
+export GOMP_SPINCOUNT=${GOMP_SPINCOUNT:-10000}
 
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$build" -j2 --target sphdisc bench_kernels bench_runs bench_observe > /dev/null
@@ -28,7 +33,7 @@ mkdir -p "$out"
 echo "== machine"
 lscpu | grep -E '^(Model name|CPU\(s\)|Thread\(s\) per core|Core\(s\) per socket|L3 cache)' || true
 echo "date: $(date -u '+%Y-%m-%d %H:%M UTC')   revision: $(git -C "$root" rev-parse --short HEAD)"
-echo "load: $(uptime)"
+echo "load: $(uptime)   GOMP_SPINCOUNT=$GOMP_SPINCOUNT"
 
 for t in $threads; do
   echo "== bench_kernels, OMP_NUM_THREADS=$t"
