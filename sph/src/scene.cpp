@@ -8,6 +8,7 @@
 #include <toml++/toml.h>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/roche.hpp"
 #include "sphdisc/units.hpp"
 
 namespace sphdisc {
@@ -330,6 +331,15 @@ Scene parse_scene(const std::string& text, const std::string& source,
     if (r.has("initial", p.key) || s.setup != InitialSetup::kNone)
       s.setup_params[p.key] = r.number("initial", p.key, p.def, p.range);
 
+  // Injectors outside the ejection sphere would lose every new particle at once
+  // (e.g. q = 0.05, where L1 lies at 0.81 d12, with the paper's 0.6).
+  if (s.injection && s.frame == Frame::kBinary) {
+    const double x_l1 = Binary{s.q()}.l1();
+    if (x_l1 - s.injector_distance_h * s.h >= s.outer_radius)
+      r.fail("boundaries", "outer_radius",
+             "must exceed the injectors' distance from the primary (L1 at " + fmt(x_l1) +
+                 " d12 for q = " + fmt(s.q()) + "), got " + fmt(s.outer_radius));
+  }
   r.check_unknown({"observe"});
   if (const toml::table* obs = root["observe"].as_table()) {
     std::ostringstream o;

@@ -62,7 +62,6 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
   ov.push_back("time.end=" + num(b.end_time, "%.17g"));
   ov.push_back("time.checkpoint_wall_s=0");
   if (!b.stepping.empty()) ov.push_back("time.stepping=\"" + b.stepping + "\"");
-  const Scene s = load_scene(scene_path, ov);
   StabilityOutcome out;
   out.c = c;
   const auto t0 = std::chrono::steady_clock::now();
@@ -72,13 +71,13 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
     out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
   };
-  // A geometry that cannot work, caught before running: injectors outside the
-  // ejection sphere make every new particle leave at once.
-  if (s.injection && s.frame == Frame::kBinary) {
-    const double x_l1 = Binary{s.q()}.l1();
-    if (x_l1 - s.injector_distance_h * s.h >= s.outer_radius)
-      return finish("stopped", "L1 (x = " + num(x_l1) + ") and its injectors lie outside [boundaries] outer_radius = " +
-                                   num(s.outer_radius) + ": every injected particle would be ejected at once");
+  // A geometry that cannot work (injectors outside the ejection sphere) is
+  // refused by the scene parser, naming [boundaries] outer_radius.
+  Scene s;
+  try {
+    s = load_scene(scene_path, ov);
+  } catch (const InputError& e) {
+    return finish("stopped", e.what());
   }
   try {
     Simulation sim(s);

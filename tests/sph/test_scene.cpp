@@ -77,6 +77,7 @@ TEST(Scene, BadValuesAreRefusedNamingFileAndKey) {
       {"[binary]\nq = 1\nm2_msun = 1\n", "give either q or m2_msun"},
       {"[sph]\nh = 0.1\nh = 0.2\n", "bad.toml:"},  // TOML syntax error (duplicate key)
       {"[injection]\ninjectors = 1.5\n", "[injection] injectors: expected an integer"},
+      {"[binary]\nq = 0.05\n", "[boundaries] outer_radius: must exceed the injectors' distance"},
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);
