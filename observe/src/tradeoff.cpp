@@ -1,6 +1,8 @@
 // The speed/accuracy trade: see tradeoff.hpp for what is measured and how.
 #include "sphdisc/observe/tradeoff.hpp"
 
+#include "sphdisc/observe/compare.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -125,22 +127,12 @@ double profiles_l1(const std::vector<double>& a, const std::vector<double>& b, d
 
 double correlation(const std::vector<double>& a, const std::vector<double>& b) {
   if (a.size() != b.size() || a.empty()) throw RuntimeError("correlation: shapes differ");
-  const double n = static_cast<double>(a.size());
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ma += a[i];
-    mb += b[i];
-  }
-  ma /= n;
-  mb /= n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  if (saa == 0 || sbb == 0) return saa == sbb ? 1.0 : 0.0;
-  return sab / std::sqrt(saa * sbb);
+  // Two flat maps are the same map (r = 1); one flat map correlates with nothing.
+  auto flat = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [&](double x) { return x == v[0]; });
+  };
+  if (flat(a) || flat(b)) return flat(a) && flat(b) ? 1.0 : 0.0;
+  return pearson_correlation(a, b);
 }
 
 void mark_pareto(std::vector<TradeoffRow>& rows) {

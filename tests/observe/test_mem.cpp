@@ -3,6 +3,8 @@
 // the tests do not commit the "inverse crime" of fitting data made by the model's own operator.
 #include <gtest/gtest.h>
 
+#include "sphdisc/observe/compare.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -78,18 +80,9 @@ double peak_of(const TrailedSpectra& t) {
   return m;
 }
 
+// Pearson r, as the compare command computes it (tested in test_compare).
 double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
-  ma /= a.size();
-  mb /= b.size();
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
+  return sphdisc::observe::pearson_correlation(a, b);
 }
 
 void argmax(const DopplerMap& m, int& ix, int& iy) {

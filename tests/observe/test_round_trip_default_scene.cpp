@@ -4,6 +4,8 @@
 // with the filtered back-projection of the trailed spectra the same particles
 // make. A simulation that fails fails the test (the main job must run).
 #include <gtest/gtest.h>
+
+#include "sphdisc/observe/compare.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,18 +21,9 @@ namespace fs = std::filesystem;
 using namespace sphdisc::observe;
 
 namespace {
+// Pearson r, as the compare command computes it (tested in test_compare).
 double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) { ma += a[i]; mb += b[i]; }
-  ma /= a.size();
-  mb /= b.size();
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
+  return sphdisc::observe::pearson_correlation(a, b);
 }
 // Separable Gaussian smoothing, sigma in pixels, zero outside the map.
 DopplerMap smooth(const DopplerMap& m, double sigma) {

@@ -4,6 +4,8 @@
 // agrees with the back-projection of its own trailed spectra.
 #include <gtest/gtest.h>
 
+#include "sphdisc/observe/compare.hpp"
+
 #include <cmath>
 #include <random>
 
@@ -24,18 +26,9 @@ std::pair<int, int> peak(const DopplerMap& m) {
   return {bx, by};
 }
 
+// Pearson r, as the compare command computes it (tested in test_compare).
 double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) { ma += a[i]; mb += b[i]; }
-  ma /= a.size();
-  mb /= b.size();
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
+  return sphdisc::observe::pearson_correlation(a, b);
 }
 
 // Radius of the brightest annulus (one pixel wide) about (cx, cy).
