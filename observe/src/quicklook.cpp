@@ -124,28 +124,7 @@ double percentile_scale(const std::vector<double>& v) {
   return pos[k] > 0 ? pos[k] : 1.0;
 }
 
-void write_png(const std::string& path, const Canvas& c) {
-  AtomicOutput out(path);
-  FILE* fp = std::fopen(out.temp_path().c_str(), "wb");
-  if (!fp) throw IoError(path + ": cannot be written");
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
-    throw IoError(path + ": cannot be written (libpng)");
-  }
-  png_init_io(png, fp);
-  png_set_IHDR(png, info, c.w, c.h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < c.h; ++y)
-    png_write_row(png, const_cast<png_bytep>(&c.px[static_cast<std::size_t>(y) * c.w * 3]));
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  if (std::fclose(fp) != 0) throw IoError(path + ": cannot be written");
-  out.commit();
-}
+void write_png(const std::string& path, const Canvas& c) { write_rgb_png(path, c.w, c.h, c.px); }
 
 }  // namespace
 
@@ -227,6 +206,29 @@ void write_profiles_png(const std::string& path, const TrailedSpectra& s) {
              Y(s.at(k, j) / peak), pal[k % 6], 2);
   }
   write_png(path, c);
+}
+
+void write_rgb_png(const std::string& path, int width, int height, const std::vector<std::uint8_t>& rgb) {
+  AtomicOutput out(path);
+  FILE* fp = std::fopen(out.temp_path().c_str(), "wb");
+  if (!fp) throw IoError(path + ": cannot be written");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(fp);
+    throw IoError(path + ": cannot be written (libpng)");
+  }
+  png_init_io(png, fp);
+  png_set_IHDR(png, info, width, height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < height; ++y)
+    png_write_row(png, const_cast<png_bytep>(&rgb[static_cast<std::size_t>(y) * width * 3]));
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  if (std::fclose(fp) != 0) throw IoError(path + ": cannot be written");
+  out.commit();
 }
 
 }  // namespace sphdisc::observe

@@ -1,7 +1,5 @@
 // tradeoff.png: error against wall time, both logarithmic, drawn by a small
 // rasteriser (the quick-look PNGs' approach: no plotting library at run time).
-#include <png.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,7 +9,7 @@
 #include <vector>
 
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/observe/quicklook.hpp"
 #include "sphdisc/observe/tradeoff.hpp"
 
 namespace sphdisc::observe {
@@ -115,28 +113,6 @@ struct Canvas {
   }
 };
 
-void write_png(const std::string& path, const Canvas& c) {
-  AtomicOutput out(path);
-  FILE* fp = std::fopen(out.temp_path().c_str(), "wb");
-  if (!fp) throw IoError(path + ": cannot be written");
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
-    throw IoError(path + ": cannot be written (libpng)");
-  }
-  png_init_io(png, fp);
-  png_set_IHDR(png, info, c.w, c.h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < c.h; ++y)
-    png_write_row(png, const_cast<png_bytep>(&c.px[static_cast<std::size_t>(y) * c.w * 3]));
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  if (std::fclose(fp) != 0) throw IoError(path + ": cannot be written");
-  out.commit();
-}
 
 std::string decade_label(int e) {
   char b[32];
@@ -208,7 +184,7 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   c.text(W - mr - 190, mt + 72, "hollow = block steps", black);
   c.disc(W - mr - 200, mt + 77, 5, blue);
   c.disc(W - mr - 200, mt + 77, 2, Rgb{255, 255, 255});
-  write_png(path, c);
+  write_rgb_png(path, c.w, c.h, c.px);
 }
 
 }  // namespace sphdisc::observe

@@ -1,6 +1,7 @@
 #pragma once
 // Quick-look PNGs drawn by a small built-in rasteriser (no plotting library at
 // run time): maps in a perceptual colour map with overlays, profiles as curves.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -19,5 +20,8 @@ void write_trailed_png(const std::string& path, const TrailedSpectra& s);
 // Profiles, one coloured curve per phase, each normalised to its peak; grey
 // vertical lines mark v = 0 and every 500 km/s.
 void write_profiles_png(const std::string& path, const TrailedSpectra& s);
+// An 8-bit RGB image (rows top to bottom, 3 bytes a pixel) as PNG, written
+// atomically; throws IoError naming the file.
+void write_rgb_png(const std::string& path, int width, int height, const std::vector<std::uint8_t>& rgb);
 
 }  // namespace sphdisc::observe
