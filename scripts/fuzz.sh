@@ -49,7 +49,9 @@ for t in "${targets[@]}"; do
   while (( SECONDS - start < seconds )); do
     left=$(( seconds - (SECONDS - start) ))
     log=build-fuzz/artifacts/$t/run$run.log
-    if build-fuzz/fuzz/"$t" -max_total_time="$left" -timeout=10 -rss_limit_mb=2048 \
+    # A fixed seed (FUZZ_SEED) makes the mutation sequence repeatable, so CI explores
+    # the same inputs as the run measured here rather than new ones each time.
+    if build-fuzz/fuzz/"$t" -seed="${FUZZ_SEED:-1}" -max_total_time="$left" -timeout=10 -rss_limit_mb=2048 \
          -malloc_limit_mb=1000000 -max_len=65536 -print_final_stats=1 -artifact_prefix="$art" \
          "$work" > "$log" 2>&1; then
       grep -E "stat::number_of_executed_units" "$log" | sed "s/^/   /"
