@@ -3,7 +3,6 @@
 // (design.md), the emissivity law and presets.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 
 #include "observe_builders.hpp"
@@ -165,18 +164,31 @@ TEST(LineProfiles, PaperPhasePresets) {
   EXPECT_THROW(phase_preset("sideways"), InputError);
 }
 
-// The cost per particle is set by its width in bins, not by the axis length:
-// the same particles on 16x as many bins of the same width (a 16x wider axis)
-// cost about the same. Timing tolerance is loose (x3) for a shared machine.
-TEST(LineProfiles, CostIndependentOfNumberOfBins) {
-  const auto s = obstest::constructed_disc(1.0, 200000, 1e4);
+// Each bin is an erf difference over the particles that reach it, so a 16x
+// wider axis of the same bin width gives the same numbers in the common bins:
+// nothing depends on the axis length (the wider axis also holds the wings that
+// the narrow one cuts off). Its cost is
+// measured by bench/bench_observe.cpp, not asserted here.
+TEST(LineProfiles, WiderAxisOfSameBinsGivesTheSameProfile) {
+  const auto s = obstest::constructed_disc(1.0, 20000, 1e4);
   const Emitters em = make_emitters(s, {});
-  auto time_it = [&](int nbins, double vmax) {
-    const auto t0 = std::chrono::steady_clock::now();
-    line_profiles(em, Observer{60, 0}, {0.5, 0.25, 0.75}, VelocityAxis::symmetric(vmax, nbins));
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  time_it(256, 1500);  // warm up
-  const double small = time_it(256, 1500), large = time_it(4096, 24000);
-  EXPECT_LT(large, 3.0 * small + 0.05) << "256 bins: " << small << " s, 4096 bins: " << large << " s";
+  const std::vector<double> phases = {0.5, 0.25, 0.75};
+  const auto narrow = line_profiles(em, Observer{60, 0}, phases, VelocityAxis::symmetric(1500, 256));
+  const auto wide = line_profiles(em, Observer{60, 0}, phases, VelocityAxis::symmetric(24000, 4096));
+  ASSERT_DOUBLE_EQ(narrow.velocity.dv_kms, wide.velocity.dv_kms);
+  const int offset = static_cast<int>(std::lround((narrow.velocity.v_first_kms - wide.velocity.v_first_kms) /
+                                                  wide.velocity.dv_kms));
+  ASSERT_EQ(offset, 1920);
+  double peak = 0;
+  for (double f : narrow.flux) peak = std::max(peak, f);
+  for (std::size_t k = 0; k < phases.size(); ++k)
+    for (int j = 0; j < wide.velocity.n; ++j) {
+      const double w = wide.flux[k * wide.velocity.n + j];
+      const int jn = j - offset;
+      if (jn >= 0 && jn < narrow.velocity.n) {
+        // Common bins: each bin is its own erf difference, so the two agree to
+        // summation round-off.
+        ASSERT_NEAR(w, narrow.flux[k * narrow.velocity.n + jn], 1e-12 * peak) << "phase " << phases[k] << " bin " << j;
+      }
+    }
 }
