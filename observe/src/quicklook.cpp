@@ -11,94 +11,14 @@
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/atomic_output.hpp"
+#include "raster.hpp"
 
 namespace sphdisc::observe {
 namespace {
 
-using Rgb = std::array<std::uint8_t, 3>;
+using raster::Canvas;
+using raster::Rgb;
 
-struct Canvas {
-  int w, h;
-  std::vector<std::uint8_t> px;
-  Canvas(int w_, int h_, Rgb bg) : w(w_), h(h_), px(static_cast<std::size_t>(w_) * h_ * 3) {
-    for (std::size_t i = 0; i < px.size(); i += 3) std::copy(bg.begin(), bg.end(), &px[i]);
-  }
-  void set(int x, int y, Rgb c) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    std::copy(c.begin(), c.end(), &px[(static_cast<std::size_t>(y) * w + x) * 3]);
-  }
-  // Bresenham line, `thick` pixels wide (a square brush).
-  void line(double x0d, double y0d, double x1d, double y1d, Rgb c, int thick = 1) {
-    if (!std::isfinite(x0d + y0d + x1d + y1d)) return;
-    // Clip crudely: skip segments far outside (avoid giant loops).
-    const double lim = 4.0 * std::max(w, h);
-    if (std::abs(x0d) > lim || std::abs(x1d) > lim || std::abs(y0d) > lim || std::abs(y1d) > lim) return;
-    int x0 = static_cast<int>(std::lround(x0d)), y0 = static_cast<int>(std::lround(y0d));
-    const int x1 = static_cast<int>(std::lround(x1d)), y1 = static_cast<int>(std::lround(y1d));
-    const int dx = std::abs(x1 - x0), dy = -std::abs(y1 - y0);
-    const int sx = x0 < x1 ? 1 : -1, sy = y0 < y1 ? 1 : -1;
-    int err = dx + dy;
-    for (;;) {
-      for (int a = 0; a < thick; ++a)
-        for (int b = 0; b < thick; ++b) set(x0 + a - thick / 2, y0 + b - thick / 2, c);
-      if (x0 == x1 && y0 == y1) break;
-      const int e2 = 2 * err;
-      if (e2 >= dy) { err += dy; x0 += sx; }
-      if (e2 <= dx) { err += dx; y0 += sy; }
-    }
-  }
-  // Text in a 3x5 pixel font scaled by `scale` (digits, '-', '.', '/', '+',
-  // space and the few letters the labels need); (x, y) is the top-left corner.
-  void text(int x, int y, const std::string& t, Rgb c, int scale = 2) {
-    for (char ch : t) {
-      const std::uint16_t g = glyph(ch);
-      for (int row = 0; row < 5; ++row)
-        for (int col = 0; col < 3; ++col)
-          if (g & (1u << (14 - (row * 3 + col))))
-            for (int a = 0; a < scale; ++a)
-              for (int b = 0; b < scale; ++b) set(x + col * scale + a, y + row * scale + b, c);
-      x += 4 * scale;
-    }
-  }
-  static std::uint16_t glyph(char ch) {
-    // Five rows of three bits, top row first, most significant bit left.
-    auto g = [](int r0, int r1, int r2, int r3, int r4) {
-      return static_cast<std::uint16_t>((r0 << 12) | (r1 << 9) | (r2 << 6) | (r3 << 3) | r4);
-    };
-    switch (ch) {
-      case '0': return g(7, 5, 5, 5, 7);
-      case '1': return g(2, 6, 2, 2, 7);
-      case '2': return g(7, 1, 7, 4, 7);
-      case '3': return g(7, 1, 7, 1, 7);
-      case '4': return g(5, 5, 7, 1, 1);
-      case '5': return g(7, 4, 7, 1, 7);
-      case '6': return g(7, 4, 7, 5, 7);
-      case '7': return g(7, 1, 1, 1, 1);
-      case '8': return g(7, 5, 7, 5, 7);
-      case '9': return g(7, 5, 7, 1, 7);
-      case '-': return g(0, 0, 7, 0, 0);
-      case '+': return g(0, 2, 7, 2, 0);
-      case '.': return g(0, 0, 0, 0, 2);
-      case '/': return g(1, 1, 2, 4, 4);
-      case 'k': return g(4, 5, 6, 5, 5);
-      case 'm': return g(0, 7, 7, 5, 5);
-      case 's': return g(0, 7, 6, 3, 7);
-      case 'V': return g(5, 5, 5, 5, 2);
-      case 'x': return g(0, 5, 2, 5, 5);
-      case 'y': return g(5, 5, 7, 1, 7);
-      case 'p': return g(0, 7, 5, 7, 4);
-      case 'h': return g(4, 4, 7, 5, 5);
-      case 'a': return g(0, 7, 3, 5, 7);
-      case 'e': return g(0, 7, 7, 4, 7);
-      case ',': return g(0, 0, 0, 2, 4);
-      default: return 0;
-    }
-  }
-  void cross(double x, double y, int r, Rgb c) {
-    line(x - r, y, x + r, y, c, 2);
-    line(x, y - r, x, y + r, c, 2);
-  }
-};
 
 // A perceptual black-purple-orange-yellow ramp (control points sampled from
 // the 'inferno' colour map), linearly interpolated.
