@@ -5,11 +5,13 @@
 
 namespace sphdisc {
 
-void NeighbourGrid::build(const Particles& p, double radius, const Domain& d) {
+void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
+                          const std::vector<std::size_t>* subset) {
   radius_ = radius;
   radius_sq_ = radius * radius;
   dim_ = d.dimensions;
-  const std::size_t n = p.size();
+  const std::size_t n = subset ? subset->size() : p.size();
+  auto index = [&](std::size_t k) { return subset ? (*subset)[k] : k; };
   const std::vector<double>* pos[3] = {&p.x, &p.y, &p.z};
   double lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
@@ -21,8 +23,8 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d) {
       double a = std::numeric_limits<double>::max(), b = -a;
 #pragma omp parallel for reduction(min : a) reduction(max : b)
       for (std::size_t i = 0; i < n; ++i) {
-        a = std::min(a, (*pos[k])[i]);
-        b = std::max(b, (*pos[k])[i]);
+        a = std::min(a, (*pos[k])[index(i)]);
+        b = std::max(b, (*pos[k])[index(i)]);
       }
       if (n == 0) a = b = 0;
       lo[k] = a;
@@ -60,9 +62,10 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d) {
   const std::size_t ncell = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
   std::vector<std::size_t> cell_of(n);
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = index(k);
     const int cx = cell_coord(0, p.x[i]), cy = cell_coord(1, p.y[i]), cz = cell_coord(2, p.z[i]);
-    cell_of[i] = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0] + cx;
+    cell_of[k] = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0] + cx;
   }
   // Counting sort: stable, deterministic, O(N + cells).
   cell_start_.assign(ncell + 1, 0);
@@ -70,7 +73,47 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d) {
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   order_.resize(n);
   std::vector<std::size_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of[i]]++] = i;
+  for (std::size_t k = 0; k < n; ++k) order_[fill[cell_of[k]]++] = index(k);
+}
+
+void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h) {
+  support_per_h_ = support_per_h;
+  const std::size_t n = p.size();
+  double h_min = std::numeric_limits<double>::max();
+  for (std::size_t i = 0; i < n; ++i) h_min = std::min(h_min, p.smoothing_length[i]);
+  const double w0 = support_per_h * (n ? h_min : 1.0);
+  // Level L: support in (w0 2^(L-1), w0 2^L].
+  level_of_.resize(n);
+  int top = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s = support_per_h * p.smoothing_length[i];
+    int L = 0;
+    while (w0 * std::ldexp(1.0, L) < s && L < 60) ++L;
+    level_of_[i] = L;
+    top = std::max(top, L);
+  }
+  levels_.assign(n ? top + 1 : 0, Level{});
+  for (std::size_t i = 0; i < n; ++i) levels_[level_of_[i]].members.push_back(i);
+  update_support(p);
+  std::vector<double> h(p.smoothing_length);
+  double median = 1.0;
+  if (!h.empty()) {
+    std::nth_element(h.begin(), h.begin() + h.size() / 2, h.end());
+    median = h[h.size() / 2];
+  }
+  all_.build(p, 0.5 * support_per_h * median, d);
+  // Cells of half the level's largest support: a query of radius s visits
+  // 5^3 cells of (s/2)^3 instead of 3^3 of s^3, 1.7x fewer candidates.
+  for (Level& l : levels_)
+    if (!l.members.empty()) l.grid.build(p, 0.5 * l.support, d, &l.members);
+}
+
+void LevelGrid::update_support(const Particles& p) {
+  for (Level& l : levels_) {
+    double s = 0;
+    for (std::size_t i : l.members) s = std::max(s, support_per_h_ * p.smoothing_length[i]);
+    l.support = s;
+  }
 }
 
 }  // namespace sphdisc

@@ -250,6 +250,15 @@ Scene parse_scene(const std::string& text, const std::string& source,
   s.dimensions = r.integer("sph", "dimensions", 3, 1, 3);
   s.particle_mass = r.number("sph", "particle_mass", 0.0, R{0, 1e30});
   s.max_particles = static_cast<std::size_t>(r.integer("sph", "max_particles", 10000000, 1, 2000000000));
+  s.adaptive_h = r.choice("sph", "smoothing", "fixed", {"fixed", "adaptive"}) == "adaptive";
+  {
+    const double default_n = s.dimensions == 1 ? 4.8 : s.dimensions == 2 ? 18.1 : 57.9;  // eta = 1.2
+    s.target_neighbours = r.number("sph", "target_neighbours", default_n, R{1, 10000, true, true});
+    s.h_min_h = r.number("sph", "h_min", 0.0, R{0, 1e6});
+    s.h_max_h = r.number("sph", "h_max", 8.0, R{0, 1e6, true, true});
+    s.h_tolerance = r.number("sph", "h_tolerance", 1e-4, R{1e-12, 0.1, true, true});
+    if (!(s.h_max_h > s.h_min_h)) r.fail("sph", "h_max", "must exceed [sph] h_min");
+  }
 
   // [physics]
   const std::string frame = r.choice("physics", "frame", "binary", {"binary", "point_mass", "none"});

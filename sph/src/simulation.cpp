@@ -12,28 +12,18 @@ namespace {
 Units units_of(const Scene& s) {
   return Units::from_binary(s.m1_msun, s.m2_msun, s.separation_cm, s.gamma, s.mean_molecular_weight);
 }
-Domain domain_of(const Scene& s) {
-  Domain d;
-  d.dimensions = s.dimensions;
-  for (int k = 0; k < 3; ++k) {
-    d.periodic[k] = s.periodic[k];
-    d.box_min[k] = s.box_min[k];
-    d.box_max[k] = s.box_max[k];
-  }
-  return d;
-}
 }  // namespace
 
 Simulation::Simulation(const Scene& s) : Simulation(s, make_initial_particles(s, units_of(s))) {}
 
 Simulation::Simulation(const Scene& s, Particles initial)
-    : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(domain_of(s)),
+    : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(scene_domain(s)),
       hydro_(HydroConfig::from_scene(s)), p_(std::move(initial)) {
   init();
 }
 
 Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& st)
-    : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(domain_of(s)),
+    : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(scene_domain(s)),
       hydro_(HydroConfig::from_scene(s)), p_(std::move(saved)) {
   init_frame();
   time_ = st.time;
@@ -100,14 +90,14 @@ void Simulation::compute_forces() {
     grid_.build(p_, support, domain_);
     p_.permute(grid_.cell_order());
   }
-  grid_.build(p_, support, domain_);
+  if (!hydro_.adaptive_h()) grid_.build(p_, support, domain_);
   hydro_.compute(p_, grid_);
   external_acceleration();
   time_step_limits(nullptr);
 }
 
 void Simulation::compute_forces(const ActiveSet& active) {
-  grid_.build(p_, hydro_.support_radius(), domain_);
+  if (!hydro_.adaptive_h()) grid_.build(p_, hydro_.support_radius(), domain_);
   hydro_.compute(p_, grid_, &active);
   external_acceleration(&active);
   time_step_limits(&active);
@@ -128,7 +118,7 @@ void Simulation::time_step_limits(const ActiveSet* active) {
     }
     const double a = std::sqrt(ax * ax + ay * ay + az * az);
     double dt = p_.dt_limit[i];
-    if (a > 0) dt = std::min(dt, scene_.force_factor * std::sqrt(scene_.h / a));
+    if (a > 0) dt = std::min(dt, scene_.force_factor * std::sqrt(p_.smoothing_length[i] / a));
     if (p_.du_dt[i] != 0)
       dt = std::min(dt, scene_.energy_factor * p_.internal_energy[i] / std::abs(p_.du_dt[i]));
     p_.dt_limit[i] = dt;

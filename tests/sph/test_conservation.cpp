@@ -3,6 +3,8 @@
 // adiabatic test (leapfrog error only).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "sphdisc/scene.hpp"
 #include "sphdisc/simulation.hpp"
 
@@ -77,4 +79,44 @@ TEST(Conservation, EnergyErrorFallsWithTimeStep) {
   const double ea = std::abs(A.energies().total() - E0), eb = std::abs(B.energies().total() - E0);
   std::printf("energy error courant 0.2: %.3e, 0.05: %.3e\n", ea / E0, eb / E0);
   EXPECT_LT(eb, ea / 4.0);
+}
+
+// Variable h with the grad-h terms (issue 7 part 3): the pair terms stay
+// antisymmetric (momentum to round-off), and with the Omega terms the
+// discretisation conserves energy as well, so only the leapfrog error and the
+// tolerance of the h iteration (1e-4 relative in h) remain.
+namespace {
+Scene adaptive_box(double h_tolerance = 1e-4) {
+  Scene s = box();
+  s.adaptive_h = true;
+  s.h_tolerance = h_tolerance;
+  return s;
+}
+}  // namespace
+
+TEST(ConservationAdaptiveH, MomentumToRoundOff) {
+  Simulation sim(adaptive_box());
+  const Vec3 P0 = sim.total_momentum();
+  double scale = 0;
+  for (std::size_t i = 0; i < sim.particles().size(); ++i)
+    scale += sim.particles().mass[i] * std::abs(sim.particles().vx[i]);
+  sim.advance_to(0.1);
+  const Vec3 P1 = sim.total_momentum();
+  const auto& h = sim.particles().smoothing_length;
+  std::printf("adaptive h: momentum drift %.3e (scale %.3e, %zu steps), h in [%.4f, %.4f]\n",
+              (P1 - P0).norm(), scale, sim.steps(), *std::min_element(h.begin(), h.end()),
+              *std::max_element(h.begin(), h.end()));
+  // h must actually vary for this to test the variable-h pair terms.
+  EXPECT_GT(*std::max_element(h.begin(), h.end()), 1.1 * *std::min_element(h.begin(), h.end()));
+  EXPECT_LT((P1 - P0).norm(), 1e-12 * scale);
+}
+
+TEST(ConservationAdaptiveH, TotalEnergyInAdiabaticFlow) {
+  Simulation sim(adaptive_box(1e-8));
+  const double E0 = sim.energies().total();
+  sim.advance_to(0.1);
+  const double E1 = sim.energies().total();
+  std::printf("adaptive h: energy drift %.3e relative (%zu steps)\n", std::abs(E1 - E0) / E0, sim.steps());
+  // Same bound as with fixed h: the grad-h terms make the scheme conservative.
+  EXPECT_LT(std::abs(E1 - E0) / E0, 2e-3);
 }

@@ -13,10 +13,13 @@ using namespace sphdisc;
 namespace {
 struct Errors { double rho, v, p; std::size_t n; };
 
-Errors run_sod(double spacing) {
-  const double h = 3.0 * spacing;  // as sod.toml: h / dx >= 1.2 even in the rarefied gas
-  Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml",
-                       {"sph.h=" + std::to_string(h), "initial.spacing=" + std::to_string(spacing)});
+Errors run_sod(double spacing, bool adaptive = false) {
+  // Fixed h = 3 dx as sod.toml (h / dx >= 1.2 even in the rarefied gas). With
+  // adaptive h the reference h sets only the bounds: h_i follows m_i / rho_i.
+  const double h = 3.0 * spacing;
+  std::vector<std::string> set = {"sph.h=" + std::to_string(h), "initial.spacing=" + std::to_string(spacing)};
+  if (adaptive) set.push_back("sph.smoothing=\"adaptive\"");
+  Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml", set);
   Simulation sim(s);
   sim.advance_to(s.end_time);
   const test::ExactRiemann exact({1.0, 0.0, 1.0}, {0.125, 0.0, 0.1}, s.gamma);
@@ -58,5 +61,17 @@ TEST(Sod, ErrorsFallWithResolution) {
   // Absolute sanity bound at the fine resolution (peers.md: 3D Phantom reaches
   // 4.5e-3 in rho with 83k particles); a 1-D SPH solution with 320 particles in
   // the window should be within a few percent.
+  EXPECT_LT(fine.rho, 0.02);
+}
+
+// Variable h with the grad-h terms (issue 7 part 3): h_i = 1.2 m_i / rho_i
+// (4.8 neighbours), so the rarefied gas is resolved without the fixed-h 3 dx.
+TEST(Sod, AdaptiveSmoothingErrorsFall) {
+  const Errors coarse = run_sod(0.01, true), fine = run_sod(0.0025, true);
+  std::printf("Sod adaptive h, spacing 0.01:   rho %.4e  v %.4e  p %.4e\n", coarse.rho, coarse.v, coarse.p);
+  std::printf("Sod adaptive h, spacing 0.0025: rho %.4e  v %.4e  p %.4e\n", fine.rho, fine.v, fine.p);
+  EXPECT_LT(fine.rho, coarse.rho / 1.8);
+  EXPECT_LT(fine.v, coarse.v / 1.8);
+  EXPECT_LT(fine.p, coarse.p / 1.8);
   EXPECT_LT(fine.rho, 0.02);
 }

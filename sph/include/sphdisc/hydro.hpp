@@ -57,9 +57,24 @@ struct HydroConfig {
   double central_mass = 1.0;  // M1 for the Shakura-Sunyaev H
   KernelKind kernel = KernelKind::kM4CubicSpline;
   double courant = 0.3, viscous_factor = 0.25;
+  // Variable smoothing length ([sph] smoothing = "adaptive"): h_i = eta
+  // (m_i / rho_i)^(1/d) solved with rho_i by Newton-Raphson, and the grad-h
+  // terms Omega_i in the forces (docs/physics.md). The paper's h is fixed.
+  bool adaptive_h = false;
+  double xi_factor = 0.01;     // xi in units of h_ij^2 (adaptive h)
+  double h_factor = 1.2;       // eta, from the target neighbour number
+  double h_min = 0, h_max = 1; // absolute bounds on h_i
+  double h_tolerance = 1e-4;   // relative change of h that ends the iteration
+  Domain domain;               // for the adaptive neighbour levels
 
   static HydroConfig from_scene(const Scene& s);
 };
+
+// The scene's box and periodicity as the neighbour search needs them.
+Domain scene_domain(const Scene& s);
+// eta of h = eta (m/rho)^(1/d) for a target neighbour number N inside the
+// support 2h: N = V_d (2 eta)^d (eta = 1.2 gives 4.8, 18.1, 57.9 in 1-3 D).
+double smoothing_factor(double neighbours, int dim);
 
 // Per-particle viscous quantities, allocated only when physical viscosity is on.
 // Indices of the particles whose forces are due (block time-steps); nullptr
@@ -86,11 +101,16 @@ class Hydro {
   void compute_density(Particles& p, const NeighbourGrid& grid);
   const HydroConfig& config() const { return cfg_; }
   const ViscousState& viscous() const { return visc_; }
+  // Fixed h: the kernel support 2h, the width of the caller's grid. With
+  // adaptive h the caller's grid is not used (Hydro bins by h itself).
   double support_radius() const { return 2.0 * cfg_.h; }
+  bool adaptive_h() const { return cfg_.adaptive_h; }
   double kernel_w(double r) const;  // W(r, h), for tests and boundaries
 
   using DensityPass = std::function<void(Particles&, const NeighbourGrid&, const ActiveSet*)>;
   using ViscousPass = std::function<void(Particles&, const NeighbourGrid&, ViscousState&, const ActiveSet*)>;
+  using AdaptiveDensityPass = std::function<void(Particles&, const LevelGrid&, const ActiveSet*)>;
+  using AdaptivePass = std::function<void(Particles&, const LevelGrid&, ViscousState&, const ActiveSet*)>;
 
  private:
   HydroConfig cfg_;
@@ -98,6 +118,10 @@ class Hydro {
   DensityPass density_pass_;
   ViscousPass gradient_pass_;
   ViscousPass force_pass_;
+  // Adaptive h: the same three passes over the levels of h.
+  LevelGrid levels_;
+  AdaptiveDensityPass adaptive_density_;
+  AdaptivePass adaptive_gradient_, adaptive_force_;
 };
 
 }  // namespace sphdisc

@@ -2,6 +2,7 @@
 // Cell grid for neighbour search with a fixed smoothing length: cells at least
 // 2h wide, so all neighbours of a particle lie in its own and the adjacent
 // cells (exact for fixed h). Periodic directions use the minimum image.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -20,13 +21,22 @@ struct Domain {
 class NeighbourGrid {
  public:
   // Bins the particles into cells of width >= `radius` (the kernel support 2h).
-  void build(const Particles& p, double radius, const Domain& domain);
+  // With `subset`, only those particle indices are binned (one level of a
+  // LevelGrid).
+  void build(const Particles& p, double radius, const Domain& domain,
+             const std::vector<std::size_t>* subset = nullptr);
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
   template <class F>
   void for_each_neighbour(const Particles& p, double xi, double yi, double zi, std::size_t skip,
                           F&& f) const;
+
+  // The same for any search radius (variable h): visits as many rings of
+  // cells as `radius` needs, every cell at most once.
+  template <class F>
+  void for_each_within(const Particles& p, double xi, double yi, double zi, double radius,
+                       std::size_t skip, F&& f) const;
 
   // Particle indices in cell order (a space-filling order for the arrays).
   const std::vector<std::size_t>& cell_order() const { return order_; }
@@ -95,5 +105,107 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
     }
   }
 }
+
+template <class F>
+void NeighbourGrid::for_each_within(const Particles& p, double xi, double yi, double zi, double radius,
+                                    std::size_t skip, F&& f) const {
+  if (order_.empty()) return;
+  const double pos[3] = {xi, yi, zi};
+  const double r2max = radius * radius;
+  int start[3], count[3];
+  for (int k = 0; k < 3; ++k) {
+    const int c = cell_coord(k, pos[k]);
+    if (k >= dim_ || n_[k] == 1) {
+      start[k] = c;
+      count[k] = 1;
+      continue;
+    }
+    const int rings = static_cast<int>(std::ceil(radius * inv_cell_[k]));
+    if (periodic_[k]) {
+      if (2 * rings + 1 >= n_[k]) {
+        start[k] = 0;
+        count[k] = n_[k];
+      } else {
+        start[k] = c - rings;
+        count[k] = 2 * rings + 1;
+      }
+    } else {
+      const int lo = std::max(0, c - rings), hi = std::min(n_[k] - 1, c + rings);
+      start[k] = lo;
+      count[k] = hi - lo + 1;
+    }
+  }
+  auto wrap = [&](int k, int c) { return periodic_[k] ? ((c % n_[k]) + n_[k]) % n_[k] : c; };
+  for (int oz = 0; oz < count[2]; ++oz) {
+    const int cz = wrap(2, start[2] + oz);
+    for (int oy = 0; oy < count[1]; ++oy) {
+      const int cy = wrap(1, start[1] + oy);
+      const std::size_t row = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0];
+      for (int ox = 0; ox < count[0]; ++ox) {
+        const std::size_t cell = row + wrap(0, start[0] + ox);
+        for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+          const std::size_t j = order_[s];
+          if (j == skip) continue;
+          double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
+          if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
+          if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
+          if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+          const double r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 < r2max) f(j, dx, dy, dz, r2);
+        }
+      }
+    }
+  }
+}
+
+// Neighbour search for variable smoothing lengths. Gather sums (r < 2 h_i) use
+// one grid over all particles with cells of half the median support. The
+// gather-scatter sums of the forces (r < 2 max(h_i, h_j)) also need the j whose
+// own support reaches i from beyond 2 h_i: for those the particles are split
+// into levels by h (level L holds 2h <= w0 2^L, each level binned in its own
+// grid), and only the levels whose largest support exceeds 2 h_i are searched,
+// for j beyond 2 h_i (so no pair is found twice). Both are exact; a few
+// wide-h particles (stream, halo) do not widen the cells of the dense disc.
+class LevelGrid {
+ public:
+  // Grids from the current p.smoothing_length (support = support_per_h h).
+  void build(const Particles& p, const Domain& domain, double support_per_h = 2.0);
+  // After h changed (density pass): each level's largest support, so that
+  // the scatter search stays exact whatever level a particle was put in.
+  void update_support(const Particles& p);
+
+  // f(j, dx, dy, dz, r2) for every j != skip with r_ij < radius.
+  template <class F>
+  void gather(const Particles& p, double xi, double yi, double zi, double radius, std::size_t skip,
+              F&& f) const {
+    all_.for_each_within(p, xi, yi, zi, radius, skip, f);
+  }
+  // f(...) once for every j != i with r_ij < max(radius_i, support of j's
+  // level): a superset of the pairs with r_ij < 2 max(h_i, h_j).
+  template <class F>
+  void pairs(const Particles& p, std::size_t i, double radius_i, F&& f) const {
+    const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
+    all_.for_each_within(p, xi, yi, zi, radius_i, i, f);
+    const double inner = radius_i * radius_i;
+    for (const Level& l : levels_)
+      if (!l.members.empty() && l.support > radius_i)
+        l.grid.for_each_within(p, xi, yi, zi, l.support, i,
+                               [&](std::size_t j, double dx, double dy, double dz, double r2) {
+                                 if (r2 >= inner) f(j, dx, dy, dz, r2);
+                               });
+  }
+  std::size_t level_count() const { return levels_.size(); }
+
+ private:
+  struct Level {
+    NeighbourGrid grid;
+    std::vector<std::size_t> members;
+    double support = 0;  // largest support_per_h h among the members
+  };
+  NeighbourGrid all_;
+  std::vector<Level> levels_;
+  std::vector<int> level_of_;
+  double support_per_h_ = 2.0;
+};
 
 }  // namespace sphdisc

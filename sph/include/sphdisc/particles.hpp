@@ -26,6 +26,7 @@ namespace sphdisc {
   X(double, pressure, "gas pressure p = (gamma-1) rho eps, Eq. 4")              \
   X(double, sound_speed, "adiabatic sound speed")                               \
   X(double, smoothing_length, "h (fixed in the paper)")                         \
+  X(double, grad_h, "Omega, the grad-h term (adaptive h only)")                 \
   X(double, dt_limit, "largest time-step this particle allows")                 \
   X(double, vhx, "half-step velocity x (leapfrog)")                             \
   X(double, vhy, "half-step velocity y")                                        \

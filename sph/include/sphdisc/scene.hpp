@@ -53,6 +53,13 @@ struct Scene {
   int dimensions = 3;
   double particle_mass = 0;  // 0: h^d (so rho ~ rho0 near the injectors)
   std::size_t max_particles = 10000000;  // a run beyond this stops (runaway injection)
+  // smoothing = "fixed" (the paper: h everywhere) or "adaptive": h_i from the
+  // target neighbour number with the grad-h terms; h stays the reference
+  // length (particle mass, injectors, accretion radius, bounds below).
+  bool adaptive_h = false;
+  double target_neighbours = 57.9;  // inside 2h; default eta = 1.2 for the dimension
+  double h_min_h = 0.0, h_max_h = 8.0;  // bounds on h_i, units of h
+  double h_tolerance = 1e-4;
 
   // [viscosity] (physical, Eqs. 15-22)
   bool physical_viscosity = false;
