@@ -94,6 +94,47 @@ void BM_DensityForce(benchmark::State& st) {
   st.SetLabel(kernel_name(s.kernel));
 }
 
+// Density + force with variable h (issue 7 part 3, [sph] smoothing =
+// "adaptive", 57.9 target neighbours: the fixture's h = 1.2 (V/N)^(1/3) is
+// about the converged h inside the disc). Arg 1 = 0: h as the previous call
+// left it (converged: one density sum per particle); 1: every h moved by +2%
+// before each call (untimed), as a step moves them, so the Newton iteration
+// works as in a run.
+void BM_DensityForceAdaptive(benchmark::State& st) {
+  const std::size_t n = static_cast<std::size_t>(st.range(0));
+  const Fixture& f = fixture(n);
+  Particles p = f.p;
+  Scene s = f.scene;
+  s.adaptive_h = true;
+  s.target_neighbours = 57.9;
+  s.h_max_h = 8.0;
+  Hydro hydro(HydroConfig::from_scene(s));
+  hydro.compute(p, f.grid);  // converge h once
+  const bool perturb = st.range(1) != 0;
+  for (auto _ : st) {
+    if (perturb) {
+      st.PauseTiming();
+      for (double& h : p.smoothing_length) h *= 1.02;
+      st.ResumeTiming();
+    }
+    hydro.compute(p, f.grid);
+    benchmark::DoNotOptimize(p.ax.data());
+  }
+  // Neighbours inside 2 h_i, sampled as the fixed-h count is.
+  std::size_t pairs = 0, sampled = 0;
+  for (std::size_t i = 0; i < n; i += 97, ++sampled) {
+    const double r2 = 4.0 * p.smoothing_length[i] * p.smoothing_length[i];
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+      if (dx * dx + dy * dy + dz * dz < r2) ++pairs;
+    }
+    if (sampled >= 200) break;
+  }
+  common_counters(st, n, static_cast<double>(pairs) / static_cast<double>(sampled + 1));
+  st.SetLabel(perturb ? "adaptive h, h moved 2% per call" : "adaptive h, converged h");
+}
+
 // Part 8: physical viscosity [viscosity] enabled = false (0), enabled with
 // alpha_ss = 0 (1), enabled with alpha_ss = 1 (2); and (3) [physics]
 // artificial_viscosity = false with the physical viscosity off.
@@ -170,6 +211,8 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_Density)->Apply(sizes)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DensityForce)->Apply(sizes)->Args({100000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DensityForceAdaptive)->Args({10000, 1})->Args({100000, 0})->Args({100000, 1})->Args({1000000, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Viscosity)->Args({100000, 0})->Args({100000, 1})->Args({100000, 2})->Args({100000, 3})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Step)->Apply(sizes)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -34,35 +34,39 @@ void run(benchmark::State& st, const std::string& path, double end, const std::v
   const Scene s = load_scene(path, ov);
   for (auto _ : st) {
     Simulation sim(s);
-    std::size_t updates = 0, n_max = 0;
+    const std::uint64_t u0 = sim.particle_updates();  // the constructor's first forces
+    std::size_t n_max = 0;
     while (sim.time() < s.end_time) {
-      updates += sim.particles().size();
       sim.step(s.end_time);
       n_max = std::max(n_max, sim.particles().size());
     }
+    const double updates = static_cast<double>(sim.particle_updates() - u0);
     st.counters["steps"] = static_cast<double>(sim.steps());
     st.counters["N_end"] = static_cast<double>(sim.particles().size());
     st.counters["N_max"] = static_cast<double>(n_max);
-    // With block steps a step() is a big step whose substeps move only the
-    // particles due: their count is not visible from here, so particle-updates
-    // are reported for global steps only.
-    if (!s.block_steps) {
-      st.counters["updates"] = static_cast<double>(updates);
-      st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
-      st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates) * 1e-9,
-                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-    }
+    // Simulation counts the particles whose density and force were evaluated:
+    // all of them per global step, those due in each block substep.
+    st.counters["updates"] = updates;
+    st.counters["updates_per_s"] = benchmark::Counter(updates, benchmark::Counter::kIsRate);
+    st.counters["ns_per_update"] = benchmark::Counter(updates * 1e-9,
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
     st.counters["block"] = s.block_steps ? 1 : 0;
     st.counters["sim_time"] = s.end_time;
     st.counters["threads"] = omp_get_max_threads();
   }
 }
 
-// Arg 0: global steps, 1: block steps (whatever the scene file says).
+// Arg 0: global steps, 1: block steps (whatever the scene file says); second
+// arg: 0 the paper's fixed h, N > 0 adaptive h with N target neighbours.
 void BM_DefaultSceneOneOrbit(benchmark::State& st) {
-  run(st, std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml", 2.0 * M_PI,
-      {st.range(0) ? "time.stepping=\"block\"" : "time.stepping=\"global\""});
-  st.SetLabel(st.range(0) ? "block" : "global");
+  std::vector<std::string> set = {st.range(0) ? "time.stepping=\"block\"" : "time.stepping=\"global\""};
+  if (st.range(1) > 0) {
+    set.push_back("sph.smoothing=\"adaptive\"");
+    set.push_back("sph.target_neighbours=" + std::to_string(st.range(1)));
+  }
+  run(st, std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml", 2.0 * M_PI, set);
+  st.SetLabel(std::string(st.range(0) ? "block" : "global") +
+              (st.range(1) > 0 ? ", adaptive h " + std::to_string(st.range(1)) : ", fixed h"));
 }
 
 void BM_Scene(benchmark::State& st) {
@@ -87,6 +91,6 @@ void BM_Scene(benchmark::State& st) {
 
 }  // namespace
 
-BENCHMARK(BM_DefaultSceneOneOrbit)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_DefaultSceneOneOrbit)->Args({0, 0})->Args({1, 0})->Args({1, 12})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_Scene)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK_MAIN();

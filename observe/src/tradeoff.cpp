@@ -80,21 +80,25 @@ std::vector<std::string> LadderEntry::overrides(double base_courant, double base
       "time.energy_factor=" + g(std::min(1.0, base_energy * f), "%.17g"),
       "boundaries.accretion_radius_h=" + g(accretion_radius / h, "%.17g"),
   };
-  // Always explicit: a scene may choose either scheme itself.
+  o.push_back(neighbours > 0 ? "sph.smoothing=\"adaptive\"" : "sph.smoothing=\"fixed\"");
+  if (neighbours > 0) o.push_back("sph.target_neighbours=" + g(neighbours, "%.17g"));
+  // Always explicit (and last): a scene may choose either scheme itself.
   o.push_back("time.stepping=\"" + stepping + "\"");
   return o;
 }
 
 std::vector<LadderEntry> make_ladder(const std::string& ladder, double h0, double c0) {
-  struct K { double hf, cf; KernelKind k; bool every_scheme; };
+  struct K { double hf, cf; KernelKind k; bool every_scheme; double neighbours = 0; };
   std::vector<K> ks;
   const auto m4 = KernelKind::kM4CubicSpline, wc2 = KernelKind::kWendlandC2;
   if (ladder == "quick") {
-    ks = {{1, 0.5, m4, false}, {1, 1, m4, true}, {1, 1, wc2, false}, {1.5, 1, m4, false}, {2, 1, m4, false}};
+    ks = {{1, 0.5, m4, false}, {1, 1, m4, true}, {1, 1, wc2, false}, {1.5, 1, m4, false}, {2, 1, m4, false},
+          {1, 1, m4, false, 12}};
   } else if (ladder == "full") {
     ks = {{0.5, 0.5, m4, false}, {0.5, 1, m4, true}, {0.75, 1, m4, true}, {1, 1, m4, true},
           {1.5, 1, m4, true},    {2, 1, m4, true},   {1, 0.5, m4, true},  {1, 1.5, m4, true},
-          {1, 1, wc2, false},    {1.5, 1, wc2, false}};
+          {1, 1, wc2, false},    {1.5, 1, wc2, false},  {1, 1, m4, false, 12}, {1.5, 1, m4, false, 12},
+          {1, 1, m4, false, 58}};
   } else {
     throw InputError("--ladder " + ladder + ": expected quick or full");
   }
@@ -110,7 +114,10 @@ std::vector<LadderEntry> make_ladder(const std::string& ladder, double h0, doubl
       e.courant = std::min(1.0, k.cf * c0);
       e.kernel = k.k;
       e.stepping = kSteppingSchemes[si];
+      e.neighbours = k.neighbours;
+      if (k.neighbours > 0) e.stepping = "block";  // adaptive rungs: the default scene's scheme
       e.name = "h" + g(e.h, "%.4f") + "_c" + g(e.courant, "%.3f") + "_" + kernel_name(e.kernel) + "_" + e.stepping;
+      if (k.neighbours > 0) e.name += "_adaptive" + g(k.neighbours, "%.0f");
       out.push_back(e);
     }
   }
@@ -251,12 +258,12 @@ std::string tradeoff_csv(const TradeoffResult& r) {
   std::ostringstream o;
   o << "# sphdisc tradeoff: scene " << r.scene << ", end " << g(r.end_time) << ", threads " << r.threads
     << "; errors against the first row (the reference)\n";
-  o << "name,h,courant,kernel,stepping,wall_s,steps,particles,disc_particles,r_mean,mdot_g_s,mdot_frac,"
+  o << "name,h,courant,kernel,stepping,neighbours,wall_s,steps,particles,disc_particles,r_mean,mdot_g_s,mdot_frac,"
        "line_l1,map_corr,r_mean_err,mdot_err,error,pareto,reference\n";
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& w = r.rows[i];
     o << w.entry.name << ',' << g(w.entry.h) << ',' << g(w.entry.courant) << ',' << kernel_name(w.entry.kernel)
-      << ',' << w.entry.stepping << ',' << g(w.wall_s, "%.3f") << ',' << w.steps << ',' << w.particles << ','
+      << ',' << w.entry.stepping << ',' << g(w.entry.neighbours) << ',' << g(w.wall_s, "%.3f") << ',' << w.steps << ',' << w.particles << ','
       << w.disc_particles << ',' << g(w.r_mean) << ',' << g(w.mdot_g_s) << ',' << g(w.mdot_frac) << ',' << g(w.line_l1) << ','
       << g(w.map_corr) << ',' << g(w.r_mean_err) << ',' << g(w.mdot_err) << ',' << g(w.error) << ','
       << (w.pareto ? 1 : 0) << ',' << (i == 0 ? 1 : 0) << '\n';

@@ -92,6 +92,7 @@ void Simulation::compute_forces() {
   }
   if (!hydro_.adaptive_h()) grid_.build(p_, support, domain_);
   hydro_.compute(p_, grid_);
+  particle_updates_ += p_.size();
   external_acceleration();
   time_step_limits(nullptr);
 }
@@ -99,6 +100,7 @@ void Simulation::compute_forces() {
 void Simulation::compute_forces(const ActiveSet& active) {
   if (!hydro_.adaptive_h()) grid_.build(p_, hydro_.support_radius(), domain_);
   hydro_.compute(p_, grid_, &active);
+  particle_updates_ += active.size();
   external_acceleration(&active);
   time_step_limits(&active);
 }

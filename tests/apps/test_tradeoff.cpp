@@ -2,6 +2,8 @@
 // quick ladder): the table is complete, the reference row has zero error and
 // map correlation 1, the Pareto front holds the reference, the plot is a PNG.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <unistd.h>
 
 #include <cmath>
@@ -37,11 +39,11 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
 
 TEST(Tradeoff, LadderShapes) {
   const auto q = make_ladder("quick", 0.01, 0.3);
-  ASSERT_EQ(q.size(), 6u);
+  ASSERT_EQ(q.size(), 7u);
   EXPECT_DOUBLE_EQ(q[0].courant, 0.15);  // the reference: smallest step, finest h
   for (const auto& e : q) EXPECT_GE(e.h, q[0].h);
   const auto f = make_ladder("full", 0.01, 0.3);
-  ASSERT_EQ(f.size(), 17u);
+  ASSERT_EQ(f.size(), 20u);
   for (const auto& e : f) EXPECT_GE(e.h, f[0].h);
   EXPECT_THROW(make_ladder("medium", 0.01, 0.3), sphdisc::InputError);
   // Every scheme is named, reference global; the h = h0, C0 rung has both.
@@ -50,6 +52,14 @@ TEST(Tradeoff, LadderShapes) {
   EXPECT_EQ(q[2].stepping, "block");
   EXPECT_EQ(q[1].overrides(0.3, 0.25, 0.3, 0.02).back(), "time.stepping=\"global\"");
   EXPECT_EQ(q[2].overrides(0.3, 0.25, 0.3, 0.02).back(), "time.stepping=\"block\"");
+  // The adaptive-h rung: block steps, the smoothing mode and its neighbour number.
+  const auto ad = q.back().overrides(0.3, 0.25, 0.3, 0.02);
+  EXPECT_EQ(q.back().neighbours, 12);
+  EXPECT_NE(std::find(ad.begin(), ad.end(), "sph.smoothing=\"adaptive\""), ad.end());
+  EXPECT_NE(std::find(ad.begin(), ad.end(), "sph.target_neighbours=12"), ad.end());
+  EXPECT_EQ(ad.back(), "time.stepping=\"block\"");
+  const auto fixed = q[1].overrides(0.3, 0.25, 0.3, 0.02);
+  EXPECT_NE(std::find(fixed.begin(), fixed.end(), "sph.smoothing=\"fixed\""), fixed.end());
 }
 
 TEST(Tradeoff, Measures) {
@@ -74,7 +84,7 @@ TEST(Tradeoff, QuickLadderEndToEnd) {
                           " --ladder quick --end 2 --set sph.h=0.02 --quiet > " + (out.string() + ".log") + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const auto rows = read_csv(out / "tradeoff.csv");
-  ASSERT_EQ(rows.size(), 7u);  // header + 6 runs
+  ASSERT_EQ(rows.size(), 8u);  // header + 7 runs
   const auto& head = rows[0];
   auto col = [&](const std::string& name) {
     for (std::size_t i = 0; i < head.size(); ++i)
@@ -98,6 +108,9 @@ TEST(Tradeoff, QuickLadderEndToEnd) {
   EXPECT_EQ(rows[1][col("pareto")], "1");
   // A coarser run differs from the reference.
   EXPECT_GT(std::stod(rows[6][col("line_l1")]), 0.0);
+  // The adaptive-h rung ran as one and differs from the fixed-h reference.
+  EXPECT_EQ(rows[7][col("neighbours")], "12");
+  EXPECT_GT(std::stod(rows[7][col("line_l1")]), 0.0);
   std::ifstream png(out / "tradeoff.png", std::ios::binary);
   char sig[8] = {};
   png.read(sig, 8);

@@ -72,7 +72,10 @@ TEST(Scene, BadValuesAreRefusedNamingFileAndKey) {
       {"[time]\nend = -1\n", "[time] end: expected a number in [0, "},
       {"[sph]\nh = \"big\"\n", "[sph] h: expected a number"},
       {"[sph]\nkernel = \"gauss\"\n", "[sph] kernel: expected one of \"m4\", \"wendland_c2\""},
-      {"[sph]\nsmoothing = 1\n", "bad.toml: [sph] smoothing: unknown key"},
+      {"[sph]\nsmoothness = 1\n", "bad.toml: [sph] smoothness: unknown key"},
+      {"[sph]\nsmoothing = \"variable\"\n", "[sph] smoothing: expected one of \"fixed\", \"adaptive\""},
+      {"[sph]\ntarget_neighbours = 0.5\n", "[sph] target_neighbours: expected a number in (1, "},
+      {"[sph]\nh_min = 2\nh_max = 1\n", "[sph] h_max: must exceed [sph] h_min"},
       {"[foo]\nx = 1\n", "bad.toml: [foo]: unknown section"},
       {"[binary]\nq = 1\nm2_msun = 1\n", "give either q or m2_msun"},
       {"[sph]\nh = 0.1\nh = 0.2\n", "bad.toml:"},  // TOML syntax error (duplicate key)

@@ -75,6 +75,10 @@ class Simulation {
   const Hydro& hydro() const { return hydro_; }
   double particle_mass() const { return particle_mass_; }
   double next_dt() const { return dt_next_; }
+  // Particle-updates (one particle's density and force evaluated once) since
+  // this Simulation was made: p.size() per global step, the particles due in
+  // each substep of a block step. For throughput figures; not checkpointed.
+  std::uint64_t particle_updates() const { return particle_updates_; }
 
   Energies energies() const;
   Vec3 total_momentum() const;
@@ -111,6 +115,7 @@ class Simulation {
   double dt_next_ = 0;
   std::size_t steps_ = 0;
   std::uint64_t next_id_ = 0;
+  std::uint64_t particle_updates_ = 0;
   bool coriolis_ = false;
 };
 

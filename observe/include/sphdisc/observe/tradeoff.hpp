@@ -43,6 +43,9 @@ struct LadderEntry {
   double courant = 0;      // [time] courant; force/energy factors scaled alike
   KernelKind kernel = KernelKind::kM4CubicSpline;
   std::string stepping = "global";
+  // 0: the paper's fixed h; > 0: adaptive h with this target neighbour number
+  // (h then sets the particle mass and the bounds, see docs/physics.md).
+  double neighbours = 0;
   // "section.key=value" overrides that make the base scene this entry.
   std::vector<std::string> overrides(double base_courant, double base_force, double base_energy,
                                      double accretion_radius) const;
@@ -51,10 +54,12 @@ struct LadderEntry {
 // Ladders relative to the scene's h0 and courant C0 (reference first, m4 and
 // "global" unless said):
 //  quick: ref (h0, C0/2); (h0, C0) global and block; (h0, C0, wendland_c2);
-//         (1.5 h0, C0); (2 h0, C0)                                        6 runs
+//         (1.5 h0, C0); (2 h0, C0); adaptive h, 12 neighbours, at (h0, C0)
+//         with block steps                                               7 runs
 //  full:  ref (0.5 h0, C0/2); h in {0.5, 0.75, 1, 1.5, 2} h0 at C0 and C in
 //         {C0/2, 1.5 C0} at h0, each global and block; wendland_c2 at (h0, C0)
-//         and (1.5 h0, C0)                                               17 runs
+//         and (1.5 h0, C0); adaptive h (block steps) with 12 neighbours at
+//         h0 and 1.5 h0 and with 58 at h0                                20 runs
 std::vector<LadderEntry> make_ladder(const std::string& ladder, double h0, double courant0);
 
 struct TradeoffOptions {
