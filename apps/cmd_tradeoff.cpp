@@ -28,12 +28,12 @@ int run(Options& o) {
 }
 
 const sphdisc::app::Register reg{
-    {"tradeoff", "Run a scene over a ladder of h, time-step factor and kernel; time vs error table and plot",
+    {"tradeoff", "Run a scene over a ladder of h, time-step factor, kernel, stepping and smoothing (fixed or adaptive h); time vs error table and plot",
      [](CLI::App& sub) {
        auto o = std::make_shared<Options>();
        sub.add_option("scene", o->scene, "scene file (TOML)")->required();
        sub.add_option("--out", o->out, "output directory (tradeoff.csv, tradeoff.png)");
-       sub.add_option("--ladder", o->t.ladder, "quick (6 runs) or full (17 runs)")
+       sub.add_option("--ladder", o->t.ladder, "quick (7 runs) or full (20 runs): h, Courant, kernel, stepping and adaptive-h rungs (docs/tradeoff.md)")
            ->check(CLI::IsMember({"quick", "full"}));
        sub.add_option("--end", o->t.end_time, "simulated time of every run (default: the scene's [time] end)");
        sub.add_option("--set", o->t.overrides, "override a scene value: section.key=value (repeatable)");
