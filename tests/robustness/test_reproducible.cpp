@@ -35,11 +35,15 @@ fs::path scratch(const std::string& name) {
 
 // The default scene to t = 4 (the stream hits the accretion radius; about
 // 400 particles, 1900 steps): a couple of seconds.
-void run_with_threads(const fs::path& out, int threads) {
-  const auto r = test::run({SPHDISC_BINARY, "simulate", std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
-                            "--out", out.string(), "--quiet", "--set", "time.end=4", "--set",
-                            "time.snapshot_interval=1", "--checkpoint-wall", "0"},
-                           out.string() + ".log", threads);
+void run_with_threads(const fs::path& out, int threads, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {SPHDISC_BINARY, "simulate", std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
+                                   "--out", out.string(), "--quiet", "--set", "time.end=4", "--set",
+                                   "time.snapshot_interval=1", "--checkpoint-wall", "0"};
+  for (const auto& e : extra) {
+    args.push_back("--set");
+    args.push_back(e);
+  }
+  const auto r = test::run(args, out.string() + ".log", threads);
   ASSERT_EQ(r.rc, 0) << r.err;
 }
 
@@ -93,6 +97,16 @@ TEST(Reproducible, OneAndTwoThreadsAgree) {
   // masses: exact.
   EXPECT_EQ(ra.back()[1], rb.back()[1]);
   EXPECT_GT(ra.back()[1], 100);
+}
+
+// Adaptive h: the h iteration and the level search are per-particle gathers
+// too (the levels and the median cell size depend only on the particles).
+TEST(Reproducible, OneAndTwoThreadsAgreeWithAdaptiveH) {
+  const fs::path a = scratch("ad1"), b = scratch("ad2");
+  const std::vector<std::string> adaptive = {"sph.smoothing=\"adaptive\"", "sph.target_neighbours=12"};
+  run_with_threads(a, 1, adaptive);
+  run_with_threads(b, 2, adaptive);
+  expect_same_snapshots(a, b);
 }
 
 namespace {
