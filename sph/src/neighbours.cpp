@@ -95,17 +95,22 @@ void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h)
   levels_.assign(n ? top + 1 : 0, Level{});
   for (std::size_t i = 0; i < n; ++i) levels_[level_of_[i]].members.push_back(i);
   update_support(p);
+  // Gather grid: cells as wide as the 90th percentile of the supports, so that
+  // nine in ten particles search 3^d cells (measured faster than half-width
+  // cells and 5^d, whose per-cell overhead outweighs the fewer candidates).
   std::vector<double> h(p.smoothing_length);
-  double median = 1.0;
+  double wide = 1.0;
   if (!h.empty()) {
-    std::nth_element(h.begin(), h.begin() + h.size() / 2, h.end());
-    median = h[h.size() / 2];
+    const std::size_t k = std::min(h.size() - 1, (h.size() * 9) / 10);
+    std::nth_element(h.begin(), h.begin() + k, h.end());
+    wide = h[k];
   }
-  all_.build(p, 0.5 * support_per_h * median, d);
-  // Cells of half the level's largest support: a query of radius s visits
-  // 5^3 cells of (s/2)^3 instead of 3^3 of s^3, 1.7x fewer candidates.
+  all_.build(p, support_per_h * wide, d);
+  // Each level's cells as wide as its largest support: a scatter query visits
+  // 3^d cells, most skipped by their cell support.
   for (Level& l : levels_)
-    if (!l.members.empty()) l.grid.build(p, 0.5 * l.support, d, &l.members);
+    if (!l.members.empty()) l.grid.build(p, l.support, d, &l.members);
+  update_support(p);  // again, for the cells of the grids just built
 }
 
 void LevelGrid::update_support(const Particles& p) {
@@ -113,7 +118,16 @@ void LevelGrid::update_support(const Particles& p) {
     double s = 0;
     for (std::size_t i : l.members) s = std::max(s, support_per_h_ * p.smoothing_length[i]);
     l.support = s;
+    if (!l.members.empty()) l.grid.set_cell_support(p, support_per_h_);
   }
+}
+
+void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
+  const std::size_t ncell = cell_count();
+  cell_support_.assign(ncell, 0.0);
+  for (std::size_t c = 0; c < ncell; ++c)
+    for (std::size_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s)
+      cell_support_[c] = std::max(cell_support_[c], support_per_h * p.smoothing_length[order_[s]]);
 }
 
 }  // namespace sphdisc

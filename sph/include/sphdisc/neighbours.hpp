@@ -38,6 +38,15 @@ class NeighbourGrid {
   void for_each_within(const Particles& p, double xi, double yi, double zi, double radius,
                        std::size_t skip, F&& f) const;
 
+  // Gather-scatter helper for variable h: f(...) for every j != skip with
+  // inner <= r_ij < radius, skipping whole cells whose particles all have a
+  // support (set_cell_support) <= inner, i.e. none can reach from there.
+  template <class F>
+  void for_each_reaching(const Particles& p, double xi, double yi, double zi, double radius, double inner,
+                         std::size_t skip, F&& f) const;
+  // Largest support_per_h h among each cell's particles (after h changed).
+  void set_cell_support(const Particles& p, double support_per_h);
+
   // Particle indices in cell order (a space-filling order for the arrays).
   const std::vector<std::size_t>& cell_order() const { return order_; }
   double radius() const { return radius_; }
@@ -62,6 +71,11 @@ class NeighbourGrid {
   int n_[3] = {1, 1, 1};
   std::vector<std::size_t> cell_start_;  // size cells + 1
   std::vector<std::size_t> order_;       // particle indices sorted by cell
+  std::vector<double> cell_support_;     // variable h only (set_cell_support)
+
+  template <class CellOk, class F>
+  void scan(const Particles& p, double xi, double yi, double zi, double radius, std::size_t skip,
+            CellOk&& cell_ok, F&& f) const;
 };
 
 template <class F>
@@ -109,22 +123,58 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
 template <class F>
 void NeighbourGrid::for_each_within(const Particles& p, double xi, double yi, double zi, double radius,
                                     std::size_t skip, F&& f) const {
+  const double r2max = radius * radius;
+  scan(p, xi, yi, zi, radius, skip, [&](std::size_t, double dmin2, double) { return dmin2 < r2max; }, f);
+}
+
+template <class F>
+void NeighbourGrid::for_each_reaching(const Particles& p, double xi, double yi, double zi, double radius,
+                                      double inner, std::size_t skip, F&& f) const {
+  const double inner2 = inner * inner;
+  // A cell is searched only if some particle in it could reach i from beyond
+  // `inner`: its support exceeds inner and its distance, and it is not wholly
+  // inside the inner sphere (those pairs the gather found).
+  scan(p, xi, yi, zi, radius, skip,
+       [&](std::size_t cell, double dmin2, double dmax2) {
+         const double s = cell_support_[cell];
+         return s > inner && dmax2 >= inner2 && dmin2 < s * s;
+       },
+       [&](std::size_t j, double dx, double dy, double dz, double r2) {
+         if (r2 >= inner2) f(j, dx, dy, dz, r2);
+       });
+}
+
+// Visits the cells within `radius` of (xi, yi, zi) that cell_ok(cell, dmin2,
+// dmax2) accepts, where dmin2 and dmax2 bound the squared distance from the
+// point to the cell (0 and infinity where a periodic grid wraps onto itself),
+// and calls f for each particle in them closer than `radius`.
+template <class CellOk, class F>
+void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, double radius, std::size_t skip,
+                         CellOk&& cell_ok, F&& f) const {
   if (order_.empty()) return;
   const double pos[3] = {xi, yi, zi};
   const double r2max = radius * radius;
+  constexpr int kMax = 64;  // per-dimension distance table; wider scans skip nothing by distance
   int start[3], count[3];
+  double dmin[3][kMax], dmax[3][kMax];
+  bool exact[3];
   for (int k = 0; k < 3; ++k) {
     const int c = cell_coord(k, pos[k]);
     if (k >= dim_ || n_[k] == 1) {
       start[k] = c;
       count[k] = 1;
+      exact[k] = false;
+      dmin[k][0] = 0;
+      dmax[k][0] = 0;
       continue;
     }
     const int rings = static_cast<int>(std::ceil(radius * inv_cell_[k]));
+    bool wraps = false;
     if (periodic_[k]) {
       if (2 * rings + 1 >= n_[k]) {
         start[k] = 0;
         count[k] = n_[k];
+        wraps = true;
       } else {
         start[k] = c - rings;
         count[k] = 2 * rings + 1;
@@ -134,15 +184,32 @@ void NeighbourGrid::for_each_within(const Particles& p, double xi, double yi, do
       start[k] = lo;
       count[k] = hi - lo + 1;
     }
+    exact[k] = !wraps && count[k] <= kMax;
+    if (exact[k]) {
+      const double w = 1.0 / inv_cell_[k];
+      for (int o = 0; o < count[k]; ++o) {
+        // Unwrapped cell index: its box relative to the point is the minimum image.
+        const double a = lo_[k] + (start[k] + o) * w - pos[k], b = a + w;
+        const double near = a > 0 ? a : (b < 0 ? -b : 0.0), far = std::max(std::abs(a), std::abs(b));
+        dmin[k][o] = near * near;
+        dmax[k][o] = far * far;
+      }
+    }
   }
   auto wrap = [&](int k, int c) { return periodic_[k] ? ((c % n_[k]) + n_[k]) % n_[k] : c; };
+  const double inf = HUGE_VAL;
   for (int oz = 0; oz < count[2]; ++oz) {
     const int cz = wrap(2, start[2] + oz);
+    const double zmin = exact[2] ? dmin[2][oz] : 0.0, zmax = exact[2] ? dmax[2][oz] : (dim_ > 2 ? inf : 0.0);
     for (int oy = 0; oy < count[1]; ++oy) {
       const int cy = wrap(1, start[1] + oy);
+      const double ymin = zmin + (exact[1] ? dmin[1][oy] : 0.0);
+      const double ymax = zmax + (exact[1] ? dmax[1][oy] : (dim_ > 1 ? inf : 0.0));
       const std::size_t row = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0];
       for (int ox = 0; ox < count[0]; ++ox) {
         const std::size_t cell = row + wrap(0, start[0] + ox);
+        const double cmin = ymin + (exact[0] ? dmin[0][ox] : 0.0), cmax = ymax + (exact[0] ? dmax[0][ox] : inf);
+        if (!cell_ok(cell, cmin, cmax)) continue;
         for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
           const std::size_t j = order_[s];
           if (j == skip) continue;
@@ -164,7 +231,8 @@ void NeighbourGrid::for_each_within(const Particles& p, double xi, double yi, do
 // own support reaches i from beyond 2 h_i: for those the particles are split
 // into levels by h (level L holds 2h <= w0 2^L, each level binned in its own
 // grid), and only the levels whose largest support exceeds 2 h_i are searched,
-// for j beyond 2 h_i (so no pair is found twice). Both are exact; a few
+// for j beyond 2 h_i (so no pair is found twice), skipping the cells whose
+// particles' supports cannot reach beyond 2 h_i. Both are exact; a few
 // wide-h particles (stream, halo) do not widen the cells of the dense disc.
 class LevelGrid {
  public:
@@ -186,13 +254,8 @@ class LevelGrid {
   void pairs(const Particles& p, std::size_t i, double radius_i, F&& f) const {
     const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
     all_.for_each_within(p, xi, yi, zi, radius_i, i, f);
-    const double inner = radius_i * radius_i;
     for (const Level& l : levels_)
-      if (!l.members.empty() && l.support > radius_i)
-        l.grid.for_each_within(p, xi, yi, zi, l.support, i,
-                               [&](std::size_t j, double dx, double dy, double dz, double r2) {
-                                 if (r2 >= inner) f(j, dx, dy, dz, r2);
-                               });
+      if (!l.members.empty() && l.support > radius_i) l.grid.for_each_reaching(p, xi, yi, zi, l.support, radius_i, i, f);
   }
   std::size_t level_count() const { return levels_.size(); }
 
