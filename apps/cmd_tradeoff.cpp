@@ -1,21 +1,35 @@
 // sphdisc tradeoff SCENE.toml --out DIR [--ladder quick|full] [--end T] [--set k=v]:
 // the speed/accuracy trade of a scene (observe/include/sphdisc/observe/tradeoff.hpp,
 // docs/tradeoff.md): tradeoff.csv and tradeoff.png in DIR.
+// sphdisc tradeoff --replot DIR/tradeoff.csv [--out PNG]: the plot again.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "command.hpp"
+#include "sphdisc/error.hpp"
 #include "sphdisc/observe/tradeoff.hpp"
 
 namespace {
 struct Options {
   std::string scene;
+  std::string replot;
   std::string out = "tradeoff";
   sphdisc::observe::TradeoffOptions t;
   bool quiet = false;
+  bool out_given = false;
 };
 
 int run(Options& o) {
+  if (!o.replot.empty()) {
+    // Re-draw the plot of an existing table (no runs).
+    const auto r = sphdisc::observe::read_tradeoff_csv(o.replot);
+    const std::string png = o.out_given ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
+    sphdisc::observe::write_tradeoff_png(png, r);
+    std::printf("wrote %s\n", png.c_str());
+    return 0;
+  }
+  if (o.scene.empty()) throw sphdisc::InputError("tradeoff: give a scene file (or --replot TABLE)");
   o.t.progress = !o.quiet;
   const auto r = sphdisc::observe::run_tradeoff(o.scene, o.t, o.out);
   std::printf("%-32s %9s %7s %9s %9s %9s %9s %9s %s\n", "run", "wall_s", "steps", "particles", "line_l1",
@@ -31,8 +45,10 @@ const sphdisc::app::Register reg{
     {"tradeoff", "Run a scene over a ladder of h, time-step factor, kernel, stepping and smoothing (fixed or adaptive h); time vs error table and plot",
      [](CLI::App& sub) {
        auto o = std::make_shared<Options>();
-       sub.add_option("scene", o->scene, "scene file (TOML)")->required();
-       sub.add_option("--out", o->out, "output directory (tradeoff.csv, tradeoff.png)");
+       sub.add_option("scene", o->scene, "scene file (TOML)");
+       sub.add_option("--out", o->out, "output directory (tradeoff.csv, tradeoff.png); with --replot the PNG path")
+           ->each([o](const std::string&) { o->out_given = true; });
+       sub.add_option("--replot", o->replot, "re-draw the plot of this tradeoff.csv (no runs; default PNG beside it)");
        sub.add_option("--ladder", o->t.ladder, "quick (7 runs) or full (20 runs): h, Courant, kernel, stepping and adaptive-h rungs (docs/tradeoff.md)")
            ->check(CLI::IsMember({"quick", "full"}));
        sub.add_option("--end", o->t.end_time, "simulated time of every run (default: the scene's [time] end)");

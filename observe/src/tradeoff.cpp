@@ -271,4 +271,77 @@ std::string tradeoff_csv(const TradeoffResult& r) {
   return o.str();
 }
 
+TradeoffResult read_tradeoff_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open (expected a tradeoff.csv written by sphdisc tradeoff)");
+  TradeoffResult r;
+  std::string line;
+  std::vector<std::string> head;
+  std::size_t n = 0;
+  auto fail = [&](const std::string& what) { throw InputError(path + ": line " + std::to_string(n) + ": " + what); };
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      const auto sc = line.find("scene "), en = line.find(", end "), th = line.find(", threads ");
+      if (sc != std::string::npos && en != std::string::npos && th != std::string::npos) {
+        r.scene = line.substr(sc + 6, en - sc - 6);
+        r.end_time = std::atof(line.c_str() + en + 6);
+        r.threads = std::atoi(line.c_str() + th + 10);
+      }
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (head.empty()) {
+      head = cells;
+      for (const char* want : {"name", "h", "courant", "kernel", "stepping", "wall_s", "error", "pareto"})
+        if (std::find(head.begin(), head.end(), want) == head.end()) fail(std::string("no column ") + want);
+      continue;
+    }
+    if (cells.size() != head.size())
+      fail("expected " + std::to_string(head.size()) + " cells, got " + std::to_string(cells.size()));
+    auto cell = [&](const std::string& name) -> const std::string& {
+      return cells[std::find(head.begin(), head.end(), name) - head.begin()];
+    };
+    auto num = [&](const std::string& name, double def) {
+      if (std::find(head.begin(), head.end(), name) == head.end()) return def;
+      const std::string& v = cell(name);
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0') fail("column " + name + ": expected a number, got \"" + v + "\"");
+      return x;
+    };
+    TradeoffRow w;
+    w.entry.name = cell("name");
+    w.entry.h = num("h", 0);
+    w.entry.courant = num("courant", 0);
+    try {
+      w.entry.kernel = kernel_from_name(cell("kernel"));
+    } catch (const std::exception&) {
+      fail("column kernel: expected m4 or wendland_c2, got \"" + cell("kernel") + "\"");
+    }
+    w.entry.stepping = cell("stepping");
+    w.entry.neighbours = num("neighbours", 0);
+    w.wall_s = num("wall_s", 0);
+    w.steps = static_cast<std::size_t>(num("steps", 0));
+    w.particles = static_cast<std::size_t>(num("particles", 0));
+    w.disc_particles = static_cast<std::size_t>(num("disc_particles", 0));
+    w.r_mean = num("r_mean", 0);
+    w.mdot_g_s = num("mdot_g_s", 0);
+    w.mdot_frac = num("mdot_frac", 0);
+    w.line_l1 = num("line_l1", 0);
+    w.map_corr = num("map_corr", 1);
+    w.r_mean_err = num("r_mean_err", 0);
+    w.mdot_err = num("mdot_err", 0);
+    w.error = num("error", 0);
+    w.pareto = num("pareto", 0) != 0;
+    r.rows.push_back(w);
+  }
+  if (r.rows.empty()) throw InputError(path + ": no rows (expected a tradeoff.csv written by sphdisc tradeoff)");
+  return r;
+}
+
 }  // namespace sphdisc::observe

@@ -34,7 +34,7 @@ std::string decade_label(int e) {
 void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   const int W = 720, H = 520, ml = 80, mr = 20, mt = 40, mb = 60;
   Canvas c(W, H);
-  const Rgb black{0, 0, 0}, grey{200, 200, 200}, blue{31, 119, 180}, orange{255, 127, 14},
+  const Rgb black{0, 0, 0}, grey{200, 200, 200}, blue{31, 119, 180}, orange{255, 127, 14}, purple{148, 103, 189},
       green{44, 160, 44}, red{214, 39, 40};
   // Axis ranges over the finite positive values, padded to whole decades.
   double tmin = 1e300, tmax = 0, emin = 1e300, emax = 0;
@@ -74,7 +74,10 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& w = r.rows[i];
     if (!(w.wall_s > 0)) continue;
-    const Rgb col = i == 0 ? black : w.entry.kernel == KernelKind::kWendlandC2 ? orange : blue;
+    const Rgb col = i == 0                                       ? black
+                    : w.entry.neighbours > 0                     ? purple
+                    : w.entry.kernel == KernelKind::kWendlandC2 ? orange
+                                                                 : blue;
     c.disc(X(w.wall_s), Yv(w.error), 5, col);
     // Schemes other than the first are hollow.
     if (w.entry.stepping != kSteppingSchemes.front()) c.disc(X(w.wall_s), Yv(w.error), 2, Rgb{255, 255, 255});
@@ -91,6 +94,8 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   c.text(W - mr - 190, mt + 72, "hollow = block steps", black);
   c.disc(W - mr - 200, mt + 77, 5, blue);
   c.disc(W - mr - 200, mt + 77, 2, Rgb{255, 255, 255});
+  c.text(W - mr - 190, mt + 88, "adaptive h", purple);
+  c.disc(W - mr - 200, mt + 93, 5, purple);
   write_rgb_png(path, c.w, c.h, c.px);
 }
 

@@ -2,6 +2,7 @@
 // quick ladder): the table is complete, the reference row has zero error and
 // map correlation 1, the Pareto front holds the reference, the plot is a PNG.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <unistd.h>
@@ -116,6 +117,24 @@ TEST(Tradeoff, QuickLadderEndToEnd) {
   png.read(sig, 8);
   EXPECT_EQ(std::string(sig + 1, 3), "PNG");
   EXPECT_FALSE(fs::exists(out / "runs"));
+  // The table reads back: the plot is re-drawn from it, and a damaged table is
+  // refused with one line naming the file and line.
+  const std::string replot = std::string(SPHDISC_BINARY) + " tradeoff --replot " + (out / "tradeoff.csv").string() +
+                             " --out " + (out / "again.png").string() + " > /dev/null 2>&1";
+  EXPECT_EQ(std::system(replot.c_str()), 0) << replot;
+  EXPECT_TRUE(fs::exists(out / "again.png"));
+  {
+    std::ofstream bad(out / "bad.csv");
+    bad << "name,h,courant,kernel,stepping,wall_s,error,pareto\nx,0.01,0.3,m4,block,abc,0,1\n";
+  }
+  const std::string refuse = std::string(SPHDISC_BINARY) + " tradeoff --replot " + (out / "bad.csv").string() +
+                             " --out " + (out / "bad.png").string() + " > " + (out / "bad.log").string() + " 2>&1";
+  const int rc = std::system(refuse.c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << rc;
+  std::ifstream log(out / "bad.log");
+  std::string msg((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(msg.find("bad.csv: line 2: column wall_s: expected a number"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(out / "bad.png"));
   fs::remove_all(out);
   fs::remove(out.string() + ".log");
 }

@@ -105,6 +105,9 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
 void mark_pareto(std::vector<TradeoffRow>& rows);
 
 std::string tradeoff_csv(const TradeoffResult& r);
+// Reads a tradeoff.csv back (for re-plotting). Throws InputError naming the
+// file, the line and the column on anything it cannot read.
+TradeoffResult read_tradeoff_csv(const std::string& path);
 // Error (log) against wall time (log), one dot per run: reference black, m4
 // blue, wendland_c2 orange; the Pareto front joined by a green line.
 void write_tradeoff_png(const std::string& path, const TradeoffResult& r);
