@@ -4,6 +4,8 @@
 // takes the same steps on the same data in the same order (same thread count,
 // static OpenMP schedules), so any difference at all is a bug.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <hdf5.h>
 
 #include <filesystem>
@@ -142,6 +144,30 @@ TEST(Checkpoint, RestoredSimulationStepsIdentically) {
 #undef SPHDISC_EXPECT_FIELD
   EXPECT_EQ(a.counts().accreted, b.counts().accreted);
   EXPECT_GT(a.counts().injected, 0u);
+}
+
+// With adaptive h the state also lives in h_i and Omega_i (particle fields,
+// so in the checkpoint); the neighbour levels are rebuilt from them.
+TEST(Checkpoint, RestoredAdaptiveHSimulationStepsIdentically) {
+  const fs::path dir = scratch("restore_adaptive");
+  const Scene scene = load_scene(kScene, {"time.end=1", "time.snapshot_interval=0", "sph.smoothing=\"adaptive\"",
+                                          "sph.target_neighbours=12"});
+  Simulation a(scene);
+  for (int k = 0; k < 37; ++k) a.step(10.0);
+  const std::string path = (dir / "c.h5").string();
+  write_checkpoint(path, a, RunLoopState{}, SceneSource{kScene, test::slurp(kScene), {}});
+  const Checkpoint c = read_checkpoint(path);
+  Simulation b(scene, c.particles, c.state);
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
+  }
+  const Particles &pa = a.particles(), &pb = b.particles();
+#define SPHDISC_EXPECT_FIELD(type, name, what) EXPECT_EQ(pa.name, pb.name) << #name;
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
+#undef SPHDISC_EXPECT_FIELD
+  // h really varies, so the test exercises the adaptive state.
+  const auto [lo, hi] = std::minmax_element(pa.smoothing_length.begin(), pa.smoothing_length.end());
+  EXPECT_GT(*hi, 2.0 * *lo);
 }
 
 // A flipped byte inside a dataset's chunk fails its Fletcher32 checksum on
