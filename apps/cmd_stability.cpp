@@ -1,12 +1,16 @@
-// sphdisc stability SCENE.toml --out DIR [--end T] [--fast] [--set k=v]: the
-// stability matrix of issue 7 part 7 (sph/include/sphdisc/stability.hpp,
-// docs/stability.md): one line per case and stability.csv in DIR. Exit 0 when
-// every case is ok or stopped with a named limit, 1 when one failed a bound.
+// sphdisc stability SCENE.toml --out DIR [--matrix one-at-a-time|product]
+// [--end T] [--fast] [--only P] [--set k=v]: the stability matrix of issue 7
+// part 7 (sph/include/sphdisc/stability.hpp, docs/stability.md), one
+// parameter at a time or the full product: one line per case and
+// stability.csv in DIR. Exit 0 when every case is ok or stopped with a named
+// limit, 1 when one failed a bound, 2 for a bad option value.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 
 #include "command.hpp"
+#include "sphdisc/error.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/stability.hpp"
@@ -19,34 +23,61 @@ struct Options {
   sphdisc::StabilityBounds bounds;
   bool fast = false;
   std::string only;
+  std::string matrix = "one-at-a-time";
 };
 
 int run(Options& o) {
   namespace fs = std::filesystem;
   if (o.bounds.stepping == "scene") o.bounds.stepping.clear();
+  const bool product = o.matrix == "product";
+  if (product && o.fast)
+    throw sphdisc::InputError("--fast: applies to --matrix one-at-a-time only (the unit tests run no product case)");
+  if (!product && !o.only.empty()) {
+    const char* params[] = {"gamma", "alpha_ss", "mach", "q", "h"};
+    if (std::find(std::begin(params), std::end(params), o.only) == std::end(params))
+      throw sphdisc::InputError("--only: '" + o.only +
+                                "' is not a parameter of the one-at-a-time matrix (gamma, alpha_ss, mach, q, h); "
+                                "parameter=value filters are for --matrix product");
+  }
   const sphdisc::Scene base = sphdisc::load_scene(o.scene, o.set);
-  const auto cases = sphdisc::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
-                                               base.m1_msun, base.h, base.accretion_radius());
+  const auto all =
+      product ? sphdisc::stability_product(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
+                                           base.m1_msun, base.h, base.accretion_radius())
+              : sphdisc::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
+                                          base.m1_msun, base.h, base.accretion_radius());
+  // Select first, so that a bad or empty --only is reported before anything runs.
+  std::vector<sphdisc::StabilityCase> cases;
+  for (const auto& c : all) {
+    if (o.fast && !c.fast) continue;
+    if (product ? !sphdisc::stability_case_matches(c, o.only) : !o.only.empty() && c.varied != o.only) continue;
+    cases.push_back(c);
+  }
+  if (product && cases.empty())
+    throw sphdisc::InputError("--only: '" + o.only + "' selects none of the " + std::to_string(all.size()) +
+                              " product cases (gamma 1.0001, 1.01, 5/3; alpha_ss 0, 1; mach 1, 14, 50; "
+                              "q 0.05, 1, 10; h 0.5, 1, 2)");
+  // The CSV is rewritten after every case, so that an interrupted run keeps
+  // the cases it finished.
+  fs::create_directories(o.out);
+  const std::string csv = (fs::path(o.out) / "stability.csv").string();
+  const int w = product ? 58 : 24;
   std::vector<sphdisc::StabilityOutcome> rows;
-  std::printf("%-24s %-8s %8s %7s %9s %9s %10s %10s %8s  %s\n", "case", "status", "t", "steps", "N_final", "N_max",
+  std::printf("%-*s %-8s %8s %7s %9s %9s %10s %10s %8s  %s\n", w, "case", "status", "t", "steps", "N_final", "N_max",
               "dt_min", "E_resid", "wall_s", "message");
   bool failed = false;
   for (const auto& c : cases) {
-    if (o.fast && !c.fast) continue;
-    if (!o.only.empty() && c.varied != o.only) continue;
     const auto r = sphdisc::run_stability_case(o.scene, o.set, c, o.bounds);
     failed |= r.status == "failed";
-    std::printf("%-24s %-8s %8.4g %7zu %9zu %9zu %10.3g %10.3g %8.2f  %s\n", c.name.c_str(), r.status.c_str(),
+    std::printf("%-*s %-8s %8.4g %7zu %9zu %9zu %10.3g %10.3g %8.2f  %s\n", w, c.name.c_str(), r.status.c_str(),
                 r.time_reached, r.steps, r.particles_final, r.particles_max, r.dt_min, r.energy_residual, r.wall_s,
                 r.message.c_str());
     std::fflush(stdout);
     rows.push_back(r);
+    sphdisc::write_file_atomically(csv, sphdisc::stability_csv(rows));
   }
-  fs::create_directories(o.out);
-  const std::string csv = (fs::path(o.out) / "stability.csv").string();
   sphdisc::write_file_atomically(csv, sphdisc::stability_csv(rows));
-  std::printf("stepping: %s; wrote %s\n", o.bounds.stepping.empty() ? "the scene's" : o.bounds.stepping.c_str(),
-              csv.c_str());
+  std::printf("matrix: %s, %zu cases; stepping: %s; wrote %s\n", o.matrix.c_str(), rows.size(),
+              o.bounds.stepping.empty() ? "the scene's" : o.bounds.stepping.c_str(), csv.c_str());
   return failed ? 1 : 0;
 }
 
@@ -64,8 +95,16 @@ const sphdisc::app::Register reg{
        sub.add_option("--stepping", o->bounds.stepping,
                       "[time] stepping for every case: global (default), block, or scene (the base scene's)")
            ->check(CLI::IsMember({"global", "block", "scene"}));
-       sub.add_option("--only", o->only, "only the cases varying this parameter (gamma, alpha_ss, mach, q, h)");
-       sub.add_flag("--fast", o->fast, "only the cases the unit tests run");
+       sub.add_option("--matrix", o->matrix,
+                      "one-at-a-time (default): each extreme alone, 15 cases; product: every combination of gamma "
+                      "{1.0001, 1.01, 5/3} x alpha_ss {0, 1} x Mach {1, 14, 50} x q {0.05, 1, 10} x h {0.5, 1, 2} h0, "
+                      "162 cases, with the outer radius 1.2 x_L1 for q != 1 and the Mach number at each case's gamma")
+           ->check(CLI::IsMember({"one-at-a-time", "product"}));
+       sub.add_option("--only", o->only,
+                      "one-at-a-time: only the cases varying this parameter (gamma, alpha_ss, mach, q, h); product: "
+                      "only the cases with these settings, comma-separated parameter=value terms that must all "
+                      "hold, e.g. mach=50,h=0.5 or gamma=5/3");
+       sub.add_flag("--fast", o->fast, "only the cases the unit tests run (one-at-a-time only)");
        return [o] { return run(*o); };
      }}};
 }  // namespace

@@ -30,7 +30,7 @@ std::vector<StabilityCase> stability_matrix(double gamma, double mu, double t_in
                                             double h, double r_acc) {
   std::vector<StabilityCase> m;
   auto add = [&](std::string name, std::string varied, std::vector<std::string> ov, bool fast) {
-    m.push_back({std::move(name), std::move(varied), std::move(ov), fast});
+    m.push_back({std::move(name), std::move(varied), std::move(ov), fast, {}});
   };
   for (double g : {1.0001, 1.01, 5.0 / 3.0})
     add("gamma=" + num(g, "%.5g"), "gamma", {"gas.gamma=" + num(g, "%.17g")}, true);
@@ -53,6 +53,95 @@ std::vector<StabilityCase> stability_matrix(double gamma, double mu, double t_in
         {"sph.h=" + num(f * h, "%.17g"), "boundaries.accretion_radius_h=" + num(r_acc / (f * h), "%.17g")},
         true);
   return m;
+}
+
+std::vector<StabilityCase> stability_product(double gamma, double mu, double t_inj_K, double m1_msun, double h,
+                                             double r_acc) {
+  (void)gamma;  // every case sets its own
+  std::vector<StabilityCase> m;
+  for (double g : {1.0001, 1.01, 5.0 / 3.0}) {
+    // The Mach number at the case's own gamma.
+    const double cs_kms = std::sqrt(g * cgs::k_B * t_inj_K / (mu * cgs::m_p)) / cgs::km;
+    for (double a : {0.0, 1.0})
+      for (double mach : {1.0, 14.0, 50.0})
+        for (double q : {0.05, 1.0, 10.0})
+          for (double f : {0.5, 1.0, 2.0}) {
+            StabilityCase c;
+            c.varied = "product";
+            c.fast = false;
+            const std::string outer = q != 1.0 ? num(1.2 * Binary{q}.l1()) : std::string();
+            c.settings = {{"gamma", num(g, "%.5g")}, {"alpha_ss", num(a)}, {"mach", num(mach)},
+                          {"q", num(q)},             {"h_factor", num(f)}, {"outer_radius", outer}};
+            c.name = "gamma=" + num(g, "%.5g") + ",alpha_ss=" + num(a) + ",mach=" + num(mach) + ",q=" + num(q) +
+                     ",h=" + num(f) + "h0" + (outer.empty() ? "" : ",outer=1.2xL1");
+            c.overrides = {"gas.gamma=" + num(g, "%.17g"), "viscosity.enabled=true",
+                           "viscosity.alpha_ss=" + num(a),
+                           "injection.velocity_kms=" + num(mach * cs_kms, "%.17g")};
+            if (q != 1.0) {
+              // The paper's outer radius is 1.2 x_L1 for q = 1: the same ratio at other q.
+              c.overrides.push_back("binary.m2_msun=" + num(q * m1_msun, "%.17g"));
+              c.overrides.push_back("boundaries.outer_radius=" + num(1.2 * Binary{q}.l1(), "%.17g"));
+            }
+            if (f != 1.0) {
+              c.overrides.push_back("sph.h=" + num(f * h, "%.17g"));
+              c.overrides.push_back("boundaries.accretion_radius_h=" + num(r_acc / (f * h), "%.17g"));
+            }
+            m.push_back(std::move(c));
+          }
+  }
+  return m;
+}
+
+bool stability_case_matches(const StabilityCase& c, const std::string& filter) {
+  if (filter.empty()) return true;
+  if (c.settings.empty())
+    throw InputError("--only " + filter + ": parameter=value filters apply to the product's cases only (case " +
+                     c.name + ")");
+  auto number = [&](std::string v, const std::string& term) {
+    // A number or a fraction a/b ("5/3").
+    const auto slash = v.find('/');
+    try {
+      std::size_t n = 0;
+      if (slash == std::string::npos) {
+        const double x = std::stod(v, &n);
+        if (n == v.size()) return x;
+      } else {
+        const std::string a = v.substr(0, slash), b = v.substr(slash + 1);
+        std::size_t nb = 0;
+        const double x = std::stod(a, &n), y = std::stod(b, &nb);
+        if (n == a.size() && nb == b.size() && y != 0) return x / y;
+      }
+    } catch (const std::exception&) {
+    }
+    throw InputError("--only: '" + term + "': the value must be a number, e.g. gamma=1.01 or gamma=5/3");
+  };
+  std::size_t start = 0;
+  bool all = true;
+  while (start <= filter.size()) {
+    const std::size_t end = std::min(filter.find(',', start), filter.size());
+    const std::string term = filter.substr(start, end - start);
+    const std::size_t eq = term.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == term.size())
+      throw InputError("--only: '" + term +
+                       "' is not parameter=value (parameters: gamma, alpha_ss, mach, q, h; e.g. mach=50,h=0.5)");
+    std::string key = term.substr(0, eq);
+    std::string val = term.substr(eq + 1);
+    if (key == "h") key = "h_factor";
+    if (key == "h_factor" && val.size() > 2 && val.compare(val.size() - 2, 2, "h0") == 0) val.resize(val.size() - 2);
+    if (key != "gamma" && key != "alpha_ss" && key != "mach" && key != "q" && key != "h_factor")
+      throw InputError("--only: '" + term + "': unknown parameter '" + key +
+                       "' (expected gamma, alpha_ss, mach, q or h)");
+    const double want = number(val, term);
+    const auto it = std::find_if(c.settings.begin(), c.settings.end(), [&](const auto& kv) { return kv.first == key; });
+    if (it == c.settings.end() || it->second.empty()) {
+      all = false;
+    } else {
+      const double have = std::stod(it->second);
+      if (!(std::abs(have - want) <= 1e-4 * std::abs(have))) all = false;
+    }
+    start = end + 1;
+  }
+  return all;
 }
 
 StabilityOutcome run_stability_case(const std::string& scene_path, const std::vector<std::string>& base_overrides,
@@ -154,12 +243,27 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
 
 std::string stability_csv(const std::vector<StabilityOutcome>& rows) {
   std::ostringstream o;
-  o << "case,varied,status,time_reached,steps,particles_final,particles_max,injected,accreted,ejected,"
+  // A column per setting (the product's), after the case and varied columns,
+  // in the order of first appearance; none for the one-at-a-time matrix.
+  std::vector<std::string> keys;
+  for (const auto& r : rows)
+    for (const auto& kv : r.c.settings)
+      if (std::find(keys.begin(), keys.end(), kv.first) == keys.end()) keys.push_back(kv.first);
+  o << "case,varied,";
+  for (const auto& k : keys) o << k << ',';
+  o << "status,time_reached,steps,particles_final,particles_max,injected,accreted,ejected,"
        "dt_first,dt_min,energy_residual,wall_s,message\n";
   for (const auto& r : rows) {
     std::string msg = r.message;
     std::replace(msg.begin(), msg.end(), '"', '\'');
-    o << '"' << r.c.name << "\"," << r.c.varied << ',' << r.status << ',' << num(r.time_reached) << ',' << r.steps
+    o << '"' << r.c.name << "\"," << r.c.varied << ',';
+    for (const auto& k : keys) {
+      const auto it =
+          std::find_if(r.c.settings.begin(), r.c.settings.end(), [&](const auto& kv) { return kv.first == k; });
+      if (it != r.c.settings.end()) o << it->second;
+      o << ',';
+    }
+    o << r.status << ',' << num(r.time_reached) << ',' << r.steps
       << ',' << r.particles_final << ',' << r.particles_max << ',' << r.injected << ',' << r.accreted << ','
       << r.ejected << ',' << num(r.dt_first) << ',' << num(r.dt_min) << ',' << num(r.energy_residual) << ','
       << num(r.wall_s, "%.2f") << ",\"" << msg << "\"\n";

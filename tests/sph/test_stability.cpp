@@ -5,10 +5,16 @@
 // budget closed, or stops with a message naming the limit it hit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <map>
+#include <set>
 #include <string>
 
+#include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
+#include "sphdisc/roche.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/stability.hpp"
 
@@ -97,6 +103,159 @@ TEST(StabilityGeometry, MaxParticlesIsNamed) {
   const auto r = run_stability_case(kScene, {}, c, bounds());
   EXPECT_EQ(r.status, "stopped");
   EXPECT_NE(r.message.find("max_particles"), std::string::npos) << r.message;
+}
+
+// The full product (sphdisc stability --matrix product): 3 x 2 x 3 x 3 x 3 =
+// 162 distinct cases, each combination once, and each case's overrides load
+// into a scene with the settings its name lists. No case is run here but one,
+// to t = 0.5.
+const std::vector<StabilityCase>& product() {
+  static const std::vector<StabilityCase> c = [] {
+    const Scene s = load_scene(kScene);
+    return stability_product(s.gamma, s.mean_molecular_weight, s.injection_temperature_K, s.m1_msun, s.h,
+                             s.accretion_radius());
+  }();
+  return c;
+}
+
+std::string setting(const StabilityCase& c, const std::string& key) {
+  for (const auto& [k, v] : c.settings)
+    if (k == key) return v;
+  ADD_FAILURE() << c.name << " has no setting " << key;
+  return {};
+}
+
+TEST(StabilityProduct, HasEveryCombinationOnce) {
+  const auto& p = product();
+  ASSERT_EQ(p.size(), 162u);
+  std::set<std::string> names;
+  std::set<std::vector<std::string>> overrides;
+  std::set<std::string> combos;
+  std::map<std::string, std::map<std::string, int>> per_value;
+  for (const auto& c : p) {
+    names.insert(c.name);
+    const std::set<std::string> own(c.overrides.begin(), c.overrides.end());
+    EXPECT_EQ(own.size(), c.overrides.size()) << c.name << ": an override repeated";
+    overrides.insert(std::vector<std::string>(own.begin(), own.end()));
+    std::string key;
+    for (const char* k : {"gamma", "alpha_ss", "mach", "q", "h_factor"}) {
+      const std::string v = setting(c, k);
+      key += std::string(k) + "=" + v + ";";
+      ++per_value[k][v];
+      // The name lists every setting.
+      const std::string in_name = std::string(k == std::string("h_factor") ? "h" : k) + "=" + v;
+      EXPECT_NE(c.name.find(in_name), std::string::npos) << c.name << " lacks " << in_name;
+    }
+    combos.insert(key);
+    EXPECT_EQ(c.varied, "product");
+    EXPECT_FALSE(c.fast);
+  }
+  EXPECT_EQ(names.size(), 162u);
+  EXPECT_EQ(overrides.size(), 162u);
+  EXPECT_EQ(combos.size(), 162u);
+  const std::map<std::string, std::map<std::string, int>> expected{
+      {"gamma", {{"1.0001", 54}, {"1.01", 54}, {"1.6667", 54}}},
+      {"alpha_ss", {{"0", 81}, {"1", 81}}},
+      {"mach", {{"1", 54}, {"14", 54}, {"50", 54}}},
+      {"q", {{"0.05", 54}, {"1", 54}, {"10", 54}}},
+      {"h_factor", {{"0.5", 54}, {"1", 54}, {"2", 54}}}};
+  EXPECT_EQ(per_value, expected);
+}
+
+TEST(StabilityProduct, OverridesLoadIntoTheScenesTheNamesSay) {
+  const Scene base = load_scene(kScene);
+  for (const auto& c : product()) {
+    SCOPED_TRACE(c.name);
+    Scene s;
+    ASSERT_NO_THROW(s = load_scene(kScene, c.overrides));
+    const double g = std::stod(setting(c, "gamma")), q = std::stod(setting(c, "q"));
+    const double mach = std::stod(setting(c, "mach")), f = std::stod(setting(c, "h_factor"));
+    EXPECT_NEAR(s.gamma, g, 1e-4 * g);
+    EXPECT_TRUE(s.physical_viscosity);
+    EXPECT_EQ(s.alpha_ss, std::stod(setting(c, "alpha_ss")));
+    // c_s(T_inj = 1e4 K) = 9.13 km/s at gamma = 1.01 (docs/stability.md), as
+    // sqrt(gamma) at the case's gamma.
+    EXPECT_NEAR(s.injection_velocity_kms, mach * 9.13 * std::sqrt(s.gamma / 1.01), 2e-3 * mach * 9.13);
+    EXPECT_NEAR(s.q(), q, 1e-12 * q);
+    EXPECT_NEAR(s.h, f * base.h, 1e-15);
+    EXPECT_NEAR(s.accretion_radius(), base.accretion_radius(), 1e-12);
+    if (q == 1.0) {
+      EXPECT_EQ(s.outer_radius, base.outer_radius);
+      EXPECT_EQ(setting(c, "outer_radius"), "");
+      EXPECT_EQ(c.name.find("outer"), std::string::npos);
+    } else {
+      EXPECT_NEAR(s.outer_radius, 1.2 * Binary{q}.l1(), 1e-12);
+      EXPECT_NE(c.name.find("outer=1.2xL1"), std::string::npos);
+    }
+    // The rest is the base scene's.
+    EXPECT_EQ(s.injection_temperature_K, base.injection_temperature_K);
+    EXPECT_EQ(s.block_steps, base.block_steps);
+    EXPECT_EQ(s.m1_msun, base.m1_msun);
+  }
+  // The base-like corner: gamma and h as the base scene has them, q = 1.
+  const auto& p = product();
+  const auto it = std::find_if(p.begin(), p.end(), [](const StabilityCase& c) {
+    return c.name == "gamma=1.01,alpha_ss=0,mach=14,q=1,h=1h0";
+  });
+  ASSERT_NE(it, p.end());
+}
+
+TEST(StabilityProduct, OnlyFiltersByParameterValues) {
+  auto count = [](const std::string& f) {
+    std::size_t n = 0;
+    for (const auto& c : product()) n += stability_case_matches(c, f);
+    return n;
+  };
+  EXPECT_EQ(count(""), 162u);
+  EXPECT_EQ(count("gamma=5/3"), 54u);
+  EXPECT_EQ(count("gamma=1.6667"), 54u);
+  EXPECT_EQ(count("gamma=1.01"), 54u);
+  EXPECT_EQ(count("mach=50,h=0.5"), 18u);
+  EXPECT_EQ(count("mach=50,h=0.5h0,q=10,alpha_ss=1,gamma=1.0001"), 1u);
+  EXPECT_EQ(count("gamma=2"), 0u);
+  for (const char* bad : {"gamma", "gamma=", "=1", "T=3", "gamma=abc", "mach=50,", "h=0.5x"})
+    EXPECT_THROW(count(bad), InputError) << bad;
+  // A one-at-a-time case has no settings to filter on.
+  EXPECT_THROW(stability_case_matches(cases().front(), "gamma=1.01"), InputError);
+}
+
+TEST(StabilityProduct, CsvHasAColumnPerParameter) {
+  StabilityOutcome r;
+  r.c = product().back();
+  r.status = "ok";
+  const std::string csv = stability_csv({r});
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "case,varied,gamma,alpha_ss,mach,q,h_factor,outer_radius,status,time_reached,steps,particles_final,"
+            "particles_max,injected,accreted,ejected,dt_first,dt_min,energy_residual,wall_s,message");
+  EXPECT_NE(csv.find("\"gamma=1.6667,alpha_ss=1,mach=50,q=10,h=2h0,outer=1.2xL1\",product,1.6667,1,50,10,2,"),
+            std::string::npos)
+      << csv;
+  // The one-at-a-time CSV keeps its columns.
+  StabilityOutcome m;
+  m.c = cases().front();
+  const std::string mcsv = stability_csv({m});
+  EXPECT_EQ(mcsv.substr(0, mcsv.find('\n')),
+            "case,varied,status,time_reached,steps,particles_final,particles_max,injected,accreted,ejected,"
+            "dt_first,dt_min,energy_residual,wall_s,message");
+}
+
+// One short run of a product corner (gamma = 5/3, alpha_ss = 1, Mach 50, q =
+// 10, h = 2 h0) with the scene's block steps: the overrides make a scene
+// that runs and injects.
+TEST(StabilityProduct, ACornerRuns) {
+  const auto& p = product();
+  const auto it = std::find_if(p.begin(), p.end(), [](const StabilityCase& c) {
+    return c.name == "gamma=1.6667,alpha_ss=1,mach=50,q=10,h=2h0,outer=1.2xL1";
+  });
+  ASSERT_NE(it, p.end());
+  StabilityBounds b;
+  b.end_time = 0.5;
+  b.stepping.clear();
+  b.max_particles = 20000;
+  const auto r = run_stability_case(kScene, {}, *it, b);
+  EXPECT_EQ(r.status, "ok") << r.message;
+  EXPECT_DOUBLE_EQ(r.time_reached, 0.5);
+  EXPECT_GT(r.injected, 0u);
 }
 
 }  // namespace

@@ -24,15 +24,21 @@
 // ran to the end but broke one of the bounds above.
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sphdisc {
 
 struct StabilityCase {
   std::string name;                    // e.g. "gamma=1.0001"
-  std::string varied;                  // the parameter pushed: gamma, alpha_ss, mach, q, h
+  std::string varied;                  // the parameter pushed: gamma, alpha_ss, mach, q, h; "product" for the product
   std::vector<std::string> overrides;  // section.key=value on the base scene
   bool fast = false;                   // cheap enough for the unit tests
+  // The product's settings, one per parameter, in a fixed order: gamma,
+  // alpha_ss, mach, q, h_factor (the factor on the base h) and outer_radius
+  // (in d12 where the case sets it, empty where it keeps the base scene's).
+  // Empty for the one-at-a-time matrix. stability_csv writes a column for each.
+  std::vector<std::pair<std::string, std::string>> settings;
 };
 
 struct StabilityBounds {
@@ -70,6 +76,25 @@ struct StabilityOutcome {
 // `gamma`, `mu`, `t_inj_K`, `m1_msun`, `h`, `r_acc` are the base scene's.
 std::vector<StabilityCase> stability_matrix(double gamma, double mu, double t_inj_K, double m1_msun,
                                             double h, double r_acc);
+
+// The full product around the same base scene: gamma in {1.0001, 1.01, 5/3}
+// x alpha_ss in {0, 1} x Mach in {1, 14, 50} x q in {0.05, 1, 10} x h in
+// {0.5, 1, 2} h0, 162 cases. Every case sets gas.gamma and the viscosity;
+// the Mach number is taken at the case's own gamma (velocity_kms = M
+// c_s(gamma, T_inj)); q != 1 sets binary.m2_msun and the outer radius 1.2
+// x_L1(q) (q = 1 keeps the base scene's binary and outer radius); h != h0
+// scales h with the accretion radius kept in code units, as the matrix does.
+// Names list every setting, e.g.
+// "gamma=1.01,alpha_ss=0,mach=14,q=0.05,h=0.5h0,outer=1.2xL1".
+std::vector<StabilityCase> stability_product(double gamma, double mu, double t_inj_K, double m1_msun, double h,
+                                             double r_acc);
+
+// Whether a product case matches `filter`: comma-separated parameter=value
+// terms (gamma, alpha_ss, mach, q, h), all of which must hold; values compare
+// as numbers to 1e-4 relative (h takes the factor, "0.5" or "0.5h0"). An empty
+// filter matches everything. Throws InputError naming the term when a term is
+// malformed or names an unknown parameter, and for a case without settings.
+bool stability_case_matches(const StabilityCase& c, const std::string& filter);
 
 // Runs one case of the scene file `scene_path` (base overrides first).
 StabilityOutcome run_stability_case(const std::string& scene_path, const std::vector<std::string>& base_overrides,
