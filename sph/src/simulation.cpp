@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "sphdisc/error.hpp"
@@ -95,6 +96,7 @@ void Simulation::compute_forces() {
   particle_updates_ += p_.size();
   external_acceleration();
   time_step_limits(nullptr);
+  check_update_limit();
 }
 
 void Simulation::compute_forces(const ActiveSet& active) {
@@ -103,6 +105,37 @@ void Simulation::compute_forces(const ActiveSet& active) {
   particle_updates_ += active.size();
   external_acceleration(&active);
   time_step_limits(&active);
+  check_update_limit();
+}
+
+void Simulation::check_update_limit() const {
+  if (update_limit_ == 0 || particle_updates_ <= update_limit_ || p_.size() == 0) return;
+  std::size_t k = 0;
+  for (std::size_t i = 1; i < p_.size(); ++i)
+    if (p_.dt_limit[i] < p_.dt_limit[k]) k = i;
+  char b[160];
+  std::snprintf(b, sizeof b, "work limit: %llu particle-updates reached at t = %.6g; smallest particle step %.3g",
+                static_cast<unsigned long long>(particle_updates_), time_, p_.dt_limit[k]);
+  throw RuntimeError(std::string(b) + " (particle id " + std::to_string(p_.id[k]) + ", set by the " +
+                     step_limiter(k) + " limit)");
+}
+
+std::string Simulation::step_limiter(std::size_t i) const {
+  // Recompute the candidate limits of time_step_limits() and the hydro and
+  // name the one equal to the particle's limit.
+  const double dt = p_.dt_limit[i], h = p_.smoothing_length[i];
+  double ax = p_.ax[i], ay = p_.ay[i], az = p_.az[i];
+  if (coriolis_) {
+    ax += 2.0 * p_.vy[i];
+    ay -= 2.0 * p_.vx[i];
+  }
+  const double a = std::sqrt(ax * ax + ay * ay + az * az);
+  if (a > 0 && scene_.force_factor * std::sqrt(h / a) == dt) return "force";
+  if (p_.du_dt[i] != 0 && scene_.energy_factor * p_.internal_energy[i] / std::abs(p_.du_dt[i]) == dt) return "energy";
+  const auto& nu = hydro_.viscous().nu;
+  if (i < nu.size() && nu[i] > 0 && scene_.viscous_factor * h * h / nu[i] == dt) return "viscous";
+  if (dt == scene_.max_dt) return "max_dt";
+  return "Courant";
 }
 
 void Simulation::time_step_limits(const ActiveSet* active) {

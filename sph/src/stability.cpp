@@ -170,6 +170,7 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
   }
   try {
     Simulation sim(s);
+    sim.set_update_limit(b.max_updates);
     check_health(sim);
     const Binary& bin = sim.binary();
     const bool binary = s.frame == Frame::kBinary;

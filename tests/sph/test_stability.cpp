@@ -97,6 +97,25 @@ TEST(StabilityGeometry, MinDtFloorIsNamed) {
   EXPECT_NE(r.message.find("min_dt"), std::string::npos) << r.message;
 }
 
+// The work budget: a case past it stops, naming the budget, the smallest
+// particle step, its particle and the limit that sets it. With physical
+// viscosity on (alpha_ss = 1) the named limit must be one of the four.
+TEST(StabilityGeometry, WorkBudgetIsNamedWithTheBindingLimit) {
+  StabilityCase c{"budget", "work", {"viscosity.enabled=true", "viscosity.alpha_ss=1.0"}, true};
+  StabilityBounds b = bounds();
+  b.max_updates = 20000;
+  b.stepping = "block";
+  const auto r = run_stability_case(kScene, {}, c, b);
+  EXPECT_EQ(r.status, "stopped");
+  EXPECT_NE(r.message.find("work limit: "), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("smallest particle step"), std::string::npos) << r.message;
+  bool named = false;
+  for (const char* l : {"Courant limit", "viscous limit", "force limit", "energy limit"})
+    named = named || r.message.find(l) != std::string::npos;
+  EXPECT_TRUE(named) << r.message;
+  EXPECT_LT(r.time_reached, b.end_time);
+}
+
 // Runaway particle count, named by the health check.
 TEST(StabilityGeometry, MaxParticlesIsNamed) {
   StabilityCase c{"max_particles", "N", {"sph.max_particles=50"}, true};

@@ -79,6 +79,15 @@ class Simulation {
   // this Simulation was made: p.size() per global step, the particles due in
   // each substep of a block step. For throughput figures; not checkpointed.
   std::uint64_t particle_updates() const { return particle_updates_; }
+  // A work budget: once more than `n` particle-updates have been evaluated
+  // (0: no limit), the next force evaluation throws RuntimeError naming the
+  // budget, the time, and the smallest particle step with the limit that sets
+  // it. For runners that must stop a case that would otherwise only slow down
+  // (a time-step that shrinks on many particles at once with block steps).
+  void set_update_limit(std::uint64_t n) { update_limit_ = n; }
+  // Which limit sets particle i's time-step: "Courant", "viscous" (C_v h^2/nu),
+  // "force" (C_f sqrt(h/|a|)) or "energy" (C_u eps/|deps/dt|).
+  std::string step_limiter(std::size_t i) const;
 
   Energies energies() const;
   Vec3 total_momentum() const;
@@ -116,6 +125,8 @@ class Simulation {
   std::size_t steps_ = 0;
   std::uint64_t next_id_ = 0;
   std::uint64_t particle_updates_ = 0;
+  std::uint64_t update_limit_ = 0;
+  void check_update_limit() const;
   bool coriolis_ = false;
 };
 
