@@ -91,7 +91,7 @@ const sphdisc::app::Register reg{
        sub.add_option("--end", o->bounds.end_time, "simulated time of every case (default 1)");
        sub.add_option("--max-particles", o->bounds.max_particles, "bound on the particle count (default 200000)");
        sub.add_option("--max-updates", o->bounds.max_updates,
-                      "work budget per case in particle-updates; a case past it stops naming its smallest step "
+                      "work budget per case in particle-updates plus particle-drifts; a case past it stops naming its smallest step "
                       "and the limit that sets it (default 5e7, 0: none)");
        sub.add_option("--energy-tolerance", o->bounds.energy_tolerance,
                       "bound on the relative energy-budget residual (default 0.05)");

@@ -109,13 +109,16 @@ void Simulation::compute_forces(const ActiveSet& active) {
 }
 
 void Simulation::check_update_limit() const {
-  if (update_limit_ == 0 || particle_updates_ <= update_limit_ || p_.size() == 0) return;
+  if (update_limit_ == 0 || particle_updates_ + particle_drifts_ <= update_limit_ || p_.size() == 0) return;
   std::size_t k = 0;
   for (std::size_t i = 1; i < p_.size(); ++i)
     if (p_.dt_limit[i] < p_.dt_limit[k]) k = i;
-  char b[160];
-  std::snprintf(b, sizeof b, "work limit: %llu particle-updates reached at t = %.6g; smallest particle step %.3g",
-                static_cast<unsigned long long>(particle_updates_), time_, p_.dt_limit[k]);
+  char b[240];
+  std::snprintf(b, sizeof b,
+                "work limit: %llu particle-updates and %llu particle-drifts reached at t = %.6g; smallest "
+                "particle step %.3g",
+                static_cast<unsigned long long>(particle_updates_), static_cast<unsigned long long>(particle_drifts_),
+                time_, p_.dt_limit[k]);
   throw RuntimeError(std::string(b) + " (particle id " + std::to_string(p_.id[k]) + ", set by the " +
                      step_limiter(k) + " limit)");
 }
@@ -230,6 +233,7 @@ double Simulation::step(double t_stop) {
 
 void Simulation::drift(double dt) {
   const std::size_t n = p_.size();
+  particle_drifts_ += n;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     p_.x[i] += dt * p_.vhx[i];

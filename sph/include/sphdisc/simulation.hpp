@@ -79,7 +79,10 @@ class Simulation {
   // this Simulation was made: p.size() per global step, the particles due in
   // each substep of a block step. For throughput figures; not checkpointed.
   std::uint64_t particle_updates() const { return particle_updates_; }
-  // A work budget: once more than `n` particle-updates have been evaluated
+  // Particles drifted since this Simulation was made: all of them every step,
+  // and every block substep (the O(N) part of a substep).
+  std::uint64_t particle_drifts() const { return particle_drifts_; }
+  // A work budget: once particle-updates plus particle-drifts exceed `n`
   // (0: no limit), the next force evaluation throws RuntimeError naming the
   // budget, the time, and the smallest particle step with the limit that sets
   // it. For runners that must stop a case that would otherwise only slow down
@@ -126,6 +129,7 @@ class Simulation {
   std::uint64_t next_id_ = 0;
   std::uint64_t particle_updates_ = 0;
   std::uint64_t update_limit_ = 0;
+  std::uint64_t particle_drifts_ = 0;
   void check_update_limit() const;
   bool coriolis_ = false;
 };

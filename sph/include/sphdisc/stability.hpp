@@ -54,7 +54,8 @@ struct StabilityBounds {
   std::size_t max_particles = 200000;
   double min_dt_ratio = 1e-4;
   double energy_tolerance = 0.05;
-  // Work budget per case (Simulation::set_update_limit; 0: none): a case whose
+  // Work budget per case in particle-updates plus particle-drifts
+  // (Simulation::set_update_limit; 0: none): a case whose
   // steps shrink on many particles at once would otherwise only slow down; it
   // stops instead, naming the smallest step and the limit that sets it.
   std::uint64_t max_updates = 50000000;
