@@ -92,7 +92,7 @@ const sphdisc::app::Register reg{
        sub.add_option("--max-particles", o->bounds.max_particles, "bound on the particle count (default 200000)");
        sub.add_option("--max-updates", o->bounds.max_updates,
                       "work budget per case in particle-updates plus particle-drifts; a case past it stops naming its smallest step "
-                      "and the limit that sets it (default 5e7, 0: none)");
+                      "and the limit that sets it (default 5e8, 0: none)");
        sub.add_option("--energy-tolerance", o->bounds.energy_tolerance,
                       "bound on the relative energy-budget residual (default 0.05)");
        sub.add_option("--stepping", o->bounds.stepping,

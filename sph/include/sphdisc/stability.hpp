@@ -58,7 +58,7 @@ struct StabilityBounds {
   // (Simulation::set_update_limit; 0: none): a case whose
   // steps shrink on many particles at once would otherwise only slow down; it
   // stops instead, naming the smallest step and the limit that sets it.
-  std::uint64_t max_updates = 50000000;
+  std::uint64_t max_updates = 500000000;
 };
 
 struct StabilityOutcome {
