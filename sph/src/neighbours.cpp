@@ -85,6 +85,7 @@ void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h)
   // Level L: support in (w0 2^(L-1), w0 2^L].
   level_of_.resize(n);
   int top = 0;
+#pragma omp parallel for reduction(max : top) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double s = support_per_h * p.smoothing_length[i];
     int L = 0;
@@ -116,7 +117,9 @@ void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h)
 void LevelGrid::update_support(const Particles& p) {
   for (Level& l : levels_) {
     double s = 0;
-    for (std::size_t i : l.members) s = std::max(s, support_per_h_ * p.smoothing_length[i]);
+    const std::size_t m = l.members.size();
+#pragma omp parallel for reduction(max : s) schedule(static)
+    for (std::size_t k = 0; k < m; ++k) s = std::max(s, support_per_h_ * p.smoothing_length[l.members[k]]);
     l.support = s;
     if (!l.members.empty()) l.grid.set_cell_support(p, support_per_h_);
   }
@@ -125,6 +128,7 @@ void LevelGrid::update_support(const Particles& p) {
 void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
   const std::size_t ncell = cell_count();
   cell_support_.assign(ncell, 0.0);
+#pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < ncell; ++c)
     for (std::size_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s)
       cell_support_[c] = std::max(cell_support_[c], support_per_h * p.smoothing_length[order_[s]]);
