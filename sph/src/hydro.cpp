@@ -82,6 +82,41 @@ void density_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, d
   }
 }
 
+// One neighbour's term of Eq. 18, V_ab += (v_j - v_i)_a f r_ij,b, where
+// f r_ij = m_j / rho_j grad_i W_ij.
+inline void add_velocity_gradient(double (&V)[3][3], const Particles& p, std::size_t i, std::size_t j, double f,
+                                  double dx, double dy, double dz) {
+  const double g[3] = {f * dx, f * dy, f * dz};
+  const double dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) V[a][b] += dv[a] * g[b];
+}
+
+// From the velocity gradient V_ab of particle i: the kinematic viscosity of
+// the scene's law, the shear of Eq. 19 and the stress of Eq. 16, stored
+// divided by rho_i^2 as Eq. 20 uses it.
+inline void store_stress(const Particles& p, ViscousState& vs, const HydroConfig& c, std::size_t i,
+                         const double (&V)[3][3]) {
+  const double trace_factor = 2.0 / c.dimensions;  // 2/3 in 3D (Eq. 17)
+  const double div = V[0][0] + V[1][1] + V[2][2];
+  double nu = c.nu;
+  if (c.viscosity_law == ViscosityLaw::kShakuraSunyaev) {
+    const double rxy = std::hypot(p.x[i], p.y[i]);
+    nu = shakura_sunyaev_nu(c.alpha_ss, p.sound_speed[i], rxy, c.central_mass);
+  }
+  const double eta_v = p.density[i] * nu;
+  const double inv_rho2 = 1.0 / (p.density[i] * p.density[i]);
+  auto sigma = [&](int a, int b) { return V[a][b] + V[b][a] - (a == b ? trace_factor * div : 0.0); };
+  const double bulk = c.zeta_v * div;  // Eq. 16 second term (zeta_v = 0 by default)
+  vs.sxx[i] = (eta_v * sigma(0, 0) + bulk) * inv_rho2;
+  vs.syy[i] = (eta_v * sigma(1, 1) + bulk) * inv_rho2;
+  vs.szz[i] = (eta_v * sigma(2, 2) + bulk) * inv_rho2;
+  vs.sxy[i] = eta_v * sigma(0, 1) * inv_rho2;
+  vs.sxz[i] = eta_v * sigma(0, 2) * inv_rho2;
+  vs.syz[i] = eta_v * sigma(1, 2) * inv_rho2;
+  vs.nu[i] = nu;
+}
+
 // Eq. 18 in difference form, V_ab = sum_j m_j (v_j - v_i)_a / rho_j dW_ij/dx_b
 // (exact zero for uniform flow, design.md), then the shear of Eq. 19 and the
 // stress of Eq. 16, stored divided by rho_i^2 as Eq. 20 uses it.
@@ -90,7 +125,6 @@ void gradient_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, 
                    const HydroConfig& c, const ActiveSet* active) {
   vs.resize(p.size());
   const std::size_t n = active ? active->size() : p.size();
-  const double trace_factor = 2.0 / c.dimensions;  // 2/3 in 3D (Eq. 17)
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = active ? (*active)[k] : k;
@@ -99,30 +133,25 @@ void gradient_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, 
                             [&](std::size_t j, double dx, double dy, double dz, double r2) {
                               if (r2 <= 0) return;
                               const double r = std::sqrt(r2);
-                              const double f = p.mass[j] / p.density[j] * W.dW_dr(r) / r;
-                              const double g[3] = {f * dx, f * dy, f * dz};
-                              const double dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
-                              for (int a = 0; a < 3; ++a)
-                                for (int b = 0; b < 3; ++b) V[a][b] += dv[a] * g[b];
+                              add_velocity_gradient(V, p, i, j, p.mass[j] / p.density[j] * W.dW_dr(r) / r, dx, dy, dz);
                             });
-    const double div = V[0][0] + V[1][1] + V[2][2];
-    double nu = c.nu;
-    if (c.viscosity_law == ViscosityLaw::kShakuraSunyaev) {
-      const double rxy = std::hypot(p.x[i], p.y[i]);
-      nu = shakura_sunyaev_nu(c.alpha_ss, p.sound_speed[i], rxy, c.central_mass);
-    }
-    const double eta_v = p.density[i] * nu;
-    const double inv_rho2 = 1.0 / (p.density[i] * p.density[i]);
-    auto sigma = [&](int a, int b) { return V[a][b] + V[b][a] - (a == b ? trace_factor * div : 0.0); };
-    const double bulk = c.zeta_v * div;  // Eq. 16 second term (zeta_v = 0 by default)
-    vs.sxx[i] = (eta_v * sigma(0, 0) + bulk) * inv_rho2;
-    vs.syy[i] = (eta_v * sigma(1, 1) + bulk) * inv_rho2;
-    vs.szz[i] = (eta_v * sigma(2, 2) + bulk) * inv_rho2;
-    vs.sxy[i] = eta_v * sigma(0, 1) * inv_rho2;
-    vs.sxz[i] = eta_v * sigma(0, 2) * inv_rho2;
-    vs.syz[i] = eta_v * sigma(1, 2) * inv_rho2;
-    vs.nu[i] = nu;
+    store_stress(p, vs, c, i, V);
   }
+}
+
+// A particle's summed accelerations and d eps/dt, and its Courant limit
+// C h / v_sig with, under physical viscosity, the viscous limit C_v h^2 / nu.
+template <bool Viscous>
+inline void store_forces(Particles& p, const ViscousState& vs, const HydroConfig& c, std::size_t i, double h,
+                         double ax, double ay, double az, double du, double vsig_max) {
+  p.ax[i] = ax;
+  p.ay[i] = ay;
+  p.az[i] = az;
+  p.du_dt[i] = du;
+  double dt = c.courant * h / vsig_max;
+  if constexpr (Viscous)
+    if (vs.nu[i] > 0) dt = std::min(dt, c.viscous_factor * h * h / vs.nu[i]);
+  p.dt_limit[i] = dt;
 }
 
 // Eqs. 7, 8, 12-14 and, with Viscous, Eq. 20 and the thermal-energy form of the
@@ -185,14 +214,7 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
         du -= m_j * (vx * sgx + vy * sgy + vz * sgz);
       }
     });
-    p.ax[i] = ax;
-    p.ay[i] = ay;
-    p.az[i] = az;
-    p.du_dt[i] = du;
-    double dt = c.courant * h / vsig_max;
-    if constexpr (Viscous)
-      if (vs.nu[i] > 0) dt = std::min(dt, c.viscous_factor * h * h / vs.nu[i]);
-    p.dt_limit[i] = dt;
+    store_forces<Viscous>(p, vs, c, i, h, ax, ay, az, du, vsig_max);
   }
 }
 
@@ -308,7 +330,6 @@ void adaptive_gradient_pass(Particles& p, const LevelGrid& levels, ViscousState&
   const KernelOfH<K> W(c.dimensions);
   vs.resize(p.size());
   const std::size_t n = active ? active->size() : p.size();
-  const double trace_factor = 2.0 / c.dimensions;
 #pragma omp parallel for schedule(dynamic, 64)
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = active ? (*active)[k] : k;
@@ -316,27 +337,10 @@ void adaptive_gradient_pass(Particles& p, const LevelGrid& levels, ViscousState&
     double V[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
     levels.gather(p, p.x[i], p.y[i], p.z[i], K::kSupport * h, i,
                   [&](std::size_t j, double dx, double dy, double dz, double r2) {
-                    const double f = p.mass[j] / p.density[j] * W.grad_over_r(std::sqrt(r2), inv_h);
-                    const double g[3] = {f * dx, f * dy, f * dz};
-                    const double dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
-                    for (int a = 0; a < 3; ++a)
-                      for (int b = 0; b < 3; ++b) V[a][b] += dv[a] * g[b];
+                    add_velocity_gradient(V, p, i, j, p.mass[j] / p.density[j] * W.grad_over_r(std::sqrt(r2), inv_h),
+                                          dx, dy, dz);
                   });
-    const double div = V[0][0] + V[1][1] + V[2][2];
-    double nu = c.nu;
-    if (c.viscosity_law == ViscosityLaw::kShakuraSunyaev)
-      nu = shakura_sunyaev_nu(c.alpha_ss, p.sound_speed[i], std::hypot(p.x[i], p.y[i]), c.central_mass);
-    const double eta_v = p.density[i] * nu;
-    const double inv_rho2 = 1.0 / (p.density[i] * p.density[i]);
-    auto sigma = [&](int a, int b) { return V[a][b] + V[b][a] - (a == b ? trace_factor * div : 0.0); };
-    const double bulk = c.zeta_v * div;
-    vs.sxx[i] = (eta_v * sigma(0, 0) + bulk) * inv_rho2;
-    vs.syy[i] = (eta_v * sigma(1, 1) + bulk) * inv_rho2;
-    vs.szz[i] = (eta_v * sigma(2, 2) + bulk) * inv_rho2;
-    vs.sxy[i] = eta_v * sigma(0, 1) * inv_rho2;
-    vs.sxz[i] = eta_v * sigma(0, 2) * inv_rho2;
-    vs.syz[i] = eta_v * sigma(1, 2) * inv_rho2;
-    vs.nu[i] = nu;
+    store_stress(p, vs, c, i, V);
   }
 }
 
@@ -407,14 +411,7 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
         du -= m_j * (vx * sgx + vy * sgy + vz * sgz);
       }
     });
-    p.ax[i] = ax;
-    p.ay[i] = ay;
-    p.az[i] = az;
-    p.du_dt[i] = du;
-    double dt = c.courant * h_i / vsig_max;
-    if constexpr (Viscous)
-      if (vs.nu[i] > 0) dt = std::min(dt, c.viscous_factor * h_i * h_i / vs.nu[i]);
-    p.dt_limit[i] = dt;
+    store_forces<Viscous>(p, vs, c, i, h_i, ax, ay, az, du, vsig_max);
   }
 }
 

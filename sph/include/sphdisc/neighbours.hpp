@@ -73,58 +73,25 @@ class NeighbourGrid {
   std::vector<std::size_t> order_;       // particle indices sorted by cell
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
 
-  template <class CellOk, class F>
+  template <bool Bounds, class CellOk, class F>
   void scan(const Particles& p, double xi, double yi, double zi, double radius, std::size_t skip,
-            CellOk&& cell_ok, F&& f) const;
+            CellOk&& cell_ok, F&& f, int rings_wanted = -1) const;
 };
 
 template <class F>
-void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi, double zi,
-                                       std::size_t skip, F&& f) const {
-  const double pos[3] = {xi, yi, zi};
-  int c[3], lo[3], hi[3];
-  for (int k = 0; k < 3; ++k) {
-    c[k] = cell_coord(k, pos[k]);
-    const bool active = k < dim_ && n_[k] > 1;
-    lo[k] = active ? -1 : 0;
-    hi[k] = active ? 1 : 0;
-    // Without periodicity, do not step outside the grid.
-    if (active && !periodic_[k]) {
-      if (c[k] == 0) lo[k] = 0;
-      if (c[k] == n_[k] - 1) hi[k] = 0;
-    }
-  }
-  for (int oz = lo[2]; oz <= hi[2]; ++oz) {
-    int cz = c[2] + oz;
-    if (periodic_[2]) cz = (cz + n_[2]) % n_[2];
-    for (int oy = lo[1]; oy <= hi[1]; ++oy) {
-      int cy = c[1] + oy;
-      if (periodic_[1]) cy = (cy + n_[1]) % n_[1];
-      for (int ox = lo[0]; ox <= hi[0]; ++ox) {
-        int cx = c[0] + ox;
-        if (periodic_[0]) cx = (cx + n_[0]) % n_[0];
-        const std::size_t cell = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0] + cx;
-        for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
-          const std::size_t j = order_[s];
-          if (j == skip) continue;
-          double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
-          // Minimum image: positions lie inside the box, so one shift suffices.
-          if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
-          if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
-          if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
-          const double r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 < radius_sq_) f(j, dx, dy, dz, r2);
-        }
-      }
-    }
-  }
+void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi, double zi, std::size_t skip,
+                                       F&& f) const {
+  // Cells are at least `radius` wide, so one ring of cells holds every
+  // neighbour; no cell is pruned by distance (the fixed-h loops stay as cheap
+  // as a plain 3^d scan).
+  scan<false>(p, xi, yi, zi, radius_, skip, [](std::size_t, double, double) { return true; }, f, 1);
 }
 
 template <class F>
 void NeighbourGrid::for_each_within(const Particles& p, double xi, double yi, double zi, double radius,
                                     std::size_t skip, F&& f) const {
   const double r2max = radius * radius;
-  scan(p, xi, yi, zi, radius, skip, [&](std::size_t, double dmin2, double) { return dmin2 < r2max; }, f);
+  scan<true>(p, xi, yi, zi, radius, skip, [&](std::size_t, double dmin2, double) { return dmin2 < r2max; }, f);
 }
 
 template <class F>
@@ -134,7 +101,7 @@ void NeighbourGrid::for_each_reaching(const Particles& p, double xi, double yi, 
   // A cell is searched only if some particle in it could reach i from beyond
   // `inner`: its support exceeds inner and its distance, and it is not wholly
   // inside the inner sphere (those pairs the gather found).
-  scan(p, xi, yi, zi, radius, skip,
+  scan<true>(p, xi, yi, zi, radius, skip,
        [&](std::size_t cell, double dmin2, double dmax2) {
          const double s = cell_support_[cell];
          return s > inner && dmax2 >= inner2 && dmin2 < s * s;
@@ -144,13 +111,15 @@ void NeighbourGrid::for_each_reaching(const Particles& p, double xi, double yi, 
        });
 }
 
-// Visits the cells within `radius` of (xi, yi, zi) that cell_ok(cell, dmin2,
-// dmax2) accepts, where dmin2 and dmax2 bound the squared distance from the
-// point to the cell (0 and infinity where a periodic grid wraps onto itself),
-// and calls f for each particle in them closer than `radius`.
-template <class CellOk, class F>
+// Visits the cells within `radius` of (xi, yi, zi) (`rings` of them each way,
+// or as many as the radius needs when rings < 0) that cell_ok(cell, dmin2,
+// dmax2) accepts, and calls f for each particle in them closer than `radius`.
+// With Bounds, dmin2 and dmax2 bound the squared distance from the point to
+// the cell, widened by 1e-9 of a cell against rounding (0 and infinity where a
+// periodic grid wraps onto itself); without, they are 0 and infinity.
+template <bool Bounds, class CellOk, class F>
 void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, double radius, std::size_t skip,
-                         CellOk&& cell_ok, F&& f) const {
+                         CellOk&& cell_ok, F&& f, int rings_wanted) const {
   if (order_.empty()) return;
   const double pos[3] = {xi, yi, zi};
   const double r2max = radius * radius;
@@ -168,10 +137,10 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
       dmax[k][0] = 0;
       continue;
     }
-    const int rings = static_cast<int>(std::ceil(radius * inv_cell_[k]));
+    const int rings = rings_wanted >= 0 ? rings_wanted : static_cast<int>(std::ceil(radius * inv_cell_[k]));
     bool wraps = false;
     if (periodic_[k]) {
-      if (2 * rings + 1 >= n_[k]) {
+      if (2 * rings + 1 > n_[k]) {
         start[k] = 0;
         count[k] = n_[k];
         wraps = true;
@@ -184,13 +153,14 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
       start[k] = lo;
       count[k] = hi - lo + 1;
     }
-    exact[k] = !wraps && count[k] <= kMax;
+    exact[k] = Bounds && !wraps && count[k] <= kMax;
     if (exact[k]) {
-      const double w = 1.0 / inv_cell_[k];
+      const double w = 1.0 / inv_cell_[k], slack = 1e-9 * w;
       for (int o = 0; o < count[k]; ++o) {
         // Unwrapped cell index: its box relative to the point is the minimum image.
         const double a = lo_[k] + (start[k] + o) * w - pos[k], b = a + w;
-        const double near = a > 0 ? a : (b < 0 ? -b : 0.0), far = std::max(std::abs(a), std::abs(b));
+        const double near = std::max(0.0, (a > 0 ? a : (b < 0 ? -b : 0.0)) - slack);
+        const double far = std::max(std::abs(a), std::abs(b)) + slack;
         dmin[k][o] = near * near;
         dmax[k][o] = far * far;
       }
