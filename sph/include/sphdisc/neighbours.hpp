@@ -196,7 +196,7 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
 }
 
 // Neighbour search for variable smoothing lengths. Gather sums (r < 2 h_i) use
-// one grid over all particles with cells of half the median support. The
+// one grid over all particles with cells as wide as the 90th-percentile support. The
 // gather-scatter sums of the forces (r < 2 max(h_i, h_j)) also need the j whose
 // own support reaches i from beyond 2 h_i: for those the particles are split
 // into levels by h (level L holds 2h <= w0 2^L, each level binned in its own
