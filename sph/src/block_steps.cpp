@@ -15,6 +15,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "parallel_filter.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/simulation.hpp"
 
@@ -82,11 +83,10 @@ double Simulation::step_block(double t_stop) {
     now = next;
     apply_boundaries();
     const std::size_t n = p.size();
-    ending.clear();
-    for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
       if (p.tick_length[i] == 0) p.tick_start[i] = now;  // injected just now: a step of length 0 ends now
-      if (p.tick_start[i] + p.tick_length[i] == now) ending.push_back(i);
-    }
+    parallel_filter(n, [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
     // Velocities and energies at `now`: closing values for the particles whose
     // step ends, linear predictions from the midpoint for the others.
 #pragma omp parallel for schedule(static)

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "parallel_filter.hpp"
 #include "sphdisc/error.hpp"
 
 namespace sphdisc {
@@ -260,6 +261,7 @@ void Simulation::apply_boundaries() {
     const double r_out2 = scene_.outer_radius * scene_.outer_radius;
     std::vector<char> keep(n, 1);
     std::size_t acc = 0, ej = 0;
+#pragma omp parallel for reduction(+ : acc, ej) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       const double r2 = p_.x[i] * p_.x[i] + p_.y[i] * p_.y[i] + p_.z[i] * p_.z[i];
       if (r2 < r_acc2) {
@@ -270,7 +272,7 @@ void Simulation::apply_boundaries() {
         ++ej;
       }
     }
-    if (acc + ej > 0) p_.compact(keep);
+    if (acc + ej > 0) p_.compact(keep);  // serial, but only when particles leave
     counts_.accreted += acc;
     counts_.ejected += ej;
   }
@@ -280,8 +282,9 @@ void Simulation::apply_boundaries() {
   const Vec3 l1(binary_.l1(), 0, 0);
   const double reach = scene_.injector_distance_h * scene_.h + 1.01 * scene_.h;
   std::vector<std::size_t> near;
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    if ((Vec3(p_.x[i], p_.y[i], p_.z[i]) - l1).squaredNorm() < reach * reach) near.push_back(i);
+  parallel_filter(p_.size(), [&](std::size_t i) {
+    return (Vec3(p_.x[i], p_.y[i], p_.z[i]) - l1).squaredNorm() < reach * reach;
+  }, near);
   const double h2 = scene_.h * scene_.h;
   for (const Injector& inj : injectors_) {
     bool free = true;
