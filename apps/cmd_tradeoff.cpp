@@ -17,14 +17,14 @@ struct Options {
   std::string out = "tradeoff";
   sphdisc::observe::TradeoffOptions t;
   bool quiet = false;
-  bool out_given = false;
+  CLI::Option* out_option = nullptr;  // given or not, for --replot's default
 };
 
 int run(Options& o) {
   if (!o.replot.empty()) {
     // Re-draw the plot of an existing table (no runs).
     const auto r = sphdisc::observe::read_tradeoff_csv(o.replot);
-    const std::string png = o.out_given ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
+    const std::string png = o.out_option->count() > 0 ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
     sphdisc::observe::write_tradeoff_png(png, r);
     std::printf("wrote %s\n", png.c_str());
     return 0;
@@ -46,8 +46,8 @@ const sphdisc::app::Register reg{
      [](CLI::App& sub) {
        auto o = std::make_shared<Options>();
        sub.add_option("scene", o->scene, "scene file (TOML)");
-       sub.add_option("--out", o->out, "output directory (tradeoff.csv, tradeoff.png); with --replot the PNG path")
-           ->each([o](const std::string&) { o->out_given = true; });
+       o->out_option = sub.add_option("--out", o->out,
+                                      "output directory (tradeoff.csv, tradeoff.png); with --replot the PNG path");
        sub.add_option("--replot", o->replot, "re-draw the plot of this tradeoff.csv (no runs; default PNG beside it)");
        sub.add_option("--ladder", o->t.ladder, "quick (7 runs) or full (20 runs): h, Courant, kernel, stepping and adaptive-h rungs (docs/tradeoff.md)")
            ->check(CLI::IsMember({"quick", "full"}));

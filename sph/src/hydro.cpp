@@ -311,8 +311,8 @@ void adaptive_density_pass(Particles& p, const LevelGrid& levels, const HydroCon
     }
     double omega = 1.0;
     if (!capped) omega = 1.0 + h / (d * rho) * dsum;
-    // Omega -> 0 would blow up the pressure force; it only happens for
-    // pathological clumps (measured > 0.5 in the disc runs).
+    // Omega -> 0 would blow up the pressure force: a guard for pathological
+    // clumps (how often it binds in a run is not recorded).
     omega = std::max(omega, 0.1);
     p.smoothing_length[i] = h;
     p.grad_h[i] = omega;

@@ -76,6 +76,17 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   for (std::size_t k = 0; k < n; ++k) order_[fill[cell_of[k]]++] = index(k);
 }
 
+namespace {
+// The largest support_per_h h among `members` (a max: exact in any order).
+double largest_support(const Particles& p, const std::vector<std::size_t>& members, double support_per_h) {
+  double s = 0;
+  const std::size_t m = members.size();
+#pragma omp parallel for reduction(max : s) schedule(static)
+  for (std::size_t k = 0; k < m; ++k) s = std::max(s, support_per_h * p.smoothing_length[members[k]]);
+  return s;
+}
+}  // namespace
+
 void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h) {
   support_per_h_ = support_per_h;
   const std::size_t n = p.size();
@@ -83,19 +94,19 @@ void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h)
   for (std::size_t i = 0; i < n; ++i) h_min = std::min(h_min, p.smoothing_length[i]);
   const double w0 = support_per_h * (n ? h_min : 1.0);
   // Level L: support in (w0 2^(L-1), w0 2^L].
-  level_of_.resize(n);
+  std::vector<int> level_of(n);
   int top = 0;
 #pragma omp parallel for reduction(max : top) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double s = support_per_h * p.smoothing_length[i];
     int L = 0;
     while (w0 * std::ldexp(1.0, L) < s && L < 60) ++L;
-    level_of_[i] = L;
+    level_of[i] = L;
     top = std::max(top, L);
   }
   levels_.assign(n ? top + 1 : 0, Level{});
-  for (std::size_t i = 0; i < n; ++i) levels_[level_of_[i]].members.push_back(i);
-  update_support(p);
+  for (std::size_t i = 0; i < n; ++i) levels_[level_of[i]].members.push_back(i);
+  for (Level& l : levels_) l.support = largest_support(p, l.members, support_per_h);
   // Gather grid: cells as wide as the 90th percentile of the supports, so that
   // nine in ten particles search 3^d cells (measured faster than half-width
   // cells and 5^d, whose per-cell overhead outweighs the fewer candidates).
@@ -110,17 +121,15 @@ void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h)
   // Each level's cells as wide as its largest support: a scatter query visits
   // 3^d cells, most skipped by their cell support.
   for (Level& l : levels_)
-    if (!l.members.empty()) l.grid.build(p, l.support, d, &l.members);
-  update_support(p);  // again, for the cells of the grids just built
+    if (!l.members.empty()) {
+      l.grid.build(p, l.support, d, &l.members);
+      l.grid.set_cell_support(p, support_per_h);
+    }
 }
 
 void LevelGrid::update_support(const Particles& p) {
   for (Level& l : levels_) {
-    double s = 0;
-    const std::size_t m = l.members.size();
-#pragma omp parallel for reduction(max : s) schedule(static)
-    for (std::size_t k = 0; k < m; ++k) s = std::max(s, support_per_h_ * p.smoothing_length[l.members[k]]);
-    l.support = s;
+    l.support = largest_support(p, l.members, support_per_h_);
     if (!l.members.empty()) l.grid.set_cell_support(p, support_per_h_);
   }
 }

@@ -138,7 +138,6 @@ std::string Simulation::step_limiter(std::size_t i) const {
   if (p_.du_dt[i] != 0 && scene_.energy_factor * p_.internal_energy[i] / std::abs(p_.du_dt[i]) == dt) return "energy";
   const auto& nu = hydro_.viscous().nu;
   if (i < nu.size() && nu[i] > 0 && scene_.viscous_factor * h * h / nu[i] == dt) return "viscous";
-  if (dt == scene_.max_dt) return "max_dt";
   return "Courant";
 }
 

@@ -237,7 +237,6 @@ class LevelGrid {
   };
   NeighbourGrid all_;
   std::vector<Level> levels_;
-  std::vector<int> level_of_;
   double support_per_h_ = 2.0;
 };
 
