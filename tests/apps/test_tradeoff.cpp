@@ -2,6 +2,8 @@
 // quick ladder): the table is complete, the reference row has zero error and
 // map correlation 1, the Pareto front holds the reference, the plot is a PNG.
 #include <gtest/gtest.h>
+
+#include "common/csv.hpp"
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -22,20 +24,7 @@ namespace fs = std::filesystem;
 using namespace sphdisc::observe;
 
 namespace {
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::ifstream in(p);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
+using test::read_csv;
 }  // namespace
 
 TEST(Tradeoff, LadderShapes) {

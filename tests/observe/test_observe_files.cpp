@@ -3,6 +3,8 @@
 // CSV parses, and malformed inputs give one clear error each and no output.
 #include <fitsio.h>
 #include <gtest/gtest.h>
+
+#include "common/csv.hpp"
 #include <hdf5.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -53,19 +55,7 @@ int lines(const std::string& s) {
   for (char c : s) n += c == '\n';
   return n;
 }
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::ifstream f(p);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(f, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
+using test::read_csv;
 double number(const std::string& s) {
   std::size_t used = 0;
   const double v = std::stod(s, &used);
