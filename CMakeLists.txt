@@ -52,7 +52,6 @@ configure_file(${CMAKE_SOURCE_DIR}/sph/include/sphdisc/version.hpp.in
                ${CMAKE_BINARY_DIR}/generated/sphdisc/version.hpp @ONLY)
 
 set(SPHDISC_SOURCE_DIR ${CMAKE_SOURCE_DIR})
-set(SPHDISC_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared)
 
 add_subdirectory(sph)
 add_subdirectory(observe)

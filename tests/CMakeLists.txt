@@ -10,7 +10,6 @@ foreach(src ${TEST_SOURCES})
     ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus PkgConfig::CFITSIO)
   target_compile_definitions(${name} PRIVATE
     SPHDISC_SOURCE_DIR="${SPHDISC_SOURCE_DIR}"
-    SPHDISC_SHARED_DIR="${SPHDISC_SHARED_DIR}"
     SPHDISC_BINARY="$<TARGET_FILE:sphdisc>")
   add_dependencies(${name} sphdisc)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST

@@ -1,4 +1,4 @@
-// The real case: U Gem's 28 H-alpha spectra (Echevarria et al. 2007, ../shared/data/ugem99) read
+// The real case: U Gem's 28 H-alpha spectra (Echevarria et al. 2007, data/observed/ugem99) read
 // from their ASCII list, reconstructed by FBP and MEM, and set against the literature picture of
 // the quiescent disc: a ring about the white dwarf at (0, -K1), emission at the secondary and a
 // bright spot in the upper-left quadrant (Marsh et al. 1990; Unda-Sanzana et al. 2006).
@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 using namespace sphdisc::observe;
 
 namespace {
-const std::string kList = std::string(SPHDISC_SHARED_DIR) + "/data/ugem99/ugem0all.fas";
+const std::string kList = std::string(SPHDISC_SOURCE_DIR) + "/data/observed/ugem99/ugem0all.fas";
 constexpr double kGamma = 36.0, kK1 = 107.0, kQ = 0.35;
 const double kK2 = kK1 / kQ;  // 306 km/s
 
