@@ -1,5 +1,5 @@
 // sphdisc stability SCENE.toml --out DIR [--matrix one-at-a-time|product]
-// [--end T] [--fast] [--only P] [--set k=v]: the stability matrix of issue 7
+// [--end T] [--fast] [--only P] [--set k=v]: the stability matrix
 // part 7 (sph/include/sphdisc/stability.hpp, docs/stability.md), one
 // parameter at a time or the full product: one line per case and
 // stability.csv in DIR. Exit 0 when every case is ok or stopped with a named

@@ -1,5 +1,5 @@
 // sphdisc structure SNAPSHOT.h5 --out DIR [--compare OTHER.h5] [--diagnostics FILE.csv]
-// [--alpha-ss A]: disc-structure measurements (issue 3 item 4, paper Sect. 4) as CSV
+// [--alpha-ss A]: disc-structure measurements (paper Sect. 4) as CSV
 // files plus summary.txt; --compare puts two models side by side (the paper's
 // inviscid / viscous comparison). Definitions: docs/structure.md.
 #include <cstdio>

@@ -1,11 +1,11 @@
 // sphdisc tomogram TRAILED.fits --method fbp --out MAP.fits: a Doppler map from
-// trailed spectra in the design.md FITS layout (ours or observed).
+// trailed spectra in the docs/conventions.md FITS layout (ours or observed).
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 
 #include "command.hpp"
-#include "mem_options.hpp"  // MEM and observed (ASCII / wavelength) input: issue 5
+#include "mem_options.hpp"  // MEM and observed (ASCII / wavelength) input
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/observe/tomography.hpp"

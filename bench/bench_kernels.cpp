@@ -1,7 +1,7 @@
 // SPH throughput on a representative disc (bench/disc_fixture.hpp): density,
 // density + force, one whole leapfrog step, for N from 1e4 to 1e6 at a fixed
 // mean neighbour count (flat cost per particle-update = O(N)); the physical
-// viscosity off / on with alpha_ss = 0 / on with alpha_ss = 1 (issue 7 part 8:
+// viscosity off / on with alpha_ss = 0 / on with alpha_ss = 1 (
 // the off switch costs nothing); the two kernels; the neighbour grid.
 //   OMP_NUM_THREADS=1 build-perf/bench/bench_kernels --benchmark_counters_tabular=true
 // scripts/bench.sh runs it with 1 and 2 threads. A "particle-update" is one
@@ -94,7 +94,7 @@ void BM_DensityForce(benchmark::State& st) {
   st.SetLabel(kernel_name(s.kernel));
 }
 
-// Density + force with variable h (issue 7 part 3, [sph] smoothing =
+// Density + force with variable h ([sph] smoothing =
 // "adaptive", 57.9 target neighbours: the fixture's h = 1.2 (V/N)^(1/3) is
 // about the converged h inside the disc). Arg 1 = 0: h as the previous call
 // left it (converged: one density sum per particle); 1: every h moved by +2%

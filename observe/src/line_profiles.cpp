@@ -122,7 +122,7 @@ TrailedSpectra line_profiles(const Emitters& em, const Observer& obs,
   const int nv = axis.n;
   const double si = obs.sin_i(), ci = obs.cos_i();
   const double inst = instrumental_fwhm_kms * kFwhmToSigma;
-  // n(phase) components, design.md.
+  // n(phase) components, docs/conventions.md.
   std::vector<double> nx(np), ny(np);
   for (std::size_t k = 0; k < np; ++k) {
     nx[k] = si * std::cos(kTwoPi * phases[k]);

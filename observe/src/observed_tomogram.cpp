@@ -82,7 +82,7 @@ TomogramData load_tomogram_data(const std::string& path, const ObservedTomogramO
                                 double map_pixel_kms) {
   if (!fs::exists(path)) throw InputError(path + ": file not found");
   TomogramData d;
-  // A velocity-axis FITS is line-only spectra in the design.md layout unless the user asks for
+  // A velocity-axis FITS is line-only spectra in the docs/conventions.md layout unless the user asks for
   // continuum normalisation or phase binning: then it is observed data and goes the same way as
   // a wavelength axis (read_observed handles both axes).
   const bool normalise = o.observed.continuum == ContinuumMode::kDivide ||
@@ -228,7 +228,7 @@ TomogramOutcome run_observed_tomogram(const std::string& input, const std::strin
   write_trailed_spectra_fits(data, s, meta);
   std::vector<OverlayCurve> overlays;
   if (meta.q > 0 && meta.k1_kms > 0 && meta.inclination_deg > 0) {
-    // K1 = x_cm v0 sin i with x_cm = q / (1 + q) (design.md): v0 from K1.
+    // K1 = x_cm v0 sin i with x_cm = q / (1 + q) (docs/conventions.md): v0 from K1.
     const double si = std::sin(meta.inclination_deg * M_PI / 180.0);
     overlays = make_overlays(meta.q, o.k1_kms * (1 + meta.q) / (meta.q * si), meta.inclination_deg);
   }

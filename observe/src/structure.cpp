@@ -1,4 +1,4 @@
-// Disc-structure measurements (issue 3 item 4). Definitions: structure.hpp and
+// Disc-structure measurements. Definitions: structure.hpp and
 // docs/structure.md.
 #include "sphdisc/observe/structure.hpp"
 
@@ -39,7 +39,7 @@ ParticleMeasures measure_particles(const Snapshot& s, const StructureOptions& o)
     const auto i = static_cast<std::size_t>(ii);
     const Vec3 r(s.x[i], s.y[i], s.z[i]);
     // Inertial velocity about the primary: the primary sits at the origin of the
-    // rotating frame, so v' = v_rot + Omega e_z x r (design.md "Frame").
+    // rotating frame, so v' = v_rot + Omega e_z x r (docs/conventions.md "Frame").
     const Vec3 v(s.vx[i] - omega * s.y[i], s.vy[i] + omega * s.x[i], s.vz[i]);
     const double rxy = std::hypot(s.x[i], s.y[i]);
     const double rr = r.norm();
@@ -54,7 +54,7 @@ ParticleMeasures measure_particles(const Snapshot& s, const StructureOptions& o)
     } else {
       pm.v_r[i] = pm.v_phi[i] = 0;  // on the axis: no cylindrical direction
     }
-    // Adiabatic sound speed (design.md "Units"; Eq. 4 with p = (gamma-1) rho u).
+    // Adiabatic sound speed (docs/conventions.md "Units"; Eq. 4 with p = (gamma-1) rho u).
     const double cs = std::sqrt(s.gamma * (s.gamma - 1.0) * s.internal_energy[i]);
     pm.sound_speed[i] = cs;
     pm.mach_r[i] = pm.v_r[i] / cs;

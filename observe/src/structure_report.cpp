@@ -1,4 +1,4 @@
-// CSV files and text summary of the disc-structure measurements (issue 3 item 4).
+// CSV files and text summary of the disc-structure measurements.
 #include <unistd.h>
 
 #include <cmath>
@@ -84,11 +84,11 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
       r.r_enclosing);
   add("r_eq23_printed", "Eq. 23 as printed, 0.1 alpha_ss + 0.0062 q^3 - 0.0227 q^2 - 0.0769 q + 0.2933",
       r.r_eq23_printed);
-  add("r_eq23_cubic", "design.md cubic through the paper's 4 points (inviscid, no alpha term)",
+  add("r_eq23_cubic", "cubic through the paper's 4 points (inviscid, no alpha term)",
       r.r_eq23_cubic);
-  add("r_eq23_cubic_alpha", "design.md cubic + 0.1 alpha_ss (Eq. 23's alpha term)", r.r_eq23_cubic_alpha);
+  add("r_eq23_cubic_alpha", "cubic through the paper's 4 points + 0.1 alpha_ss (Eq. 23's alpha term)", r.r_eq23_cubic_alpha);
   add("r_mean_over_eq23_printed", "mean disc radius / Eq. 23 as printed", r.r_mean / r.r_eq23_printed);
-  add("r_mean_over_cubic_alpha", "mean disc radius / (design.md cubic + 0.1 alpha_ss)",
+  add("r_mean_over_cubic_alpha", "mean disc radius / (cubic through the paper's 4 points + 0.1 alpha_ss)",
       r.r_mean / r.r_eq23_cubic_alpha);
   add("opening_angle_deg",
       "latitudinal spread, full opening 2 theta_" + pct(r.spread_fraction) + " (deg; paper ~25 inviscid, ~15 viscous)",

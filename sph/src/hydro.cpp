@@ -118,7 +118,7 @@ inline void store_stress(const Particles& p, ViscousState& vs, const HydroConfig
 }
 
 // Eq. 18 in difference form, V_ab = sum_j m_j (v_j - v_i)_a / rho_j dW_ij/dx_b
-// (exact zero for uniform flow, design.md), then the shear of Eq. 19 and the
+// (exact zero for uniform flow, docs/conventions.md), then the shear of Eq. 19 and the
 // stress of Eq. 16, stored divided by rho_i^2 as Eq. 20 uses it.
 template <class K>
 void gradient_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, ViscousState& vs,

@@ -1,7 +1,7 @@
 #pragma once
 // The indices i in [0, n) with keep(i), in ascending order, found by all
 // threads: each counts its static share, the shares are offset by a prefix
-// sum, and each writes its own. No serial pass over n (issue 7: no serial
+// sum, and each writes its own. No serial pass over n (no serial
 // section that grows with N), and the result does not depend on the thread
 // count.
 #include <omp.h>

@@ -1,7 +1,7 @@
 #pragma once
 // Test helpers for the observables tests: snapshots whose synthetic
 // observations are known analytically, built in memory, and a minimal HDF5
-// writer of the snapshot layout (design.md "Files") for the app tests.
+// writer of the snapshot layout (docs/conventions.md "Files") for the app tests.
 #include <hdf5.h>
 
 #include <cmath>

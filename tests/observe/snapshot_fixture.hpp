@@ -1,6 +1,6 @@
 #pragma once
 // Test helper: writes an observe::Snapshot as a small HDF5 file in the snapshot
-// layout (GADGET-4 style, design.md "Files"; names from snapshot_layout.hpp), so
+// layout (GADGET-4 style, docs/conventions.md "Files"; names from snapshot_layout.hpp), so
 // that tests can build a snapshot whose answer is known and run the reader or the
 // `sphdisc` app on it. Header-only; uses the HDF5 C API directly.
 //

@@ -1,6 +1,6 @@
 // Line profiles (paper Sect. 4.2, Fig. 7): one particle's Gaussian, the
 // double-horned profile of a Keplerian ring, the stars' radial velocities
-// (design.md), the emissivity law and presets.
+// (docs/conventions.md), the emissivity law and presets.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -240,7 +240,7 @@ TEST_F(ObserveFiles, WrongAxesAreOneErrorAndNoOutput) {
     EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
   }
   // The messages themselves, from the reader (the command may route files
-  // that are not velocity FITS to the observed-data reader of issue 5).
+  // that are not velocity FITS to the observed-data reader).
   auto message = [](const fs::path& p) {
     try {
       observe::read_trailed_spectra_fits(p.string());

@@ -1,4 +1,4 @@
-// Round trip on the default scene (issue 4, "How it is verified"): simulate
+// Round trip on the default scene: simulate
 // data/scenes/default.toml with `sphdisc simulate`, observe its last snapshot
 // with the scene's own [observe] section, and compare the model Doppler map
 // with the filtered back-projection of the trailed spectra the same particles

@@ -1,6 +1,6 @@
 // Disc-structure measurements on constructed snapshots whose answers are known
-// (issue 3: "a Keplerian ring, a thin disc of known thickness, a uniform-temperature
-// disc"), plus a disc with a stream and a halo for the classification.
+// (a Keplerian ring, a thin disc of known thickness, a uniform-temperature
+// disc), plus a disc with a stream and a halo for the classification.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -36,7 +36,7 @@ SnapshotBuilder kepler_annulus(double r_in, double r_out, int K, int A, double T
 
 TEST(Structure, Eq23AsPrintedAndTheCubic) {
   // Eq. 23 as printed reproduces the paper's points for q = 0.5, 1, 5 to its
-  // 2-decimal rounding but gives 0.056 at q = 2.5 (design.md).
+  // 2-decimal rounding but gives 0.056 at q = 2.5 (docs/conventions.md).
   EXPECT_NEAR(eq23_printed(0.5, 0), 0.25, 0.005);
   EXPECT_NEAR(eq23_printed(1.0, 0), 0.20, 0.005);
   EXPECT_NEAR(eq23_printed(5.0, 0), 0.12, 0.005);
@@ -237,7 +237,7 @@ TEST(Structure, ThinDiscOfKnownThickness) {
 TEST(Structure, UniformTemperatureDisc) {
   // A thick, radially extended disc at one temperature: the profile is flat, every
   // bin's mean is T and its spread 0, the log T slope 0. T in K from u follows
-  // design.md's T0 = 3.216e5 K for gamma = 1.01.
+  // docs/conventions.md's T0 = 3.216e5 K for gamma = 1.01.
   const double T = 2.5e4;
   SnapshotBuilder b;
   const double u = b.u_of_temperature(T);

@@ -172,7 +172,7 @@ TEST(StructureApp, WritesCsvAndSummaryAndComparesTwoModels) {
   EXPECT_EQ(std::count(sel.begin(), sel.end(), '\n'), 2001);
 
   const auto text = slurp(out / "summary.txt");
-  for (const char* want : {"Eq. 23 as printed", "design.md cubic", "mean disc radius", "full opening",
+  for (const char* want : {"Eq. 23 as printed", "cubic through the paper's 4 points", "mean disc radius", "full opening",
                            "Comparison", "B/A", "slope of log J", "disc mass (g)", "alpha_ss = 0 for Eq. 23, from "
                            "the snapshot's /Parameters"})
     EXPECT_NE(text.find(want), std::string::npos) << want << "\n" << text;

@@ -1,4 +1,4 @@
-// Bad input, everywhere (issue 6, item 3; docs/exit-codes.md).
+// Bad input, everywhere (docs/exit-codes.md).
 //
 // Each row runs the real sphdisc binary on one wrong input and checks:
 //   - the exit code (2 for bad input, as documented),

@@ -1,4 +1,4 @@
-// Checkpoints and resume (issue 6, item 1; docs/robustness.md).
+// Checkpoints and resume (docs/robustness.md).
 //
 // Bitwise means bitwise here: no tolerance anywhere in this file. A resumed run
 // takes the same steps on the same data in the same order (same thread count,

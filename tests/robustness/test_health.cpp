@@ -1,4 +1,4 @@
-// Runtime health and outputs that fail cleanly (issue 6, items 2 and 5).
+// Runtime health and outputs that fail cleanly (docs/robustness.md).
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 

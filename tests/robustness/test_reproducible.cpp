@@ -1,4 +1,4 @@
-// Reproducibility (issue 6, item 6; docs/robustness.md "Reproducibility").
+// Reproducibility (docs/robustness.md "Reproducibility").
 //
 // Same scene, same thread count: the same bits, always (static OpenMP
 // schedules, no atomics, no time- or address-dependent choices).

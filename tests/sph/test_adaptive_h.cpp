@@ -1,4 +1,4 @@
-// Variable smoothing length (issue 7 part 3): h_i = eta (m_i / rho_i)^(1/d)
+// Variable smoothing length: h_i = eta (m_i / rho_i)^(1/d)
 // solved together with the summation density, the grad-h term Omega_i, and
 // the level neighbour search behind them, each against an independent
 // brute-force computation.

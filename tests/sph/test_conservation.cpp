@@ -81,7 +81,7 @@ TEST(Conservation, EnergyErrorFallsWithTimeStep) {
   EXPECT_LT(eb, ea / 4.0);
 }
 
-// Variable h with the grad-h terms (issue 7 part 3): the pair terms stay
+// Variable h with the grad-h terms: the pair terms stay
 // antisymmetric (momentum to round-off), and with the Omega terms the
 // discretisation conserves energy as well, so only the leapfrog error and the
 // tolerance of the h iteration (1e-4 relative in h) remain.

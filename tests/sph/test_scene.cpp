@@ -53,7 +53,7 @@ TEST(Scene, PaperValues) {
 }
 
 TEST(Scene, PeriodGivesSeparation) {
-  // Kepler: P = 3.387 h for 2 Msun at 1e11 cm (design.md).
+  // Kepler: P = 3.387 h for 2 Msun at 1e11 cm (docs/conventions.md).
   const Scene s = parse_scene("[binary]\nm1_msun = 1\nq = 1\nperiod_hours = 3.38726\n", "p.toml");
   EXPECT_NEAR(s.separation_cm / 1e11, 1.0, 1e-4);
 }

@@ -1,4 +1,4 @@
-// Stability at the extremes (issue 7 part 7, docs/stability.md): the fast
+// Stability at the extremes (docs/stability.md): the fast
 // cases of the matrix on the default scene, each to t = 3 (the stream has hit
 // the accretor and a ring has begun): every case either runs with finite
 // values, a bounded particle count, no collapsing time-step and the energy

@@ -1,4 +1,4 @@
-// Units: the checkable numbers of design.md "Units" (paper Sect. 3).
+// Units: the checkable numbers of docs/conventions.md "Units" (paper Sect. 3).
 #include <gtest/gtest.h>
 
 #include "sphdisc/units.hpp"
@@ -7,7 +7,7 @@ using namespace sphdisc;
 
 TEST(Units, PaperSystemNumbers) {
   const auto u = Units::from_binary(1.0, 1.0, 1e11, 1.01);
-  // design.md quotes 5 significant figures; constants (G, Msun) differ between
+  // docs/conventions.md quotes 5 significant figures; constants (G, Msun) differ between
   // sources at the 1e-4 level, so compare to 2e-4 relative.
   EXPECT_NEAR(u.velocity_cms() / 1e5, 515.26, 515.26 * 2e-4);
   EXPECT_NEAR(u.period_s() / 3600.0, 3.387, 3.387 * 2e-4);

@@ -23,7 +23,7 @@ namespace pair {
 inline double av_mu(double h, double v_dot_r, double c_i, double c_j, double r2, double xi) {
   return 2.0 * h * v_dot_r / ((c_i + c_j) * (r2 + xi));
 }
-// Eq. 12 with the dissipative sign (design.md): eta_ij = alpha |mu| + beta mu^2,
+// Eq. 12 with the dissipative sign (docs/conventions.md): eta_ij = alpha |mu| + beta mu^2,
 // applied to approaching pairs only.
 inline double av_eta(double mu, double alpha, double beta) {
   return alpha * std::abs(mu) + beta * mu * mu;

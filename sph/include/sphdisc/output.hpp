@@ -1,5 +1,5 @@
 #pragma once
-// Outputs of a run: HDF5 snapshots in the GADGET-4 layout (design.md "Files"),
+// Outputs of a run: HDF5 snapshots in the GADGET-4 layout (docs/conventions.md "Files"),
 // the diagnostics time series (CSV), and the driver that runs a scene to its
 // end writing both. Every file is written under a temporary name and renamed
 // into place, so a final name never holds a partial file.

@@ -1,5 +1,5 @@
 #pragma once
-// Roche geometry of a circular binary in the co-rotating frame (design.md
+// Roche geometry of a circular binary in the co-rotating frame (docs/conventions.md
 // "Frame and potential"): origin at the primary, x towards the secondary at
 // x = 1, z along the orbital angular momentum, Omega = 1, G (M1 + M2) = 1.
 #include <Eigen/Core>

@@ -15,7 +15,7 @@ namespace sphdisc {
 enum class Frame {
   kNone,        // no gravity, inertial (shock tubes, shear boxes)
   kPointMass,   // a single point mass M1 = 1 at the origin, inertial (viscous ring)
-  kBinary,      // the paper's co-rotating Roche frame (Eq. 2, design.md)
+  kBinary,      // the paper's co-rotating Roche frame (Eq. 2, docs/conventions.md)
 };
 
 // How particles are laid down at t = 0; "none" means they come only from the

@@ -1,5 +1,5 @@
 #pragma once
-// Names of the snapshot layout (GADGET-4 style HDF5, design.md "Files"), shared
+// Names of the snapshot layout (GADGET-4 style HDF5, docs/conventions.md "Files"), shared
 // by the writer (sph) and the reader (observe) so the two cannot drift apart.
 namespace sphdisc::layout {
 inline constexpr const char* kHeader = "/Header";

@@ -1,5 +1,5 @@
 #pragma once
-// Stability at the extremes (issue 7 part 7): short runs of a base scene with
+// Stability at the extremes: short runs of a base scene with
 // one parameter pushed to an extreme (gamma, alpha_ss, the injection Mach
 // number at L1, q, h), each checked to run cleanly or to stop naming the limit
 // it hit. docs/stability.md has the matrix and the measured outcomes;

@@ -1,5 +1,5 @@
 #pragma once
-// Code units of the paper (Sect. 3) and design.md "Units".
+// Code units of the paper (Sect. 3) and docs/conventions.md "Units".
 //   length   d12                    (binary separation)
 //   speed    v0 = sqrt(G (M1+M2) / d12)
 //   time     d12 / v0               (orbital period 2 pi, Omega = 1)

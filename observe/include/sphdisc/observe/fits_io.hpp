@@ -1,5 +1,5 @@
 #pragma once
-// FITS products (design.md "Files"), written with cfitsio, atomically, with
+// FITS products (docs/conventions.md "Files"), written with cfitsio, atomically, with
 // CHECKSUM/DATASUM in every HDU; each passes fitsverify and astropy.wcs.
 //   trailed spectra: primary image, axis 1 CTYPE1 'VELO' (line-of-sight
 //     velocity, CUNIT1 'km/s'), axis 2 CTYPE2 'PHASE' (evenly spaced only when

@@ -12,7 +12,7 @@
 
 namespace sphdisc::observe {
 
-// Where the observer sits (design.md "Observer"): the unit vector towards the
+// Where the observer sits (docs/conventions.md "Observer"): the unit vector towards the
 // observer in the co-rotating frame is
 //   n(phase) = (sin i cos 2 pi phase, -sin i sin 2 pi phase, cos i),
 // and a particle of inertial velocity v_in (about the centre of mass) is seen at

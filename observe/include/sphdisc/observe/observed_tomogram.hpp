@@ -34,7 +34,7 @@ struct TomogramData {
   bool observed = false;            // read through observed.hpp (continuum-normalised)
 };
 
-// A velocity-axis FITS in the design.md layout goes through read_trailed_spectra_fits unchanged
+// A velocity-axis FITS in the docs/conventions.md layout goes through read_trailed_spectra_fits unchanged
 // (unless continuum division/subtraction or phase binning is asked for); an ASCII list or a
 // wavelength-axis FITS through read_observed (continuum normalised, rebinned).
 // `map_pixel_kms` > 0 sets the rebinned velocity step of observed data when none is given (a

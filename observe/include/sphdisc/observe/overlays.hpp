@@ -1,6 +1,6 @@
 #pragma once
 // Curves drawn over Doppler tomograms, in the map's velocity coordinates
-// (Vx, Vy) = (v_in,x, v_in,y) sin i, km/s (design.md): the secondary's Roche
+// (Vx, Vy) = (v_in,x, v_in,y) sin i, km/s (docs/conventions.md): the secondary's Roche
 // lobe, the ballistic stream from L1, the Keplerian disc velocity along the
 // stream's path, and the two stars.
 #include <string>

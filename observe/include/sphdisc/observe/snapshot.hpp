@@ -1,6 +1,6 @@
 #pragma once
 // A disc snapshot as the observables library sees it: read from an HDF5 file in
-// the GADGET-4 layout (design.md "Files"), from sphdisc or any other SPH code.
+// the GADGET-4 layout (docs/conventions.md "Files"), from sphdisc or any other SPH code.
 #include <cstdint>
 #include <map>
 #include <string>

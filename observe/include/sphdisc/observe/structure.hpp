@@ -1,5 +1,5 @@
 #pragma once
-// Disc-structure measurements of a snapshot (issue 3 item 4; paper Sect. 4,
+// Disc-structure measurements of a snapshot (paper Sect. 4,
 // Figs. 3, 4, 5, 6, 9 and Eq. 23). Definitions are in docs/structure.md; in short:
 //
 //  * Velocities are taken about the primary in a non-rotating frame,
@@ -64,7 +64,7 @@ ParticleMeasures measure_particles(const Snapshot& s, const StructureOptions& o 
 
 // Eq. 23 as printed: 0.1 alpha_ss + 0.0062 q^3 - 0.0227 q^2 - 0.0769 q + 0.2933.
 double eq23_printed(double q, double alpha_ss);
-// design.md: the cubic through the paper's four inviscid points (q, R) = (0.5, 0.25),
+// docs/conventions.md: the cubic through the paper's four inviscid points (q, R) = (0.5, 0.25),
 // (1, 0.20), (2.5, 0.15), (5, 0.12): -0.00622 q^3 + 0.05822 q^2 - 0.17644 q + 0.32444.
 double eq23_cubic(double q);
 

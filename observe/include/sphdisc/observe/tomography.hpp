@@ -1,9 +1,9 @@
 #pragma once
 // Doppler tomography operators (Marsh & Horne 1988), reusable by every method
 // that reconstructs a map from trailed spectra: filtered back-projection here,
-// maximum entropy (issue 5) on top of forward_project / back_project.
+// maximum entropy on top of forward_project / back_project.
 //
-// Conventions (design.md "Observer, phases and Doppler coordinates"):
+// Conventions (docs/conventions.md "Observer, phases and Doppler coordinates"):
 //   a map pixel at Doppler velocity (Vx, Vy) emits, at orbital phase phi, at the
 //   radial velocity  v_r(phi) = gamma - Vx cos(2 pi phi) + Vy sin(2 pi phi).
 // Units: velocities in km/s, phases in cycles (phase 0 = inferior conjunction of

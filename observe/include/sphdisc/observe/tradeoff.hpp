@@ -1,5 +1,5 @@
 #pragma once
-// The speed/accuracy trade (issue 7 part 6): one scene run over a ladder of
+// The speed/accuracy trade: one scene run over a ladder of
 // numerical choices, each timed and compared, on what users look at, with the
 // most accurate run of the ladder (its first entry, the reference):
 //   line_l1     L1 difference of the line profiles at the scene's [observe]
