@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "mem_options.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/compare_files.hpp"
@@ -18,6 +19,7 @@ struct Options {
   sphdisc::app::ObservedCli observed_cli;
   ob::CompareFilesOptions c;
   bool no_fit_gamma = false;
+  bool overwrite = false;
 };
 
 int run(Options& o) {
@@ -27,7 +29,10 @@ int run(Options& o) {
   if (!(o.c.spectra.gamma_search_kms >= 0)) throw sphdisc::InputError("--gamma-search: expected >= 0");
   // A snapshot model takes the inclination of --inclination (shared with the overlay option).
   if (!(o.c.inclination_deg > 0)) o.c.inclination_deg = o.c.observed.inclination_deg;
+  auto claim = sphdisc::OutputClaim::folder(o.out, {"compare", o.model + " against " + o.observed,
+                                                     sphdisc::new_or_overwrite(o.overwrite)});
   const auto r = ob::compare_files(o.model, o.observed, o.c, o.out);
+  claim.finish();
   std::printf("%s", r.json.c_str());
   return 0;
 }
@@ -42,6 +47,7 @@ const sphdisc::app::Register reg{
                       "observation: Doppler map FITS, trailed spectra FITS, or ASCII list file")
            ->required();
        sub.add_option("--out", o->out, "output directory (default: compare)");
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--instrumental-fwhm", o->c.spectra.instrumental_fwhm_kms,
                       "instrumental FWHM applied to the model spectra, km/s");
        sub.add_flag("--no-fit-gamma", o->no_fit_gamma, "do not fit the systemic velocity shift");

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/products.hpp"
 #include "sphdisc/observe/snapshot.hpp"
@@ -18,6 +19,7 @@ struct Options {
   double inclination = 0, gamma = 0, v_max = 0, map_v_max = 0, turbulence = 0, fwhm = 0;
   double density_exponent = 0, temperature_exponent = 0, t_min = 0, t_max = 0, cutoff = 1;
   int n_phases = 0, bins = 0, map_pixels = 0;
+  bool overwrite = false;
   std::map<std::string, CLI::Option*> given;
   bool has(const std::string& k) const { return given.at(k)->count() > 0; }
 };
@@ -94,9 +96,11 @@ int run(const Options& o) {
     }
   }
   ob::validate(c, "option");
-  // Read (and so validate) the snapshot before anything is created on disk.
+  auto claim = sphdisc::OutputClaim::folder(o.out, {"observe", o.snapshot, sphdisc::new_or_overwrite(o.overwrite)});
+  // A snapshot that does not read leaves nothing: the claim removes the folder it made.
   const ob::Snapshot snap = ob::read_snapshot(o.snapshot);
   const ob::ObserveResult r = ob::run_products(snap, c, o.out);
+  claim.finish();
   std::printf("K1 = %.3f km/s, K2 = %.3f km/s, velocity axis +-%.1f km/s\n", r.k1_kms, r.k2_kms,
               r.velocity_max_kms);
   for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());
@@ -109,6 +113,7 @@ const sphdisc::app::Register reg{
        auto o = std::make_shared<Options>();
        sub.add_option("snapshot", o->snapshot, "snapshot (HDF5, GADGET-4 layout)")->required();
        sub.add_option("--out", o->out, "output directory")->required();
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--config", o->config, "scene TOML whose [observe] section sets defaults");
        auto& g = o->given;
        g["--inclination"] = sub.add_option("--inclination", o->inclination, "inclination in degrees (default 90)");

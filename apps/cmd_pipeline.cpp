@@ -6,6 +6,7 @@
 #include <toml++/toml.h>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "sphdisc/default_scene.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/products.hpp"
@@ -19,6 +20,7 @@ struct Options {
   std::string out = "out";
   std::vector<std::string> set;
   bool quiet = false;
+  bool overwrite = false;
 };
 
 int run(const Options& o) {
@@ -33,6 +35,7 @@ int run(const Options& o) {
   sphdisc::observe::ObserveConfig cfg = sphdisc::observe::observe_config_from_toml(observe_table, scene.source);
   sphdisc::observe::validate(cfg, scene.source);
 
+  auto claim = sphdisc::OutputClaim::folder(o.out, {"pipeline", scene.source, sphdisc::new_or_overwrite(o.overwrite)});
   const std::string sim_dir = (fs::path(o.out) / "simulation").string();
   const std::string obs_dir = (fs::path(o.out) / "observe").string();
   std::printf("simulating %s -> %s\n", scene.source.c_str(), sim_dir.c_str());
@@ -46,6 +49,7 @@ int run(const Options& o) {
   std::printf("observing %s -> %s\n", last.c_str(), obs_dir.c_str());
   const auto snap = sphdisc::observe::read_snapshot(last);
   const auto result = sphdisc::observe::run_products(snap, cfg, obs_dir);
+  claim.finish();
   std::printf("K1 = %.2f km/s, K2 = %.2f km/s (inclination %.1f deg)\n", result.k1_kms, result.k2_kms,
               cfg.observer.inclination_deg);
   for (const auto& f : result.files) std::printf("wrote %s\n", f.c_str());
@@ -59,6 +63,7 @@ const sphdisc::app::Register reg{
        sub.add_option("scene", o->scene, "scene file (TOML); default: the built-in default scene");
        sub.add_option("--out", o->out, "output directory (simulation/ and observe/ inside)");
        sub.add_option("--set", o->set, "override a scene value: section.key=value (repeatable)");
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_flag("--quiet", o->quiet, "no progress line");
        return [o] { return run(*o); };
      }}};

@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "sphdisc/checkpoint.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
@@ -40,6 +42,7 @@ struct Options {
   double checkpoint_wall_s = -1;
   double checkpoint_interval = -1;
   bool quiet = false;
+  bool overwrite = false;
 };
 
 int run(const Options& o) {
@@ -53,9 +56,12 @@ int run(const Options& o) {
   ro.stop = &g_stop_signal;
   Scene scene;
   Checkpoint resumed;
+  std::optional<OutputClaim> claim;
   std::string out_dir = o.out;
   if (!o.resume.empty()) {
     if (!o.set.empty()) throw InputError(o.resume + ": --set: a resumed run keeps the scene stored in its checkpoint");
+    if (o.overwrite) throw InputError(o.resume + ": --overwrite: a resumed run continues its own outputs");
+    claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
     std::vector<std::string> passed_over;
     resumed = load_newest_checkpoint(o.resume, &passed_over);
     for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
@@ -75,6 +81,7 @@ int run(const Options& o) {
     ss << in.rdbuf();
     ro.scene_source = {o.scene, ss.str(), o.set};
     scene = parse_scene(ro.scene_source.text, o.scene, o.set);
+    claim.emplace(OutputClaim::folder(o.out, {"simulate", o.scene, new_or_overwrite(o.overwrite)}));
   }
   const MemoryEstimate m = estimate_memory(scene);
   std::printf("memory: about %.1f MiB for up to %zu particles (%s); %.0f MiB available\n",
@@ -88,6 +95,7 @@ int run(const Options& o) {
                 summary.stopped_by_signal, summary.steps, summary.last_checkpoint.c_str(), out_dir.c_str());
     return 128 + summary.stopped_by_signal;  // as a shell reports a signal (130 SIGINT, 143 SIGTERM)
   }
+  claim->finish();
   std::printf("%zu steps in %.1f s; %zu particles at t = %g\n", summary.steps, summary.wall_s,
               summary.final_particles, scene.end_time);
   for (const auto& s : summary.snapshots) std::printf("snapshot: %s\n", s.c_str());
@@ -110,6 +118,7 @@ const sphdisc::app::Register reg{
        sub.add_option("--checkpoint-every", o->checkpoint_interval,
                       "checkpoint every this much simulated time (0: off; default: [time] checkpoint_interval)")
            ->check(CLI::NonNegativeNumber);
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_flag("--quiet", o->quiet, "no progress line");
        return [o] { return run(*o); };
      }}};

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
@@ -22,6 +23,7 @@ struct Options {
   std::vector<std::string> set;
   sphdisc::StabilityBounds bounds;
   bool fast = false;
+  bool overwrite = false;
   std::string only;
   std::string matrix = "one-at-a-time";
 };
@@ -58,7 +60,7 @@ int run(Options& o) {
                               "q 0.05, 1, 10; h 0.5, 1, 2)");
   // The CSV is rewritten after every case, so that an interrupted run keeps
   // the cases it finished.
-  fs::create_directories(o.out);
+  auto claim = sphdisc::OutputClaim::folder(o.out, {"stability", o.scene, sphdisc::new_or_overwrite(o.overwrite)});
   const std::string csv = (fs::path(o.out) / "stability.csv").string();
   const int w = product ? 58 : 24;
   std::vector<sphdisc::StabilityOutcome> rows;
@@ -73,9 +75,10 @@ int run(Options& o) {
                 r.message.c_str());
     std::fflush(stdout);
     rows.push_back(r);
-    sphdisc::write_file_atomically(csv, sphdisc::stability_csv(rows));
+    sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::stability_csv(rows));
   }
-  sphdisc::write_file_atomically(csv, sphdisc::stability_csv(rows));
+  sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::stability_csv(rows));
+  claim.finish();
   std::printf("matrix: %s, %zu cases; stepping: %s; wrote %s\n", o.matrix.c_str(), rows.size(),
               o.bounds.stepping.empty() ? "the scene's" : o.bounds.stepping.c_str(), csv.c_str());
   return failed ? 1 : 0;
@@ -87,6 +90,7 @@ const sphdisc::app::Register reg{
        auto o = std::make_shared<Options>();
        sub.add_option("scene", o->scene, "base scene file (TOML)")->required();
        sub.add_option("--out", o->out, "output directory (stability.csv)");
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--set", o->set, "override a base scene value: section.key=value (repeatable)");
        sub.add_option("--end", o->bounds.end_time, "simulated time of every case (default 1)");
        sub.add_option("--max-particles", o->bounds.max_particles, "bound on the particle count (default 200000)");

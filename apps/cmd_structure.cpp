@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/observe/structure.hpp"
@@ -20,6 +21,7 @@ struct Options {
   std::string snapshot, out, compare, diagnostics, compare_diagnostics;
   std::optional<double> alpha_ss, compare_alpha_ss;
   bool no_particle_files = false;
+  bool overwrite = false;
   StructureOptions structure;
 };
 
@@ -86,6 +88,7 @@ int run(const Options& o) {
   if (s.azimuth_bins < 1) throw sphdisc::InputError("--azimuth-bins: expected an integer >= 1");
   if (!(s.fit_rmax > s.fit_rmin)) throw sphdisc::InputError("--fit-rmax: expected a number > --fit-rmin");
 
+  auto claim = sphdisc::OutputClaim::folder(o.out, {"structure", o.snapshot, sphdisc::new_or_overwrite(o.overwrite)});
   const Model a = measure(o.snapshot, o.alpha_ss, o.diagnostics, s);
   write_structure_csvs(o.out, a.snapshot, a.particles, a.result, a.history ? &*a.history : nullptr,
                        a.accretion, !o.no_particle_files);
@@ -96,11 +99,12 @@ int run(const Options& o) {
     write_structure_csvs(dir_b, b.snapshot, b.particles, b.result, b.history ? &*b.history : nullptr,
                          b.accretion, !o.no_particle_files);
     write_file_atomic((fs::path(o.out) / "comparison.csv").string(),
-                      comparison_csv(a.result, a.accretion, b.result, b.accretion));
+                      sphdisc::csv_run_comment() + comparison_csv(a.result, a.accretion, b.result, b.accretion));
     text += "\n" + comparison_text(a.result, a.accretion, b.result, b.accretion);
     text += "\nB's own measurements are in " + dir_b + "\n";
   }
   write_file_atomic((fs::path(o.out) / "summary.txt").string(), text);
+  claim.finish();
   std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -111,6 +115,7 @@ const sphdisc::app::Register reg{
        auto o = std::make_shared<Options>();
        sub.add_option("snapshot", o->snapshot, "snapshot (HDF5, GADGET-4 layout)")->required();
        sub.add_option("--out", o->out, "output directory (created if missing)")->required();
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--compare", o->compare, "a second snapshot to put side by side (e.g. the viscous model)");
        sub.add_option("--diagnostics", o->diagnostics,
                       "diagnostics CSV for the accretion rate (default: diagnostics.csv beside the snapshot)");

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "mem_options.hpp"  // MEM and observed (ASCII / wavelength) input: issue 5
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fits_io.hpp"
@@ -17,13 +18,19 @@ struct Options {
   std::string input, out, method = "fbp", window = "hann";
   double cutoff = 1.0, v_max = 0;
   int pixels = 0;
+  bool overwrite = false;
   sphdisc::app::ObservedCli observed;
 };
 
 int run(const Options& o) {
-  if (sphdisc::app::wants_observed_path(o.input, o.method, o.observed))
-    return sphdisc::app::run_observed_tomogram_cli(o.input, o.out, o.method, o.pixels, o.v_max,
-                                                   o.window, o.cutoff, o.observed);
+  // Before any reconstruction: can we write there, and is it ours to write.
+  auto claim = sphdisc::OutputClaim::file(o.out, {"tomogram", o.input, sphdisc::new_or_overwrite(o.overwrite)});
+  if (sphdisc::app::wants_observed_path(o.input, o.method, o.observed)) {
+    const int rc = sphdisc::app::run_observed_tomogram_cli(o.input, o.out, o.method, o.pixels, o.v_max,
+                                                           o.window, o.cutoff, o.observed);
+    claim.finish();
+    return rc;
+  }
   if (o.method != "fbp")
     throw sphdisc::InputError("--method: '" + o.method + "' is not available here (expected fbp)");
   const ob::FbpWindow window = ob::parse_fbp_window(o.window);
@@ -43,6 +50,7 @@ int run(const Options& o) {
                              "Filtered back-projection of " +
                                  std::filesystem::path(o.input).filename().string() + ", window " +
                                  ob::to_string(window));
+  claim.finish();
   std::printf("wrote %s (%d x %d pixels, +-%.1f km/s, %zu spectra)\n", o.out.c_str(), grid.n,
               grid.n, grid.v_max_kms, s.phases.size());
   return 0;
@@ -55,6 +63,7 @@ const sphdisc::app::Register reg{
        sub.add_option("trailed", o->input, "trailed spectra FITS (velocity x phase, PHASES table)")
            ->required();
        sub.add_option("--out", o->out, "output map FITS")->required();
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--method", o->method, "reconstruction method: fbp or mem");
        sphdisc::app::add_observed_options(sub, o->observed);
        sub.add_option("--window", o->window, "FBP window: ram-lak shepp-logan cosine hamming hann");

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "output_options.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/tradeoff.hpp"
 
@@ -17,6 +18,7 @@ struct Options {
   std::string out = "tradeoff";
   sphdisc::observe::TradeoffOptions t;
   bool quiet = false;
+  bool overwrite = false;
   CLI::Option* out_option = nullptr;  // given or not, for --replot's default
 };
 
@@ -25,13 +27,18 @@ int run(Options& o) {
     // Re-draw the plot of an existing table (no runs).
     const auto r = sphdisc::observe::read_tradeoff_csv(o.replot);
     const std::string png = o.out_option->count() > 0 ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
+    // Re-drawing is what --replot asks for: the folder's lock only (not while a run writes there).
+    const std::string folder = std::filesystem::path(png).parent_path().string();
+    auto claim = sphdisc::OutputClaim::folder(folder.empty() ? "." : folder, {"tradeoff", o.replot, sphdisc::ClaimMode::kAmend});
     sphdisc::observe::write_tradeoff_png(png, r);
     std::printf("wrote %s\n", png.c_str());
     return 0;
   }
   if (o.scene.empty()) throw sphdisc::InputError("tradeoff: give a scene file (or --replot TABLE)");
   o.t.progress = !o.quiet;
+  auto claim = sphdisc::OutputClaim::folder(o.out, {"tradeoff", o.scene, sphdisc::new_or_overwrite(o.overwrite)});
   const auto r = sphdisc::observe::run_tradeoff(o.scene, o.t, o.out);
+  claim.finish();
   std::printf("%-32s %9s %7s %9s %9s %9s %9s %9s %s\n", "run", "wall_s", "steps", "particles", "line_l1",
               "map_corr", "dr/r", "dmdot", "pareto");
   for (const auto& w : r.rows)
@@ -48,6 +55,7 @@ const sphdisc::app::Register reg{
        sub.add_option("scene", o->scene, "scene file (TOML)");
        o->out_option = sub.add_option("--out", o->out,
                                       "output directory (tradeoff.csv, tradeoff.png); with --replot the PNG path");
+       sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--replot", o->replot, "re-draw the plot of this tradeoff.csv (no runs; default PNG beside it)");
        sub.add_option("--ladder", o->t.ladder, "quick (7 runs) or full (20 runs): h, Courant, kernel, stepping and adaptive-h rungs (docs/tradeoff.md)")
            ->check(CLI::IsMember({"quick", "full"}));
