@@ -10,6 +10,7 @@
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/output_claim.hpp"
 #include "sphdisc/version.hpp"
 
 namespace sphdisc::observe {
@@ -72,6 +73,7 @@ class FitsWriter {
     key("SWREV", std::string(kGitRevision), "sphdisc git revision");
     fits_write_date(f_, &status_);
     ok("DATE");
+    if (!current_run_id().empty()) key("RUNID", current_run_id(), "sphdisc run that wrote this file (run.json)");
     key("SCENE", m.scene, "scene of the simulation");
     key("SNAPSHOT", m.snapshot, "snapshot observed");
     key("SIMTIME", m.time, "[d12/v0] snapshot time, code units");
@@ -343,7 +345,7 @@ void write_line_profiles_csv(const std::string& path, const TrailedSpectra& s) {
   AtomicOutput out(path);
   {
     std::ofstream f(out.temp_path());
-    f << "velocity_kms";
+    f << csv_run_comment() << "velocity_kms";
     for (double p : s.phases) {
       char b[32];
       std::snprintf(b, sizeof b, ",phase_%.6g", p);
@@ -370,7 +372,7 @@ void write_overlays_csv(const std::string& path, const std::vector<OverlayCurve>
   AtomicOutput out(path);
   {
     std::ofstream f(out.temp_path());
-    f << "curve,vx_kms,vy_kms,x,y\n";
+    f << csv_run_comment() << "curve,vx_kms,vy_kms,x,y\n";
     for (const auto& c : curves)
       for (std::size_t i = 0; i < c.vx.size(); ++i) {
         char b[160];

@@ -10,6 +10,7 @@
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/structure.hpp"
+#include "sphdisc/output_claim.hpp"
 #include "sphdisc/units.hpp"
 
 namespace sphdisc::observe {
@@ -135,6 +136,10 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) throw IoError(dir + ": output directory cannot be created");
   auto path = [&](const char* name) { return (fs::path(dir) / name).string(); };
+  // Each table names the run that wrote it in a leading "# " line (output_claim.hpp).
+  auto write_csv = [&](const char* name, const std::string& text) {
+    write_file_atomic(path(name), csv_run_comment() + text);
+  };
 
   if (per_particle_files) {  // Every particle, every quantity (Figs. 1, 4, 5, 9 are scatter plots).
     std::string t = "index,id,class,inside_lobe,x,y,z,r_xy,phi_deg,latitude_deg,v_r,v_phi,c_s,M_r,M_t,J,"
@@ -146,7 +151,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
              pm.inside_lobe[i], s.x[i], s.y[i], s.z[i], pm.r_xy[i], pm.phi[i] * kDeg,
              pm.latitude[i] * kDeg, pm.v_r[i], pm.v_phi[i], pm.sound_speed[i], pm.mach_r[i],
              pm.mach_t[i], pm.j[i], pm.energy[i], pm.eccentricity[i], pm.temperature_K[i], s.mass[i]);
-    write_file_atomic(path("particles.csv"), t);
+    write_csv("particles.csv", t);
   }
   {
     std::string t = "class,count,mass,mass_g\n";
@@ -154,13 +159,13 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
     append(t, "stream,%zu,%.10g,%.10g\n", r.n_stream, r.mass_stream, r.mass_stream * r.unit_mass_g);
     append(t, "halo,%zu,%.10g,%.10g\n", r.n_halo, r.mass_halo, r.mass_halo * r.unit_mass_g);
     append(t, "all,%zu,%.10g,%.10g\n", r.n_total, r.mass_total, r.mass_total * r.unit_mass_g);
-    write_file_atomic(path("classes.csv"), t);
+    write_csv("classes.csv", t);
   }
   {
     std::string t = "selection,abs_mach_r_lo,abs_mach_r_hi,count_all,count_disc\n";
     for (const auto& sel : r.selections)
       append(t, "%s,%g,%g,%zu,%zu\n", sel.name.c_str(), sel.lo, sel.hi, sel.count_all, sel.count_disc);
-    write_file_atomic(path("radial_mach_counts.csv"), t);
+    write_csv("radial_mach_counts.csv", t);
   }
   if (per_particle_files) {
     const auto sels = radial_mach_selections();
@@ -170,7 +175,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
       append(p, "%s,%s,%.9g,%.9g,%.9g,%.6g\n",
              sels[radial_mach_selection_index(std::abs(pm.mach_r[i]))].name.c_str(),
              to_string(pm.cls[i]), s.x[i], s.y[i], s.z[i], pm.mach_r[i]);
-    write_file_atomic(path("radial_mach_selections.csv"), p);
+    write_csv("radial_mach_selections.csv", p);
   }
   {
     std::string t = "r_lo,r_hi,count,mass,surface_density,r_mean,J_mean,J_std,temperature_mean_K,"
@@ -180,7 +185,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
            num(b.surface_density) + "," + num(b.r_mean) + "," + num(b.j_mean) + "," + num(b.j_std) + "," +
            num(b.temperature_mean) + "," + num(b.temperature_std) + "," + num(b.temperature_min) + "," +
            num(b.temperature_max) + "," + num(b.mach_t_mean) + "\n";
-    write_file_atomic(path("profile.csv"), t);
+    write_csv("profile.csv", t);
   }
   {
     std::string t = "quantity,n,slope,slope_stderr,intercept\n";
@@ -188,7 +193,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
          num(r.j_fit.slope_stderr) + "," + num(r.j_fit.intercept) + "\n";
     t += "log10_T_vs_log10_r_xy," + std::to_string(r.temperature_fit.n) + "," + num(r.temperature_fit.slope) +
          "," + num(r.temperature_fit.slope_stderr) + "," + num(r.temperature_fit.intercept) + "\n";
-    write_file_atomic(path("fits.csv"), t);
+    write_csv("fits.csv", t);
   }
   {
     std::string t = "shell,r_lo,r_hi,phi_lo_deg,phi_hi_deg,count,M_t_mean,M_t_std,M_t_min,M_t_max\n";
@@ -196,26 +201,26 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
       t += std::to_string(b.shell) + "," + num(b.r_lo) + "," + num(b.r_hi) + "," + num(b.phi_lo_deg) + "," +
            num(b.phi_hi_deg) + "," + std::to_string(b.count) + "," + num(b.mach_t_mean) + "," +
            num(b.mach_t_std) + "," + num(b.mach_t_min) + "," + num(b.mach_t_max) + "\n";
-    write_file_atomic(path("azimuthal_mach_t.csv"), t);
+    write_csv("azimuthal_mach_t.csv", t);
     std::string u = "shell,r_lo,r_hi,count,M_t_mean,M_t_min,M_t_max\n";
     for (std::size_t k = 0; k < r.shells.size(); ++k) {
       const auto& sh = r.shells[k];
       u += std::to_string(k) + "," + num(sh.r_lo) + "," + num(sh.r_hi) + "," + std::to_string(sh.count) + "," +
            num(sh.mach_t_mean) + "," + num(sh.mach_t_min) + "," + num(sh.mach_t_max) + "\n";
     }
-    write_file_atomic(path("shells.csv"), u);
+    write_csv("shells.csv", u);
   }
   if (history) {
     std::string t = "time,accreted,accretion_rate,accretion_rate_g_s\n";
     for (std::size_t i = 0; i < history->time.size(); ++i)
       t += num(history->time[i]) + "," + num(history->accreted[i]) + "," + num(history->accretion_rate[i]) +
            "," + num(history->accretion_rate_g_s[i]) + "\n";
-    write_file_atomic(path("accretion.csv"), t);
+    write_csv("accretion.csv", t);
   }
   {
     std::string t = "key,value,label\n";
     for (const auto& row : summary_rows(r, a)) t += row.key + "," + num(row.value) + ",\"" + row.label + "\"\n";
-    write_file_atomic(path("summary.csv"), t);
+    write_csv("summary.csv", t);
   }
 }
 

@@ -2,6 +2,7 @@
 #include "sphdisc/observe/tradeoff.hpp"
 
 #include "sphdisc/observe/compare.hpp"
+#include "sphdisc/output_claim.hpp"
 
 #include <omp.h>
 
@@ -246,7 +247,7 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
   }
   mark_pareto(res.rows);
   const std::string csv = (fs::path(out_dir) / "tradeoff.csv").string();
-  write_file_atomic(csv, tradeoff_csv(res));
+  write_file_atomic(csv, csv_run_comment() + tradeoff_csv(res));
   res.files.push_back(csv);
   const std::string png = (fs::path(out_dir) / "tradeoff.png").string();
   write_tradeoff_png(png, res);

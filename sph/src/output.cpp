@@ -16,6 +16,7 @@
 #include "h5_memory_file.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
+#include "sphdisc/output_claim.hpp"
 #include "sphdisc/snapshot_layout.hpp"
 #include "sphdisc/version.hpp"
 
@@ -210,6 +211,7 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
       attr(par, "scene_file", s.source, path);
       attr(par, "code_version", std::string(kVersion), path);
       attr(par, "git_revision", std::string(kGitRevision), path);
+      if (!current_run_id().empty()) attr(par, "run_id", current_run_id(), path);
       H5Gclose(par);
 
       hid_t gas = H5Gcreate2(f.id, layout::kGas, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -236,6 +238,7 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
 
 void write_diagnostics_csv(const std::string& path, const std::vector<DiagnosticsRow>& rows) {
   std::ostringstream o;
+  o << csv_run_comment();
   o << "time,particles,injected,accreted,ejected,accretion_rate,accretion_rate_g_s,total_mass,"
        "kinetic_energy,thermal_energy,potential_energy,angular_momentum\n";
   o.precision(10);

@@ -244,7 +244,7 @@ TEST(CompareApp, MapsSpectraAndSnapshot) {
   const auto pc = js.find("\"correlation\": ");
   EXPECT_GT(std::stod(js.substr(pc + 15)), 0.999);
   // No inclination for a snapshot model: one clear error, exit code 2.
-  r = shell(std::string(SPHDISC_BINARY) + " compare " + h5 + " " + ring_obs + " --out " + out2);
+  r = shell(std::string(SPHDISC_BINARY) + " compare " + h5 + " " + ring_obs + " --out " + tmp("cmp_no_incl").string());
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.out.find("--inclination"), std::string::npos) << r.out;
 }

@@ -77,7 +77,8 @@ std::map<std::string, std::vector<std::string>> keyed(const fs::path& p) {
   std::map<std::string, std::vector<std::string>> m;
   std::istringstream in(slurp(p));
   std::string line;
-  std::getline(in, line);  // header
+  while (std::getline(in, line) && line.rfind("#", 0) == 0) {
+  }  // the "# sphdisc run" line, then the header
   while (std::getline(in, line)) {
     std::vector<std::string> cells;
     std::string c;
@@ -168,8 +169,9 @@ TEST(StructureApp, WritesCsvAndSummaryAndComparesTwoModels) {
   const auto counts = keyed(out / "radial_mach_counts.csv");
   EXPECT_EQ(val(counts, "0.00-0.25", 2), 2000);  // lo, hi, count_all
   const auto sel = slurp(out / "radial_mach_selections.csv");
-  EXPECT_EQ(sel.rfind("selection,class,x,y,z,M_r\n", 0), 0u);
-  EXPECT_EQ(std::count(sel.begin(), sel.end(), '\n'), 2001);
+  EXPECT_EQ(sel.rfind("# sphdisc run ", 0), 0u);  // the run that wrote it, then the table
+  EXPECT_NE(sel.find("\nselection,class,x,y,z,M_r\n"), std::string::npos);
+  EXPECT_EQ(std::count(sel.begin(), sel.end(), '\n'), 2002);
 
   const auto text = slurp(out / "summary.txt");
   for (const char* want : {"Eq. 23 as printed", "design.md cubic", "mean disc radius", "full opening",

@@ -1,7 +1,9 @@
 #pragma once
 // Compares two HDF5 files by content: every group, dataset and attribute, as
 // raw bytes in the file's own types. Not the file bytes: HDF5 stores object
-// modification times in its metadata, which differ between two runs.
+// modification times in its metadata, which differ between two runs. Nor
+// /Parameters/run_id: it names the run that wrote the file, different for any
+// two runs by design.
 #include <hdf5.h>
 
 #include <map>
@@ -28,6 +30,7 @@ inline std::vector<unsigned char> read_attr(hid_t a) {
 
 inline herr_t attr_cb(hid_t obj, const char* name, const H5A_info_t*, void* data) {
   auto* p = static_cast<std::pair<Content*, std::string>*>(data);
+  if (p->second == "Parameters" && std::string(name) == "run_id") return 0;
   const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   p->first->items[p->second + "@" + name] = read_attr(a);
   H5Aclose(a);

@@ -73,6 +73,16 @@ inline std::string slurp(const std::string& path) {
   return s.str();
 }
 
+// A table's text without its '#' comment lines (they name the run that wrote
+// it): for comparing two runs' CSV files byte for byte.
+inline std::string slurp_without_comments(const std::string& path) {
+  std::istringstream in(slurp(path));
+  std::string text, line;
+  while (std::getline(in, line))
+    if (line.empty() || line[0] != '#') text += line + "\n";
+  return text;
+}
+
 struct Result {
   int rc = -1;
   std::string out, err;

@@ -62,7 +62,8 @@ void expect_same_outputs(const fs::path& ref, const fs::path& got) {
     EXPECT_EQ(test::h5_difference((ref / name).string(), (got / name).string()), "") << name;
     EXPECT_GT(test::h5_item_count((ref / name).string()), 40u) << name;  // saw the content
   }
-  EXPECT_EQ(test::slurp((ref / "diagnostics.csv").string()), test::slurp((got / "diagnostics.csv").string()));
+  EXPECT_EQ(test::slurp_without_comments((ref / "diagnostics.csv").string()),
+            test::slurp_without_comments((got / "diagnostics.csv").string()));
 }
 
 // In-process runs on one thread, as the CLI runs here are (OMP_NUM_THREADS=1):
@@ -228,7 +229,9 @@ TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
   bool done = false;
   for (int attempt = 0; attempt < 80 && !done; ++attempt) {
     const bool can_resume = !list_checkpoints(run.string()).empty();
-    const auto args = can_resume ? resume_args(run) : simulate_args(run);
+    auto args = can_resume ? resume_args(run) : simulate_args(run);
+    // Killed before its first checkpoint: start again over what it left.
+    if (!can_resume) args.push_back("--overwrite");
     resumes += can_resume;
     const auto child = test::spawn(args, 1, (logs / ("try" + std::to_string(attempt))).string());
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(delay(rng));

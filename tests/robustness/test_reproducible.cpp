@@ -49,7 +49,7 @@ void run_with_threads(const fs::path& out, int threads, const std::vector<std::s
 
 std::vector<std::vector<double>> csv(const fs::path& p) {
   std::vector<std::vector<double>> rows;
-  std::istringstream in(test::slurp(p.string()));
+  std::istringstream in(test::slurp_without_comments(p.string()));
   std::string line;
   std::getline(in, line);  // header
   while (std::getline(in, line)) {
@@ -76,7 +76,8 @@ TEST(Reproducible, SameThreadCountSameBits) {
   run_with_threads(a, 2);
   run_with_threads(b, 2);
   expect_same_snapshots(a, b);
-  EXPECT_EQ(test::slurp((a / "diagnostics.csv").string()), test::slurp((b / "diagnostics.csv").string()));
+  EXPECT_EQ(test::slurp_without_comments((a / "diagnostics.csv").string()),
+            test::slurp_without_comments((b / "diagnostics.csv").string()));
 }
 
 TEST(Reproducible, OneAndTwoThreadsAgree) {
