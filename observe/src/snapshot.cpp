@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <type_traits>
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/snapshot_layout.hpp"
@@ -52,10 +53,17 @@ double read_scalar_attr(const std::string& file, hid_t obj, const std::string& g
   return v[0];
 }
 
-// Reads dataset `name` of the gas group as doubles, checking its shape is N x cols.
-std::vector<double> read_dataset(const std::string& file, hid_t gas, const char* name,
-                                 std::size_t cols, std::size_t& n_rows, bool required,
-                                 bool& present) {
+template <class T>
+hid_t native();
+template <>
+hid_t native<double>() { return H5T_NATIVE_DOUBLE; }
+template <>
+hid_t native<std::uint64_t>() { return H5T_NATIVE_UINT64; }
+
+// Reads dataset `name` of the gas group as T, checking its shape is N x cols.
+template <class T>
+std::vector<T> read_dataset(const std::string& file, hid_t gas, const char* name,
+                            std::size_t cols, std::size_t n_rows, bool required, bool& present) {
   const std::string where = std::string(layout::kGas) + "/" + name;
   present = H5Lexists(gas, name, H5P_DEFAULT) > 0;
   if (!present) {
@@ -76,17 +84,67 @@ std::vector<double> read_dataset(const std::string& file, hid_t gas, const char*
   H5Handle type(H5Dget_type(d.id), H5Tclose);
   const H5T_class_t cls = H5Tget_class(type.id);
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(file, where, "is not numeric");
-  if (n_rows == static_cast<std::size_t>(-1)) n_rows = dims[0];
   if (dims[0] != n_rows)
     fail(file, where, "has " + std::to_string(dims[0]) + " rows, expected " +
                           std::to_string(n_rows) + " (NumPart_ThisFile[0])");
-  std::vector<double> v(dims[0] * cols);
-  if (!v.empty() && H5Dread(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+  std::vector<T> v(dims[0] * cols);
+  if (!v.empty() && H5Dread(d.id, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     fail(file, where, "cannot be read (truncated or corrupt file?)");
-  for (double x : v)
-    if (!std::isfinite(x)) fail(file, where, "contains NaN or Inf");
+  if constexpr (std::is_floating_point_v<T>)
+    for (T x : v)
+      if (!std::isfinite(x)) fail(file, where, "contains NaN or Inf");
   return v;
 }
+
+// Column `col` of N x cols values into a field; fields snapshots do not hold
+// take nothing.
+template <class T>
+void take_column(const std::vector<T>& values, std::vector<T>& field, std::size_t col, std::size_t cols) {
+  field.resize(values.size() / cols);
+  for (std::size_t i = 0; i < field.size(); ++i) field[i] = values[i * cols + col];
+}
+template <class V>
+void take_column(const V&, NotInSnapshots&, std::size_t, std::size_t) {}
+
+// The buffer of the field's type.
+std::vector<double>& buffer_for(const std::vector<double>&, std::vector<double>& real,
+                                std::vector<std::uint64_t>&) { return real; }
+std::vector<std::uint64_t>& buffer_for(const std::vector<std::uint64_t>&, std::vector<double>&,
+                                       std::vector<std::uint64_t>& integer) { return integer; }
+std::vector<double>& buffer_for(const NotInSnapshots&, std::vector<double>& real,
+                                std::vector<std::uint64_t>&) { return real; }
+
+// Dataset d into the fields that SPHDISC_PARTICLE_FIELDS places in it.
+void read_gas_dataset(const std::string& file, hid_t gas, const layout::GasDatasetInfo& d,
+                      std::size_t n, Snapshot& s) {
+  bool is_integer = false;
+#define SPHDISC_TYPE_OF(type, name, what, snapshot, column) \
+  if (layout::GasDataset::k##snapshot == d.id) is_integer = std::is_integral_v<type>;
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_TYPE_OF)
+#undef SPHDISC_TYPE_OF
+  bool present = false;
+  std::vector<double> real;
+  std::vector<std::uint64_t> integer;
+  if (is_integer) integer = read_dataset<std::uint64_t>(file, gas, d.name, d.columns, n, d.required, present);
+  else real = read_dataset<double>(file, gas, d.name, d.columns, n, d.required, present);
+  if (!present) return;
+  if (d.positive)
+    for (std::size_t i = 0; i < real.size(); ++i)
+      if (!(real[i] > 0))
+        fail(file, std::string(layout::kGas) + "/" + d.name, "must be > 0 (row " + std::to_string(i / d.columns) + ")");
+#define SPHDISC_TAKE(type, name, what, snapshot, column) \
+  if (layout::GasDataset::k##snapshot == d.id)           \
+    take_column(buffer_for(s.name, real, integer), s.name, column, d.columns);
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_TAKE)
+#undef SPHDISC_TAKE
+}
+
+template <class T>
+void put_column(std::vector<double>& out, const std::vector<T>& field, std::size_t col, std::size_t cols) {
+  out.resize(field.size() * cols);
+  for (std::size_t i = 0; i < field.size(); ++i) out[i * cols + col] = static_cast<double>(field[i]);
+}
+void put_column(std::vector<double>&, const NotInSnapshots&, std::size_t, std::size_t) {}
 
 // Every attribute of /Parameters as text: strings as they are, numbers printed.
 // Attributes of other types are skipped (they are informative, never required).
@@ -124,6 +182,16 @@ herr_t read_parameter(hid_t obj, const char* name, const H5A_info_t*, void* data
 }
 
 }  // namespace
+
+std::vector<double> snapshot_values(const Snapshot& s, layout::GasDataset d) {
+  std::vector<double> out;
+  const std::size_t cols = layout::gas_dataset(d).columns;
+#define SPHDISC_PUT(type, name, what, snapshot, column) \
+  if (layout::GasDataset::k##snapshot == d) put_column(out, s.name, column, cols);
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_PUT)
+#undef SPHDISC_PUT
+  return out;
+}
 
 double Snapshot::temperature_K(std::size_t i) const {
   const double u_cgs = internal_energy[i] * unit_velocity_cms * unit_velocity_cms;
@@ -165,28 +233,8 @@ Snapshot read_snapshot(const std::string& path) {
     fail(path, un, "unit attributes must be > 0");
 
   H5Handle gas(H5Gopen2(f.id, layout::kGas, H5P_DEFAULT), H5Gclose);
-  std::size_t n = static_cast<std::size_t>(npart);
-  bool present = false;
-  auto split3 = [&](const std::vector<double>& v, std::vector<double>& a, std::vector<double>& b,
-                    std::vector<double>& c) {
-    a.resize(n); b.resize(n); c.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      a[i] = v[3 * i]; b[i] = v[3 * i + 1]; c[i] = v[3 * i + 2];
-    }
-  };
-  split3(read_dataset(path, gas.id, layout::kCoordinates, 3, n, true, present), s.x, s.y, s.z);
-  split3(read_dataset(path, gas.id, layout::kVelocities, 3, n, true, present), s.vx, s.vy, s.vz);
-  s.mass = read_dataset(path, gas.id, layout::kMasses, 1, n, true, present);
-  s.internal_energy = read_dataset(path, gas.id, layout::kInternalEnergy, 1, n, true, present);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(s.mass[i] > 0)) fail(path, std::string(layout::kGas) + "/Masses", "must be > 0 (row " + std::to_string(i) + ")");
-    if (!(s.internal_energy[i] > 0))
-      fail(path, std::string(layout::kGas) + "/InternalEnergy", "must be > 0 (row " + std::to_string(i) + ")");
-  }
-  s.density = read_dataset(path, gas.id, layout::kDensity, 1, n, false, present);
-  s.smoothing_length = read_dataset(path, gas.id, layout::kSmoothingLength, 1, n, false, present);
-  const auto ids = read_dataset(path, gas.id, layout::kParticleIDs, 1, n, false, present);
-  s.ids.assign(ids.begin(), ids.end());
+  const auto n = static_cast<std::size_t>(npart);
+  for (const auto& d : layout::kGasDatasets) read_gas_dataset(path, gas.id, d, n, s);
   if (H5Lexists(f.id, layout::kParameters + 1, H5P_DEFAULT) > 0) {
     H5Handle params(H5Gopen2(f.id, layout::kParameters, H5P_DEFAULT), H5Gclose);
     if (params.id >= 0) {

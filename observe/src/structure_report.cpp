@@ -142,7 +142,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
     t.reserve(t.size() + s.size() * 200);
     for (std::size_t i = 0; i < s.size(); ++i)
       append(t, "%zu,%llu,%s,%d,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g,%.9g,%.9g,%.9g,%.6g,%.6g,%.9g,%.9g,%.6g,%.6g,%.9g\n",
-             i, static_cast<unsigned long long>(s.ids.empty() ? i : s.ids[i]), to_string(pm.cls[i]),
+             i, static_cast<unsigned long long>(s.id.empty() ? i : s.id[i]), to_string(pm.cls[i]),
              pm.inside_lobe[i], s.x[i], s.y[i], s.z[i], pm.r_xy[i], pm.phi[i] * kDeg,
              pm.latitude[i] * kDeg, pm.v_r[i], pm.v_phi[i], pm.sound_speed[i], pm.mach_r[i],
              pm.mach_t[i], pm.j[i], pm.energy[i], pm.eccentricity[i], pm.temperature_K[i], s.mass[i]);

@@ -192,7 +192,7 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const RunL
         Handle g(H5Gcreate2(f.id, kParticlesGroup, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
         w.ok_id(g.id, kParticlesGroup);
         const Particles& p = sim.particles();
-#define SPHDISC_WRITE_FIELD(type, name, what) w.dataset<type>(g.id, #name, p.name.data(), p.name.size(), 1);
+#define SPHDISC_WRITE_FIELD(type, name, ...) w.dataset<type>(g.id, #name, p.name.data(), p.name.size(), 1);
         SPHDISC_PARTICLE_FIELDS(SPHDISC_WRITE_FIELD)
 #undef SPHDISC_WRITE_FIELD
       }
@@ -263,7 +263,7 @@ Checkpoint read_checkpoint(const std::string& path) {
   {
     Handle g(H5Gopen2(f.id, kParticlesGroup, H5P_DEFAULT), H5Gclose);
     Particles& p = c.particles;
-#define SPHDISC_READ_FIELD(type, name, what) p.name = r.dataset<type>(g.id, kParticlesGroup, #name, n, 1);
+#define SPHDISC_READ_FIELD(type, name, ...) p.name = r.dataset<type>(g.id, kParticlesGroup, #name, n, 1);
     SPHDISC_PARTICLE_FIELDS(SPHDISC_READ_FIELD)
 #undef SPHDISC_READ_FIELD
   }

@@ -41,7 +41,7 @@ double gib(std::size_t b) { return static_cast<double>(b) / (1024.0 * 1024.0 * 1
 void check_health(const Simulation& sim) {
   const Particles& p = sim.particles();
   const Scene& s = sim.scene();
-#define SPHDISC_CHECK_FIELD(type, name, what)                                                 \
+#define SPHDISC_CHECK_FIELD(type, name, what, ...)                                                \
   if (const std::size_t i = first_non_finite(p.name); i < p.name.size())                     \
     throw HealthError(when(sim) + ": particle id " + std::to_string(p.id[i]) + " (index " +   \
                       std::to_string(i) + "): field " #name " (" what ") is " +               \

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 
 #include "h5_memory_file.hpp"
 #include "sphdisc/error.hpp"
@@ -116,15 +117,47 @@ void dataset(hid_t group, const char* name, const std::vector<T>& data, std::siz
   check(s, path, name);
 }
 
-std::vector<double> interleave3(const std::vector<double>& a, const std::vector<double>& b,
-                                const std::vector<double>& c) {
-  std::vector<double> v(3 * a.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    v[3 * i] = a[i];
-    v[3 * i + 1] = b[i];
-    v[3 * i + 2] = c[i];
+double to_cgs(layout::Unit unit, const Units& u) {
+  const double V = u.velocity_cms();
+  switch (unit) {
+    case layout::Unit::kNone: return 1.0;
+    case layout::Unit::kLength: return u.length_cm;
+    case layout::Unit::kVelocity: return V;
+    case layout::Unit::kMass: return u.gas_mass_g();
+    case layout::Unit::kDensity: return u.density_gcc;
+    case layout::Unit::kSpecificEnergy: return V * V;
+    case layout::Unit::kPressure: return u.density_gcc * V * V;
   }
-  return v;
+  return 1.0;
+}
+
+template <class T>
+void fill_column(std::vector<T>& out, const std::vector<T>& field, std::size_t col, std::size_t cols) {
+  out.resize(field.size() * cols);
+  for (std::size_t i = 0; i < field.size(); ++i) out[i * cols + col] = field[i];
+}
+std::vector<double>& buffer_for(const std::vector<double>&, std::vector<double>& real,
+                                std::vector<std::uint64_t>&) { return real; }
+std::vector<std::uint64_t>& buffer_for(const std::vector<std::uint64_t>&, std::vector<double>&,
+                                       std::vector<std::uint64_t>& integer) { return integer; }
+
+// Dataset d of /PartType0 from the particle fields that SPHDISC_PARTICLE_FIELDS
+// places in it, each in its column.
+void gas_dataset(hid_t gas, const layout::GasDatasetInfo& d, const Particles& p, const Units& u,
+                 const std::string& path) {
+  std::vector<double> real;
+  std::vector<std::uint64_t> integer;
+  bool is_integer = false;
+#define SPHDISC_FILL(type, name, what, snapshot, column)                     \
+  if (layout::GasDataset::k##snapshot == d.id) {                             \
+    fill_column(buffer_for(p.name, real, integer), p.name, column, d.columns); \
+    is_integer = std::is_integral_v<type>;                                    \
+  }
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_FILL)
+#undef SPHDISC_FILL
+  const double cgs = to_cgs(d.unit, u);
+  if (is_integer) dataset(gas, d.name, integer, d.columns, d.units, cgs, path);
+  else dataset(gas, d.name, real, d.columns, d.units, cgs, path);
 }
 
 std::string hms(double s) {
@@ -213,16 +246,8 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
       H5Gclose(par);
 
       hid_t gas = H5Gcreate2(f.id, layout::kGas, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-      const double L = u.length_cm, V = u.velocity_cms(), M = u.gas_mass_g();
-      dataset(gas, layout::kCoordinates, interleave3(p.x, p.y, p.z), 3, "d12", L, path);
-      dataset(gas, layout::kVelocities, interleave3(p.vx, p.vy, p.vz), 3, "v0 (co-rotating frame)", V, path);
-      dataset(gas, layout::kMasses, p.mass, 1, "rho0 d12^3", M, path);
-      dataset(gas, layout::kDensity, p.density, 1, "rho0", u.density_gcc, path);
-      dataset(gas, layout::kInternalEnergy, p.internal_energy, 1, "v0^2", V * V, path);
-      dataset(gas, layout::kSmoothingLength, p.smoothing_length, 1, "d12", L, path);
-      dataset(gas, layout::kParticleIDs, p.id, 1, "", 1.0, path);
-      dataset(gas, "Pressure", p.pressure, 1, "rho0 v0^2", u.density_gcc * V * V, path);
-      dataset(gas, "SoundSpeed", p.sound_speed, 1, "v0", V, path);
+      for (const auto& d : layout::kGasDatasets) gas_dataset(gas, d, p, u, path);
+      // Derived, not a particle field.
       std::vector<double> T(n);
       for (std::size_t i = 0; i < n; ++i) T[i] = u.temperature_from_internal_energy(p.internal_energy[i]);
       dataset(gas, "Temperature", T, 1, "K", 1.0, path);

@@ -5,14 +5,14 @@
 namespace sphdisc {
 
 void Particles::resize(std::size_t n) {
-#define SPHDISC_RESIZE(type, name, what) name.resize(n);
+#define SPHDISC_RESIZE(type, name, ...) name.resize(n);
   SPHDISC_PARTICLE_FIELDS(SPHDISC_RESIZE)
 #undef SPHDISC_RESIZE
 }
 
 std::size_t Particles::append() {
   const std::size_t i = size();
-#define SPHDISC_APPEND(type, name, what) name.push_back(type{});
+#define SPHDISC_APPEND(type, name, ...) name.push_back(type{});
   SPHDISC_PARTICLE_FIELDS(SPHDISC_APPEND)
 #undef SPHDISC_APPEND
   return i;
@@ -36,7 +36,7 @@ void permute_field(std::vector<T>& v, const std::vector<std::size_t>& order, std
 }  // namespace
 
 void Particles::compact(const std::vector<char>& keep) {
-#define SPHDISC_COMPACT(type, name, what) compact_field(name, keep);
+#define SPHDISC_COMPACT(type, name, ...) compact_field(name, keep);
   SPHDISC_PARTICLE_FIELDS(SPHDISC_COMPACT)
 #undef SPHDISC_COMPACT
 }
@@ -48,14 +48,14 @@ void Particles::permute(const std::vector<std::size_t>& order) {
     if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::vector<double>>) return tmp_d;
     else return tmp_u;
   };
-#define SPHDISC_PERMUTE(type, name, what) permute_field(name, order, pick(name));
+#define SPHDISC_PERMUTE(type, name, ...) permute_field(name, order, pick(name));
   SPHDISC_PARTICLE_FIELDS(SPHDISC_PERMUTE)
 #undef SPHDISC_PERMUTE
 }
 
 std::size_t Particles::bytes_per_particle() {
   std::size_t b = 0;
-#define SPHDISC_BYTES(type, name, what) b += sizeof(type);
+#define SPHDISC_BYTES(type, name, ...) b += sizeof(type);
   SPHDISC_PARTICLE_FIELDS(SPHDISC_BYTES)
 #undef SPHDISC_BYTES
   return b;

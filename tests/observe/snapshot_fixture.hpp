@@ -116,12 +116,12 @@ inline void write_test_snapshot(const std::string& path, const observe::Snapshot
   dataset(g, layout::kInternalEnergy, s.internal_energy, 1);
   if (!s.density.empty()) dataset(g, layout::kDensity, s.density, 1);
   if (!s.smoothing_length.empty()) dataset(g, layout::kSmoothingLength, s.smoothing_length, 1);
-  if (!s.ids.empty()) {
+  if (!s.id.empty()) {
     const hsize_t dims[1] = {n};
     const hid_t sp = H5Screate_simple(1, dims, nullptr);
     const hid_t d = H5Dcreate2(g, layout::kParticleIDs, H5T_NATIVE_UINT64, sp, H5P_DEFAULT, H5P_DEFAULT,
                                H5P_DEFAULT);
-    check(H5Dwrite(d, H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.ids.data()), "ParticleIDs");
+    check(H5Dwrite(d, H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.id.data()), "ParticleIDs");
     H5Dclose(d);
     H5Sclose(sp);
   }

@@ -98,7 +98,7 @@ TEST(Checkpoint, RoundTripsEveryFieldAndTheState) {
   write_checkpoint(path, sim, loop, src);
   const Checkpoint c = read_checkpoint(path);
   const Particles& p = sim.particles();
-#define SPHDISC_EXPECT_FIELD(type, name, what) EXPECT_EQ(c.particles.name, p.name) << #name;
+#define SPHDISC_EXPECT_FIELD(type, name, ...) EXPECT_EQ(c.particles.name, p.name) << #name;
   SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
 #undef SPHDISC_EXPECT_FIELD
   const SimulationState s = sim.state();
@@ -139,7 +139,7 @@ TEST(Checkpoint, RestoredSimulationStepsIdentically) {
     ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
   }
   const Particles &pa = a.particles(), &pb = b.particles();
-#define SPHDISC_EXPECT_FIELD(type, name, what) EXPECT_EQ(pa.name, pb.name) << #name;
+#define SPHDISC_EXPECT_FIELD(type, name, ...) EXPECT_EQ(pa.name, pb.name) << #name;
   SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
 #undef SPHDISC_EXPECT_FIELD
   EXPECT_EQ(a.counts().accreted, b.counts().accreted);
@@ -162,7 +162,7 @@ TEST(Checkpoint, RestoredAdaptiveHSimulationStepsIdentically) {
     ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
   }
   const Particles &pa = a.particles(), &pb = b.particles();
-#define SPHDISC_EXPECT_FIELD(type, name, what) EXPECT_EQ(pa.name, pb.name) << #name;
+#define SPHDISC_EXPECT_FIELD(type, name, ...) EXPECT_EQ(pa.name, pb.name) << #name;
   SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
 #undef SPHDISC_EXPECT_FIELD
   // h really varies, so the test exercises the adaptive state.

@@ -64,7 +64,7 @@ TEST(Health, NonFiniteValueInAnyFieldNamesParticleFieldAndTime) {
   const std::size_t i = sim.particles().size() / 2;
   const std::string id = "particle id " + std::to_string(sim.particles().id[i]);
   int fields = 0;
-#define SPHDISC_TRY_FIELD(type, name, description)                                                   \
+#define SPHDISC_TRY_FIELD(type, name, description, ...)                                                 \
   if constexpr (std::is_floating_point_v<type>) {                                             \
     ++fields;                                                                                 \
     for (double bad : {std::nan(""), HUGE_VAL}) {                                             \

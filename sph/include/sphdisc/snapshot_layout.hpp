@@ -1,6 +1,11 @@
 #pragma once
-// Names of the snapshot layout (GADGET-4 style HDF5, design.md "Files"), shared
+// Names of the snapshot layout (GADGET-4 style HDF5, docs/file-formats.md), shared
 // by the writer (sph) and the reader (observe) so the two cannot drift apart.
+// Which particle field goes into which /PartType0 dataset (and column) is said
+// once, in SPHDISC_PARTICLE_FIELDS (particles.hpp); the datasets themselves,
+// their order in the file, units and reading rules are kGasDatasets below.
+#include <cstddef>
+
 namespace sphdisc::layout {
 inline constexpr const char* kHeader = "/Header";
 inline constexpr const char* kUnits = "/Units";
@@ -31,4 +36,53 @@ inline constexpr const char* kInternalEnergy = "InternalEnergy";
 inline constexpr const char* kDensity = "Density";
 inline constexpr const char* kSmoothingLength = "SmoothingLength";
 inline constexpr const char* kParticleIDs = "ParticleIDs";
+inline constexpr const char* kPressure = "Pressure";
+inline constexpr const char* kSoundSpeed = "SoundSpeed";
+
+// The /PartType0 datasets filled from particle fields. kNone: a field that
+// snapshots do not hold (integration state, kept in checkpoints only).
+enum class GasDataset {
+  kNone = -1,
+  kCoordinates,
+  kVelocities,
+  kMasses,
+  kDensity,
+  kInternalEnergy,
+  kSmoothingLength,
+  kParticleIDs,
+  kPressure,
+  kSoundSpeed,
+};
+
+// The code unit a dataset is in; its factor to cgs comes from the run's units.
+enum class Unit { kNone, kLength, kVelocity, kMass, kDensity, kSpecificEnergy, kPressure };
+
+struct GasDatasetInfo {
+  GasDataset id;
+  const char* name;
+  std::size_t columns;
+  Unit unit;
+  const char* units;  // the dataset's "units" attribute
+  bool required;      // a reader refuses a file without it (other codes may omit the rest)
+  bool positive;      // a reader refuses a value <= 0
+};
+
+// In the order they are written.
+inline constexpr GasDatasetInfo kGasDatasets[] = {
+    {GasDataset::kCoordinates, kCoordinates, 3, Unit::kLength, "d12", true, false},
+    {GasDataset::kVelocities, kVelocities, 3, Unit::kVelocity, "v0 (co-rotating frame)", true, false},
+    {GasDataset::kMasses, kMasses, 1, Unit::kMass, "rho0 d12^3", true, true},
+    {GasDataset::kDensity, kDensity, 1, Unit::kDensity, "rho0", false, false},
+    {GasDataset::kInternalEnergy, kInternalEnergy, 1, Unit::kSpecificEnergy, "v0^2", true, true},
+    {GasDataset::kSmoothingLength, kSmoothingLength, 1, Unit::kLength, "d12", false, false},
+    {GasDataset::kParticleIDs, kParticleIDs, 1, Unit::kNone, "", false, false},
+    {GasDataset::kPressure, kPressure, 1, Unit::kPressure, "rho0 v0^2", false, false},
+    {GasDataset::kSoundSpeed, kSoundSpeed, 1, Unit::kVelocity, "v0", false, false},
+};
+
+constexpr const GasDatasetInfo& gas_dataset(GasDataset d) {
+  for (const auto& g : kGasDatasets)
+    if (g.id == d) return g;
+  return kGasDatasets[0];  // unreachable for a listed dataset
+}
 }  // namespace sphdisc::layout

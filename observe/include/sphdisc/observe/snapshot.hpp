@@ -1,12 +1,21 @@
 #pragma once
 // A disc snapshot as the observables library sees it: read from an HDF5 file in
-// the GADGET-4 layout (design.md "Files"), from sphdisc or any other SPH code.
+// the GADGET-4 layout (docs/file-formats.md), from sphdisc or any other SPH code.
 #include <cstdint>
 #include <map>
 #include <string>
+#include <type_traits>
 #include <vector>
 
+#include "sphdisc/particles.hpp"
+#include "sphdisc/snapshot_layout.hpp"
+
 namespace sphdisc::observe {
+
+// Particle fields that snapshots do not hold are this empty type in Snapshot.
+struct NotInSnapshots {};
+template <class T, layout::GasDataset D>
+using SnapshotField = std::conditional_t<D == layout::GasDataset::kNone, NotInSnapshots, std::vector<T>>;
 
 struct Snapshot {
   std::string source;        // file it was read from (for messages)
@@ -20,10 +29,15 @@ struct Snapshot {
   double unit_mass_g = 1e24;
   double unit_velocity_cms = 1.0;
 
-  // Structure of arrays, co-rotating frame, origin at the primary, code units.
-  std::vector<double> x, y, z, vx, vy, vz, mass, internal_energy;
-  std::vector<double> density, smoothing_length;  // empty when the file has none
-  std::vector<std::uint64_t> ids;                 // empty when the file has none
+  // The particle fields that snapshots hold (SPHDISC_PARTICLE_FIELDS: x, y, z,
+  // vx, vy, vz, mass, density, internal_energy, pressure, sound_speed,
+  // smoothing_length, id), structure of arrays, co-rotating frame, origin at
+  // the primary, code units. Those of datasets a file may omit (all but
+  // Coordinates, Velocities, Masses, InternalEnergy) are empty when it does.
+#define SPHDISC_SNAPSHOT_FIELD(type, name, what, snapshot, column) \
+  SnapshotField<type, layout::GasDataset::k##snapshot> name;
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_SNAPSHOT_FIELD)
+#undef SPHDISC_SNAPSHOT_FIELD
   // /Parameters attributes as text (e.g. "injection.velocity_kms" -> "130",
   // "scene_file"); empty when the file has no such group. Numbers are printed
   // with %.17g.
@@ -35,6 +49,11 @@ struct Snapshot {
   // Code velocity unit in km/s.
   double velocity_unit_kms() const { return unit_velocity_cms * 1e-5; }
 };
+
+// The values of /PartType0 dataset d as the snapshot holds them: N rows of its
+// columns, row-major; empty where the file had none. IDs become doubles (exact
+// below 2^53).
+std::vector<double> snapshot_values(const Snapshot& s, layout::GasDataset d);
 
 // Reads a snapshot. Throws InputError naming the file and the missing or
 // malformed group, attribute or dataset.
