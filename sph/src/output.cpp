@@ -75,6 +75,15 @@ void attr(hid_t obj, const char* name, double v, const std::string& path) {
   H5Sclose(space);
   check(s, path, name);
 }
+// A scalar int, the type GADGET writes its flags and NumFilesPerSnapshot in.
+void attr_int(hid_t obj, const char* name, int v, const std::string& path) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t s = H5Awrite(a, H5T_NATIVE_INT, &v);
+  H5Aclose(a);
+  H5Sclose(space);
+  check(s, path, name);
+}
 void attr(hid_t obj, const char* name, const std::string& v, const std::string& path) {
   hid_t type = H5Tcopy(H5T_C_S1);
   H5Tset_size(type, std::max<std::size_t>(1, v.size()));
@@ -208,7 +217,21 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
       attr(hdr, "NumPart_Total_HighWord", std::vector<unsigned int>(6, 0), path);
       std::vector<double> mass_table(6, 0.0);  // per-particle masses in Masses
       attr(hdr, layout::kMassTable, mass_table, path);
-      attr(hdr, "NumFilesPerSnapshot", std::vector<unsigned int>{1}, path);
+      // What GADGET readers read besides the counts and MassTable (GADGET-4's
+      // read_header_fields, SPLASH's, yt's and pynbody's GADGET HDF5 readers;
+      // docs/file-formats.md): one file; not cosmological (no redshift, no
+      // Hubble scaling of the units) nor periodic (BoxSize 0); none of
+      // GADGET's cooling, star formation, feedback, stellar ages or metals;
+      // double precision datasets.
+      attr_int(hdr, "NumFilesPerSnapshot", 1, path);
+      attr(hdr, "Redshift", 0.0, path);
+      attr(hdr, "BoxSize", 0.0, path);
+      attr(hdr, "Omega0", 0.0, path);
+      attr(hdr, "OmegaLambda", 0.0, path);
+      attr(hdr, "HubbleParam", 1.0, path);
+      for (const char* flag : {"Flag_Sfr", "Flag_Cooling", "Flag_StellarAge", "Flag_Metals", "Flag_Feedback"})
+        attr_int(hdr, flag, 0, path);
+      attr_int(hdr, "Flag_DoublePrecision", 1, path);
       attr(hdr, layout::kMassRatio, s.q(), path);
       attr(hdr, layout::kGamma, s.gamma, path);
       attr(hdr, layout::kMeanMolecularWeight, s.mean_molecular_weight, path);
