@@ -1,8 +1,8 @@
 #pragma once
 // Snapshots in a form that SPH tools without an HDF5 reader open: the GADGET-2
 // binary snapshot (format 1, "SnapFormat 1" in GADGET-2's user guide), which
-// SPLASH reads as `splash -f gadget FILE` with its columns recognised (docs/observe.md,
-// "Export").
+// SPLASH reads as `splash -f gadget FILE` with its columns recognised
+// (docs/file-formats.md).
 #include <string>
 
 #include "sphdisc/observe/snapshot.hpp"
