@@ -81,16 +81,17 @@ int run(const Options& o) {
   if (o.has("--window")) c.fbp_window = ob::parse_fbp_window(o.window);
   if (o.has("--cutoff")) c.fbp_cutoff = o.cutoff;
   if (o.has("--products")) {
-    c.products = ob::ObserveProducts{false, false, false, false, false, false};
+    c.products = ob::ObserveProducts{false, false, false, false, false, false, false};
     for (const auto& p : split(o.products)) {
       if (p == "line_profiles") c.products.line_profiles = true;
       else if (p == "trailed_spectra") c.products.trailed_spectra = true;
       else if (p == "doppler_map") c.products.doppler_map = true;
       else if (p == "doppler_map_fbp") c.products.doppler_map_fbp = true;
       else if (p == "overlays") c.products.overlays = true;
+      else if (p == "disc") c.products.disc = true;
       else if (p == "png") c.products.png = true;
       else throw sphdisc::InputError("--products: '" + p + "' is not one of line_profiles, "
-                                     "trailed_spectra, doppler_map, doppler_map_fbp, overlays, png");
+                                     "trailed_spectra, doppler_map, doppler_map_fbp, overlays, disc, png");
     }
   }
   ob::validate(c, "option");
@@ -132,7 +133,7 @@ const sphdisc::app::Register reg{
        g["--cutoff"] = sub.add_option("--cutoff", o->cutoff, "FBP cut-off, fraction of Nyquist");
        g["--products"] = sub.add_option("--products", o->products,
                                         "comma list of line_profiles,trailed_spectra,doppler_map,"
-                                        "doppler_map_fbp,overlays,png (default all)");
+                                        "doppler_map_fbp,overlays,disc,png (default all)");
        return [o] { return run(*o); };
      }}};
 }  // namespace

@@ -7,5 +7,5 @@ target_include_directories(sphdisc_observe PRIVATE ${HDF5_INCLUDE_DIRS})
 # observe uses only the pure geometry of sph (units, Roche, errors); it reads
 # snapshots from files, never the simulation's memory.
 target_link_libraries(sphdisc_observe PUBLIC sphdisc_sph tomlplusplus::tomlplusplus
-  PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 PkgConfig::CFITSIO PNG::PNG OpenMP::OpenMP_CXX)
+  PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 PkgConfig::CFITSIO PkgConfig::PLPLOT OpenMP::OpenMP_CXX)
 target_compile_options(sphdisc_observe PRIVATE -Wall -Wextra)

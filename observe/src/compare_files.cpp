@@ -123,7 +123,7 @@ CompareFilesResult compare_files(const std::string& model, const std::string& ob
     const auto& c = r.maps;
     write_doppler_map_fits(res_fits, c.residual, meta, "residual",
                            "observed - scale * model, both normalised to unit flux");
-    write_map_png(res_png, c.residual, {});
+    write_map_png(res_png, c.residual, {}, {"Residual map, observed - scale x model", FluxUnit::kLineFraction, true});
     j += "  \"kind\": \"maps\",\n  \"correlation\": " + num(c.correlation) +
          ",\n  \"chi2\": " + num(c.chi2) + ",\n  \"chi2_reduced\": " + num(c.chi2_reduced) +
          ",\n  \"n\": " + std::to_string(c.n) + ",\n  \"fitted\": {\"scale\": " + num(c.scale) +
@@ -148,11 +148,11 @@ CompareFilesResult compare_files(const std::string& model, const std::string& ob
     r.spectra = compare_spectra(ms, od.spectra, od.sigma, o.spectra);
     const auto& c = r.spectra;
     write_trailed_spectra_fits(res_fits, c.residual, meta);
-    write_trailed_png(res_png, c.residual);
+    write_trailed_png(res_png, c.residual, {"Residual spectra, observed - model", od.observed ? FluxUnit::kContinuum : FluxUnit::kLineFraction, true});
     const std::string mfits = (fs::path(out_dir) / "model_at_data.fits").string();
     const std::string mpng = (fs::path(out_dir) / "model_at_data.png").string();
     write_trailed_spectra_fits(mfits, c.model_at_data, meta);
-    write_trailed_png(mpng, c.model_at_data);
+    write_trailed_png(mpng, c.model_at_data, {"Model spectra at the data's phases", od.observed ? FluxUnit::kContinuum : FluxUnit::kLineFraction});
     j += "  \"kind\": \"spectra\",\n  \"correlation\": " + num(c.correlation) +
          ",\n  \"chi2\": " + num(c.chi2) + ",\n  \"chi2_reduced\": " + num(c.chi2_reduced) +
          ",\n  \"n\": " + std::to_string(c.n) + ",\n  \"fitted\": {\"scale\": " + num(c.scale) +

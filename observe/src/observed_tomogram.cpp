@@ -233,9 +233,11 @@ TomogramOutcome run_observed_tomogram(const std::string& input, const std::strin
     overlays = make_overlays(meta.q, o.k1_kms * (1 + meta.q) / (meta.q * si), meta.inclination_deg);
   }
   const std::string png = sibling_path(out, ".png");
-  write_map_png(png, res.map, overlays);
-  write_trailed_png(sibling_path(out, "_predicted.png"), res.predicted);
-  write_trailed_png(sibling_path(out, "_data.png"), s);
+  const std::string name = fs::path(input).filename().string();
+  const FluxUnit unit = d.observed ? FluxUnit::kContinuum : FluxUnit::kLineFraction;
+  write_map_png(png, res.map, overlays, {(method == "fbp" ? "FBP" : "MEM") + std::string(" map of ") + name, unit});
+  write_trailed_png(sibling_path(out, "_predicted.png"), res.predicted, {"Spectra the map predicts", unit});
+  write_trailed_png(sibling_path(out, "_data.png"), s, {"Spectra of " + name + " as reconstructed", unit});
   std::string j = "{\n";
   j += "  \"input\": " + json_string(input) + ",\n";
   j += "  \"method\": " + json_string(method) + ",\n";

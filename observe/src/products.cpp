@@ -122,7 +122,7 @@ ObserveConfig observe_config_from_toml(const toml::table& scene, const std::stri
   if (const toml::node* p = s.get("products")) {
     const toml::array* a = p->as_array();
     if (!a) s.fail("products", "expected an array of product names");
-    ObserveProducts none{false, false, false, false, false, false};
+    ObserveProducts none{false, false, false, false, false, false, false};
     c.products = none;
     for (const auto& e : *a) {
       const auto name = e.value<std::string>();
@@ -132,10 +132,11 @@ ObserveConfig observe_config_from_toml(const toml::table& scene, const std::stri
       else if (*name == "doppler_map") c.products.doppler_map = true;
       else if (*name == "doppler_map_fbp") c.products.doppler_map_fbp = true;
       else if (*name == "overlays") c.products.overlays = true;
+      else if (*name == "disc") c.products.disc = true;
       else if (*name == "png") c.products.png = true;
       else
         s.fail("products", "'" + *name + "' is not one of line_profiles, trailed_spectra, "
-                           "doppler_map, doppler_map_fbp, overlays, png");
+                           "doppler_map, doppler_map_fbp, overlays, disc, png");
     }
   }
   // [observe.emission]
@@ -191,6 +192,14 @@ void validate(const ObserveConfig& c, const std::string& where) {
     bad("temperature_min_K", "expected 0 <= temperature_min_K < temperature_max_K");
 }
 
+namespace {
+std::string deg(double d) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g#uo#d", d);
+  return b;
+}
+}  // namespace
+
 ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
                            const std::string& out_dir) {
   validate(cfg, "observe");
@@ -239,7 +248,7 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
   };
 
   std::vector<OverlayCurve> overlays;
-  if (want.overlays || (want.png && (want.doppler_map || want.doppler_map_fbp))) {
+  if (want.overlays || want.disc || (want.png && (want.doppler_map || want.doppler_map_fbp))) {
     OverlayOptions oo;
     double v_start = cfg.stream_v_start_kms;
     if (v_start < 0) {
@@ -254,6 +263,10 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
     oo.stream_v_start = v_start / em.v0_kms;
     overlays = make_overlays(snap.q, em.v0_kms, obs.inclination_deg, oo);
   }
+  if (want.disc) {
+    write_disc_png(file("disc.png"), snap, overlays);
+    write_column_density_png(file("column_density.png"), snap, overlays);
+  }
   if (want.overlays) {
     write_overlays_fits(file("overlays.fits"), overlays, meta);
     write_overlays_csv(file("overlays.csv"), overlays);
@@ -263,28 +276,31 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
         line_profiles(em, obs, cfg.phases, axis, cfg.emission.instrumental_fwhm_kms);
     write_line_profiles_fits(file("line_profiles.fits"), lp, meta);
     write_line_profiles_csv(file("line_profiles.csv"), lp);
-    if (want.png) write_profiles_png(file("line_profiles.png"), lp);
+    if (want.png) write_profiles_png(file("line_profiles.png"), lp, {"Line profiles, i = " + deg(obs.inclination_deg)});
   }
   if (want.trailed_spectra || want.doppler_map_fbp) {
     const TrailedSpectra ts = line_profiles(em, obs, orbit_phases(cfg.n_phases), axis,
                                             cfg.emission.instrumental_fwhm_kms);
     if (want.trailed_spectra) {
       write_trailed_spectra_fits(file("trailed_spectra.fits"), ts, meta);
-      if (want.png) write_trailed_png(file("trailed_spectra.png"), ts);
+      if (want.png)
+        write_trailed_png(file("trailed_spectra.png"), ts, {"Trailed spectra, i = " + deg(obs.inclination_deg)});
     }
     if (want.doppler_map_fbp) {
       const DopplerMap fbp = filtered_back_projection(ts, grid, cfg.fbp_window, cfg.fbp_cutoff);
       write_doppler_map_fits(file("doppler_map_fbp.fits"), fbp, meta, "fbp",
                              "Filtered back-projection, window " + to_string(cfg.fbp_window) +
                                  ", cutoff " + std::to_string(cfg.fbp_cutoff) + " Nyquist");
-      if (want.png) write_map_png(file("doppler_map_fbp.png"), fbp, overlays);
+      if (want.png)
+        write_map_png(file("doppler_map_fbp.png"), fbp, overlays,
+                      {"Doppler map, filtered back-projection (" + to_string(cfg.fbp_window) + " window)"});
     }
   }
   if (want.doppler_map) {
     const DopplerMap model = model_doppler_map(em, obs, grid);
     write_doppler_map_fits(file("doppler_map.fits"), model, meta, "model",
                            "Model map: emission-weighted particles binned at (Vx, Vy).");
-    if (want.png) write_map_png(file("doppler_map.png"), model, overlays);
+    if (want.png) write_map_png(file("doppler_map.png"), model, overlays, {"Model Doppler map, i = " + deg(obs.inclination_deg)});
   }
   return res;
 }

@@ -1,154 +1,166 @@
 #include "sphdisc/observe/quicklook.hpp"
 
-#include <png.h>
-
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstdint>
+#include <numeric>
 #include <string>
 
-#include "sphdisc/error.hpp"
-#include "sphdisc/observe/atomic_output.hpp"
-#include "raster.hpp"
+#include "plot.hpp"
 
 namespace sphdisc::observe {
 namespace {
 
-using raster::Canvas;
-using raster::Rgb;
+using plot::Box;
+using plot::ColourMap;
+using plot::Figure;
 
+const char* kVelocityUnit = "(km s#u-1#d)";
 
-// A perceptual black-purple-orange-yellow ramp (control points sampled from
-// the 'inferno' colour map), linearly interpolated.
-Rgb colour(double t) {
-  static const double cp[][3] = {{0, 0, 4},      {40, 11, 84},  {101, 21, 110}, {159, 42, 99},
-                                 {212, 72, 66},  {245, 125, 21}, {250, 193, 39}, {252, 255, 164}};
-  t = std::clamp(t, 0.0, 1.0) * 7.0;
-  const int i = std::min(6, static_cast<int>(t));
-  const double f = t - i;
-  Rgb c;
-  for (int k = 0; k < 3; ++k)
-    c[k] = static_cast<std::uint8_t>(std::lround(cp[i][k] + f * (cp[i + 1][k] - cp[i][k])));
-  return c;
-}
-
-double percentile_scale(const std::vector<double>& v) {
+// The colour range of an image: [0, 99.5th percentile of the positive values],
+// or symmetric about 0 over the 99.5th percentile of |v| for residuals.
+struct Scale {
+  double lo, hi;
+  bool clipped_low, clipped_high;
+};
+Scale colour_scale(const std::vector<double>& v, bool residual) {
+  Scale s{0, 1, false, false};
   std::vector<double> pos;
-  for (double x : v)
-    if (x > 0 && std::isfinite(x)) pos.push_back(x);
-  if (pos.empty()) return 1.0;
-  const std::size_t k = static_cast<std::size_t>(0.995 * (pos.size() - 1));
-  std::nth_element(pos.begin(), pos.begin() + k, pos.end());
-  return pos[k] > 0 ? pos[k] : 1.0;
+  double vmin = 0, vmax = 0;
+  for (double x : v) {
+    if (!std::isfinite(x)) continue;
+    vmin = std::min(vmin, x);
+    vmax = std::max(vmax, x);
+    if (residual ? x != 0 : x > 0) pos.push_back(std::abs(x));
+  }
+  const double top = pos.empty() ? 1.0 : plot::quantile(pos, 0.995);
+  if (residual) {
+    s = {-top, top, vmin < -top, vmax > top};
+  } else {
+    s = {0, top, vmin < 0, vmax > top};
+  }
+  return s;
 }
 
-void write_png(const std::string& path, const Canvas& c) { write_rgb_png(path, c.w, c.h, c.px); }
+// "flux density (10^-6 x line flux per (km/s)^2)" and its scale, for maps
+// (per_area) or spectra.
+std::string flux_label(const PlotText& t, bool per_area, double scale) {
+  std::string q = t.residual ? "residual" : "flux density";
+  std::string unit;
+  if (t.flux == FluxUnit::kContinuum)
+    unit = per_area ? "(F/F#dc#u - 1) per km s#u-1#d" : "F/F#dc#u - 1";
+  else
+    unit = per_area ? "line flux per (km s#u-1#d)#u2#d" : "line flux per km s#u-1#d";
+  const std::string f = plot::decade_label(scale);
+  return q + " (" + (f.empty() ? "" : f + "× ") + unit + ")";
+}
+
+std::vector<double> scaled(const std::vector<double>& v, double s) {
+  std::vector<double> out(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[i] / s;
+  return out;
+}
 
 }  // namespace
 
 void write_map_png(const std::string& path, const DopplerMap& map,
-                   const std::vector<OverlayCurve>& overlays) {
+                   const std::vector<OverlayCurve>& overlays, const PlotText& text) {
   const int n = map.grid.n;
-  const int s = std::max(1, (512 + n - 1) / n);  // integer zoom to >= 512 px
-  Canvas c(n * s, n * s, {0, 0, 0});
-  const double top = percentile_scale(map.image);
-  for (int iy = 0; iy < n; ++iy)
-    for (int ix = 0; ix < n; ++ix) {
-      const Rgb col = colour(map.at(ix, iy) / top);
-      for (int a = 0; a < s; ++a)
-        for (int b = 0; b < s; ++b) c.set(ix * s + a, (n - 1 - iy) * s + b, col);
-    }
-  const double px = map.grid.pixel_kms(), vm = map.grid.v_max_kms;
-  auto X = [&](double vx) { return (vx + vm) / px * s; };
-  auto Y = [&](double vy) { return (vm - vy) / px * s; };
-  for (const auto& o : overlays) {
-    Rgb col{255, 255, 255};
-    if (o.name == "stream_ballistic") col = {0, 255, 255};
-    if (o.name == "stream_keplerian") col = {60, 255, 60};
-    if (o.vx.size() == 1) {
-      c.cross(X(o.vx[0]), Y(o.vy[0]), 6, o.name == "primary" ? Rgb{255, 80, 80} : Rgb{255, 255, 255});
-      continue;
-    }
-    for (std::size_t i = 1; i < o.vx.size(); ++i)
-      c.line(X(o.vx[i - 1]), Y(o.vy[i - 1]), X(o.vx[i]), Y(o.vy[i]), col, 2);
-  }
-  char label[64];
-  std::snprintf(label, sizeof label, "Vx,Vy +-%.0f km/s", vm);
-  c.text(6, 6, label, {255, 255, 255});
-  write_png(path, c);
+  const double vm = map.grid.v_max_kms;
+  Scale sc = colour_scale(map.image, text.residual);
+  const double unit = plot::decade_scale(sc.hi);
+  // A square panel of 0.66 x 760 px, room right of it for the colour bar.
+  const int W = 760, H = 640;
+  Figure f(path, W, H);
+  f.page_title(text.title.empty() ? "Doppler map" : text.title);
+  const double side = 0.66 * W / H, y0 = 70.0 / H;
+  f.panel(Box{0.13, 0.79, y0, y0 + side}, -vm, vm, -vm, vm, true);
+  f.image(scaled(map.image, unit), n, n, sc.lo / unit, sc.hi / unit,
+          text.residual ? ColourMap::kDiverging : ColourMap::kSequential);
+  plot::doppler_overlays(f, overlays);
+  f.axes(std::string("V#dx#u ") + kVelocityUnit, std::string("V#dy#u ") + kVelocityUnit);
+  f.colour_bar(flux_label(text, true, unit), sc.lo / unit, sc.hi / unit,
+               text.residual ? ColourMap::kDiverging : ColourMap::kSequential, sc.clipped_low,
+               sc.clipped_high);
+  f.save();
 }
 
-void write_trailed_png(const std::string& path, const TrailedSpectra& s) {
+void write_trailed_png(const std::string& path, const TrailedSpectra& s, const PlotText& text) {
   const int nv = s.velocity.n, np = static_cast<int>(s.phases.size());
-  const int sx = std::max(1, 512 / std::max(1, nv)), sy = std::max(1, 512 / std::max(1, np));
-  Canvas c(nv * sx, np * sy, {0, 0, 0});
-  const double top = percentile_scale(s.flux);
-  for (int k = 0; k < np; ++k)
-    for (int j = 0; j < nv; ++j) {
-      const Rgb col = colour(s.at(k, j) / top);
-      for (int a = 0; a < sx; ++a)
-        for (int b = 0; b < sy; ++b) c.set(j * sx + a, (np - 1 - k) * sy + b, col);
+  std::vector<int> order(np);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return s.phases[a] < s.phases[b]; });
+  // Typical spacing: the median gap between successive phases.
+  std::vector<double> gaps;
+  for (int i = 1; i < np; ++i) gaps.push_back(s.phases[order[i]] - s.phases[order[i - 1]]);
+  double d = gaps.empty() ? 0.02 : plot::quantile(gaps, 0.5);
+  if (!(d > 0)) d = 0.02;
+  const double p0 = np ? s.phases[order.front()] - 0.5 * d : 0.0;
+  const double p1 = np ? s.phases[order.back()] + 0.5 * d : 1.0;
+  // Rows on a uniform phase grid, each the nearest spectrum when that is
+  // within the typical spacing (no spectrum is stretched over a gap).
+  const int rows = std::clamp(static_cast<int>(std::ceil((p1 - p0) / d * 8)), 1, 2000);
+  std::vector<double> img(static_cast<std::size_t>(rows) * nv, std::nan(""));
+  for (int r = 0; r < rows; ++r) {
+    const double ph = p0 + (r + 0.5) * (p1 - p0) / rows;
+    int best = -1;
+    double bd = 1e300;
+    for (int k = 0; k < np; ++k)
+      if (std::abs(s.phases[k] - ph) < bd) {
+        bd = std::abs(s.phases[k] - ph);
+        best = k;
+      }
+    if (best < 0 || bd > d) continue;
+    for (int j = 0; j < nv; ++j) img[static_cast<std::size_t>(r) * nv + j] = s.at(best, j);
+  }
+  Scale sc = colour_scale(s.flux, text.residual);
+  if (!text.residual) {
+    // Spectra on a continuum or a floor: start the scale at the data's low end.
+    const double floor = plot::quantile(s.flux, 0.005);
+    if (floor > 0 && floor < sc.hi) sc = {floor, sc.hi, true, sc.clipped_high};
+  }
+  const double unit = plot::decade_scale(sc.hi);
+  Figure f(path, 760, 760);
+  f.page_title(text.title.empty() ? "Trailed spectra" : text.title);
+  f.panel(Box{0.14, 0.80, 0.09, 0.90}, s.velocity.lower_edge(0), s.velocity.lower_edge(nv), p0, p1);
+  f.image(scaled(img, unit), nv, rows, sc.lo / unit, sc.hi / unit,
+          text.residual ? ColourMap::kDiverging : ColourMap::kSequential);
+  f.axes(std::string("radial velocity ") + kVelocityUnit, "orbital phase (cycles)");
+  f.colour_bar(flux_label(text, false, unit), sc.lo / unit, sc.hi / unit,
+               text.residual ? ColourMap::kDiverging : ColourMap::kSequential, sc.clipped_low,
+               sc.clipped_high);
+  f.save();
+}
+
+void write_profiles_png(const std::string& path, const TrailedSpectra& s, const PlotText& text) {
+  const int nv = s.velocity.n;
+  double top = 0, bottom = 0;
+  for (double v : s.flux)
+    if (std::isfinite(v)) {
+      top = std::max(top, v);
+      bottom = std::min(bottom, v);
     }
-  write_png(path, c);
-}
-
-void write_profiles_png(const std::string& path, const TrailedSpectra& s) {
-  const int W = 720, H = 440, m = 30;  // margin: room for the labels
-  Canvas c(W, H, {255, 255, 255});
-  const double v0 = s.velocity.lower_edge(0), v1 = s.velocity.lower_edge(s.velocity.n);
-  auto X = [&](double v) { return m + (v - v0) / (v1 - v0) * (W - 2 * m); };
-  auto Y = [&](double f) { return H - m - f * (H - 2 * m); };
-  for (double v = std::ceil(v0 / 500) * 500; v <= v1; v += 500) {
-    c.line(X(v), m, X(v), H - m, v == 0 ? Rgb{120, 120, 120} : Rgb{215, 215, 215}, 1);
-    char t[32];
-    std::snprintf(t, sizeof t, "%.0f", v);
-    c.text(static_cast<int>(X(v)) - 4 * static_cast<int>(std::string(t).size()), H - m + 6, t,
-           {0, 0, 0});
-  }
-  c.text(W - m - 32, H - 12, "km/s", {0, 0, 0});
-  c.line(m, m, W - m, m, {0, 0, 0});
-  c.line(m, H - m, W - m, H - m, {0, 0, 0});
-  c.line(m, m, m, H - m, {0, 0, 0});
-  c.line(W - m, m, W - m, H - m, {0, 0, 0});
-  static const Rgb pal[] = {{0, 0, 0}, {214, 39, 40}, {31, 119, 180}, {44, 160, 44},
-                            {148, 103, 189}, {255, 127, 14}};
+  if (!(top > bottom)) top = bottom + 1;
+  const double unit = plot::decade_scale(top);
+  Figure f(path, 860, 580);
+  f.page_title(text.title.empty() ? "Line profiles" : text.title);
+  f.panel(Box{0.12, 0.96, 0.12, 0.90}, s.velocity.lower_edge(0), s.velocity.lower_edge(nv),
+          bottom / unit, 1.08 * top / unit);
+  f.axes(std::string("radial velocity ") + kVelocityUnit, flux_label(text, false, unit), "", true);
+  std::vector<double> v(nv);
+  for (int j = 0; j < nv; ++j) v[j] = s.velocity.centre(j);
+  std::vector<plot::LegendEntry> legend;
   for (std::size_t k = 0; k < s.phases.size(); ++k) {
-    double peak = 0;
-    for (int j = 0; j < s.velocity.n; ++j) peak = std::max(peak, s.at(k, j));
-    char t[32];
+    std::vector<double> y(nv);
+    for (int j = 0; j < nv; ++j) y[j] = s.at(k, j) / unit;
+    f.line(v, y, plot::series_colour(k), 2.0);
+    char t[48];
     std::snprintf(t, sizeof t, "phase %.3g", s.phases[k]);
-    if (k < 12) c.text(m + 8, m + 8 + 14 * static_cast<int>(k), t, pal[k % 6]);
-    if (!(peak > 0)) continue;
-    for (int j = 1; j < s.velocity.n; ++j)
-      c.line(X(s.velocity.centre(j - 1)), Y(s.at(k, j - 1) / peak), X(s.velocity.centre(j)),
-             Y(s.at(k, j) / peak), pal[k % 6], 2);
+    if (k < 12) legend.push_back({t, plot::series_colour(k)});
   }
-  write_png(path, c);
-}
-
-void write_rgb_png(const std::string& path, int width, int height, const std::vector<std::uint8_t>& rgb) {
-  AtomicOutput out(path);
-  FILE* fp = std::fopen(out.temp_path().c_str(), "wb");
-  if (!fp) throw IoError(path + ": cannot be written");
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
-    throw IoError(path + ": cannot be written (libpng)");
-  }
-  png_init_io(png, fp);
-  png_set_IHDR(png, info, width, height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < height; ++y)
-    png_write_row(png, const_cast<png_bytep>(&rgb[static_cast<std::size_t>(y) * width * 3]));
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  if (std::fclose(fp) != 0) throw IoError(path + ": cannot be written");
-  out.commit();
+  if (s.phases.size() > 12) legend.push_back({"(first 12 of " + std::to_string(s.phases.size()) + ")", plot::kWhite});
+  f.legend(legend, "tr");
+  f.save();
 }
 
 }  // namespace sphdisc::observe
