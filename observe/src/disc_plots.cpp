@@ -121,9 +121,9 @@ void write_disc_png(const std::string& path, const Snapshot& snap,
   const double zr = std::max(0.25 * R, std::ceil(1.2 * plot::quantile(az, 0.999) * 100.0) / 100.0);
   const int W = 760;
   const double xy_h = 0.76 * W, xz_h = 0.76 * W * zr / R;
-  const int H = static_cast<int>(std::lround(xy_h + xz_h + 210));
+  const int H = static_cast<int>(std::lround(xy_h + xz_h + 240));
   Figure f(path, W, H);
-  f.page_title("Disc particles, co-rotating frame: " + time_and_count(snap));
+  f.page_title("Particles at " + time_and_count(snap));
   const double top = 1.0 - 70.0 / H, gap = 80.0 / H;
   const double y_xy0 = top - xy_h / H, y_xz1 = y_xy0 - gap, y_xz0 = y_xz1 - xz_h / H;
   const plot::Colour ink{20, 20, 60};
@@ -151,7 +151,7 @@ void write_column_density_png(const std::string& path, const Snapshot& snap,
   const double hi = positive.empty() ? 1.0 : std::ceil(plot::quantile(positive, 0.995) * 10) / 10;
   const double lo = hi - 4.0;  // four decades
   Figure f(path, 760, 720);
-  f.page_title("Column density: " + time_and_count(snap));
+  f.page_title("Column density at " + time_and_count(snap));
   f.panel(Box{0.14, 0.80, 0.09, 0.90}, -R, R, -R, R, true);
   f.image(sigma, n, n, lo, hi, plot::ColourMap::kSequential);
   draw_lobe_and_stars(f, overlays, plot::kWhite, false);

@@ -191,7 +191,7 @@ void Figure::colour_bar(const std::string& label, double lo, double hi, ColourMa
   pls_->gspa(px0, px1, py0, py1);
   pls_->gchr(def, ht);
   const double bar_mm = 0.065 * (vx1 - vx0) * (px1 - px0);
-  pls_->mtex("r", bar_mm / ht + 5.2, 0.5, 0.5, label.c_str());
+  pls_->mtex("r", bar_mm / ht + 5.8, 0.5, 0.5, label.c_str());
 }
 
 void Figure::line(const std::vector<double>& x, const std::vector<double>& y, Colour c, double width,
@@ -291,7 +291,7 @@ void Figure::save() {
 double decade_scale(double magnitude) {
   if (!(magnitude > 0) || !std::isfinite(magnitude)) return 1.0;
   const int e = static_cast<int>(std::floor(std::log10(magnitude)));
-  const int k = e >= 0 && e < 3 ? 0 : 3 * static_cast<int>(std::floor(e / 3.0));
+  const int k = e >= -2 && e < 3 ? 0 : 3 * static_cast<int>(std::floor(e / 3.0));
   return std::pow(10.0, k);
 }
 

@@ -105,7 +105,8 @@ class Figure {
   bool log_x_ = false, log_y_ = false, ended_ = false;
 };
 
-// 10^k with the data's magnitude in [1, 1000): plotted values are divided by
+// 1 for magnitudes in [0.01, 1000), else 10^k (k a multiple of 3) with the
+// data's magnitude divided by it in [1, 1000): plotted values are divided by
 // it and the axis label says "10^k" (no tick labels like 0.000012).
 double decade_scale(double magnitude);
 // "10#u-3#d " for 1e-3, "" for 1: the factor to put in a label.

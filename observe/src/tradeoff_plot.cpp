@@ -34,7 +34,7 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   f.page_title(title);
   f.panel(plot::Box{0.12, 0.96, 0.12, 0.90}, tx0, tx1, ey0, ey1, false, true, true);
   f.axes("simulation wall time (s)",
-         "error = max(line L1, 1 - map corr., |#gDr/r|, |#gDM#u.#d/M#u.#d|)", "", true);
+         "error = max(line L1, 1 - map corr., |Δr/r|, |ΔṀ/Ṁ|)", "", true);
   // Pareto front, in order of wall time.
   std::vector<const TradeoffRow*> front;
   for (const auto& w : r.rows)
@@ -56,7 +56,7 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
     // Schemes other than the first (global steps) hollow.
     const bool hollow = w.entry.stepping != kSteppingSchemes.front();
     const std::vector<double> x{std::log10(w.wall_s)}, y{Y(w.error)};
-    f.symbols(x, y, std::isfinite(w.error) ? c : bad, hollow ? "○" : "●", 1.6);
+    f.symbols(x, y, std::isfinite(w.error) ? c : bad, hollow ? "○" : "●", 1.3);
   }
   using E = plot::LegendEntry;
   f.legend({{"reference (error 0, on the bottom edge)", ref, E::kSymbol, "●"},
@@ -66,7 +66,7 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
             {"filled: global steps, hollow: block steps", m4, E::kSymbol, "○"},
             {"error not finite", bad, E::kSymbol, "●"},
             {"Pareto front", front_c}},
-           "tr");
+           "bl");
   f.save();
 }
 

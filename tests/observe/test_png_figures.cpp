@@ -1,0 +1,240 @@
+// Every command that writes PNGs (observe, tomogram, compare, tradeoff --replot)
+// writes valid PNGs of the sizes quicklook.hpp states, with a picture in them
+// (not one colour, not blank); and the column-density map's kernel and
+// deposit against their analytic values.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "observe_builders.hpp"
+#include "sphdisc/observe/quicklook.hpp"
+
+namespace fs = std::filesystem;
+using namespace sphdisc;
+
+namespace {
+
+fs::path work_dir() {
+  static const fs::path d = fs::temp_directory_path() / ("sphdisc_png_" + std::to_string(getpid()));
+  return d;
+}
+
+int run(const std::string& args) {
+  const std::string cmd = std::string(SPHDISC_BINARY) + " " + args + " > " +
+                          (work_dir() / "log.txt").string() + " 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+struct Png {
+  std::string error;  // empty when the file decoded
+  int width = 0, height = 0;
+  std::set<std::uint32_t> colours;
+  double non_white = 0;  // fraction of pixels that are not the white background
+};
+
+std::uint32_t be32(const unsigned char* p) {
+  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | p[3];
+}
+
+// A small PNG reader (8-bit RGB or RGBA, not interlaced: what cairo writes):
+// checks the signature and every chunk's CRC, inflates IDAT, undoes the
+// scanline filters (PNG spec, Sect. 9).
+Png read_png(const fs::path& path) {
+  Png r;
+  std::ifstream f(path, std::ios::binary);
+  std::vector<unsigned char> b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (b.size() < 8 || !std::equal(sig, sig + 8, b.begin())) return r.error = "no PNG signature", r;
+  std::vector<unsigned char> idat;
+  int depth = 0, type = 0, interlace = 0;
+  bool end = false;
+  for (std::size_t p = 8; p + 12 <= b.size() && !end;) {
+    const std::uint32_t len = be32(&b[p]);
+    if (p + 12 + len > b.size()) return r.error = "truncated chunk", r;
+    const std::string kind(reinterpret_cast<const char*>(&b[p + 4]), 4);
+    const unsigned char* data = &b[p + 8];
+    if (crc32(crc32(0, &b[p + 4], 4), data, len) != be32(data + len)) return r.error = "bad CRC in " + kind, r;
+    if (kind == "IHDR") {
+      r.width = static_cast<int>(be32(data));
+      r.height = static_cast<int>(be32(data + 4));
+      depth = data[8];
+      type = data[9];
+      interlace = data[12];
+    } else if (kind == "IDAT") {
+      idat.insert(idat.end(), data, data + len);
+    } else if (kind == "IEND") {
+      end = true;
+    }
+    p += 12 + len;
+  }
+  if (!end) return r.error = "no IEND", r;
+  if (depth != 8 || (type != 2 && type != 6) || interlace != 0)
+    return r.error = "unexpected format (depth " + std::to_string(depth) + ", type " + std::to_string(type) + ")", r;
+  const int bpp = type == 6 ? 4 : 3;
+  const std::size_t stride = static_cast<std::size_t>(r.width) * bpp;
+  std::vector<unsigned char> raw((stride + 1) * r.height);
+  uLongf n = raw.size();
+  if (uncompress(raw.data(), &n, idat.data(), idat.size()) != Z_OK || n != raw.size())
+    return r.error = "IDAT does not inflate to height x (1 + width x bpp) bytes", r;
+  std::vector<unsigned char> prev(stride, 0), cur(stride);
+  std::size_t white = 0;
+  for (int y = 0; y < r.height; ++y) {
+    const unsigned char* in = &raw[y * (stride + 1)];
+    const int filter = in[0];
+    for (std::size_t i = 0; i < stride; ++i) {
+      const int a = i >= static_cast<std::size_t>(bpp) ? cur[i - bpp] : 0, up = prev[i],
+                c = i >= static_cast<std::size_t>(bpp) ? prev[i - bpp] : 0;
+      int pred = 0;
+      switch (filter) {
+        case 0: pred = 0; break;
+        case 1: pred = a; break;
+        case 2: pred = up; break;
+        case 3: pred = (a + up) / 2; break;
+        case 4: {
+          const int p0 = a + up - c, pa = std::abs(p0 - a), pb = std::abs(p0 - up), pc = std::abs(p0 - c);
+          pred = pa <= pb && pa <= pc ? a : pb <= pc ? up : c;
+          break;
+        }
+        default: return r.error = "bad filter type", r;
+      }
+      cur[i] = static_cast<unsigned char>(in[1 + i] + pred);
+    }
+    for (int x = 0; x < r.width; ++x) {
+      const unsigned char* px = &cur[static_cast<std::size_t>(x) * bpp];
+      const std::uint32_t rgb = (std::uint32_t(px[0]) << 16) | (std::uint32_t(px[1]) << 8) | px[2];
+      r.colours.insert(rgb);
+      white += rgb == 0xffffff;
+    }
+    prev = cur;
+  }
+  r.non_white = 1.0 - static_cast<double>(white) / (static_cast<double>(r.width) * r.height);
+  return r;
+}
+
+// A figure: decodes, has the stated size, and holds a picture: many colours
+// (images, anti-aliased text), and between `min_ink` and 99% of its pixels
+// not background.
+void expect_figure(const fs::path& p, int width, int height, double min_ink) {
+  SCOPED_TRACE(p.string());
+  ASSERT_TRUE(fs::exists(p));
+  const Png png = read_png(p);
+  ASSERT_EQ(png.error, "");
+  EXPECT_EQ(png.width, width);
+  if (height > 0) EXPECT_EQ(png.height, height);
+  EXPECT_GT(png.colours.size(), 50u);
+  EXPECT_GT(png.non_white, min_ink);
+  EXPECT_LT(png.non_white, 0.99);
+}
+
+class PngFigures : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::remove_all(work_dir());
+    fs::create_directories(work_dir());
+    obstest::write_snapshot_h5((work_dir() / "disc.h5").string(), obstest::constructed_disc(0.5, 5000, 1e4));
+    observe_rc = run("observe " + (work_dir() / "disc.h5").string() + " --out " + (work_dir() / "obs").string() +
+                     " --inclination 70 --n-phases 24 --bins 96 --v-max 1500");
+  }
+  static void TearDownTestSuite() { fs::remove_all(work_dir()); }
+  static int observe_rc;
+};
+int PngFigures::observe_rc = -1;
+
+TEST_F(PngFigures, ObserveWritesEveryFigure) {
+  ASSERT_EQ(observe_rc, 0);
+  const fs::path o = work_dir() / "obs";
+  expect_figure(o / "line_profiles.png", 860, 580, 0.02);
+  expect_figure(o / "trailed_spectra.png", 760, 760, 0.3);  // an image over most of the page
+  expect_figure(o / "doppler_map.png", 760, 640, 0.3);
+  expect_figure(o / "doppler_map_fbp.png", 760, 640, 0.3);
+  expect_figure(o / "column_density.png", 760, 720, 0.3);
+  expect_figure(o / "disc.png", 760, -1, 0.01);  // height follows the disc's thickness
+  EXPECT_GT(read_png(o / "disc.png").height, 760);
+}
+
+TEST_F(PngFigures, TomogramAndCompareWriteFigures) {
+  ASSERT_EQ(observe_rc, 0);
+  const fs::path o = work_dir() / "obs", t = work_dir() / "tomo";
+  fs::create_directories(t);
+  // The U Gem set, as in docs/observed-data.md (FBP: seconds).
+  const std::string list = std::string(SPHDISC_SOURCE_DIR) + "/data/observed/ugem99/ugem0all.fas";
+  ASSERT_EQ(run("tomogram " + list + " --method fbp --rest-wavelength 6562.8 --gamma 36 --q 0.35 --k1 107"
+                " --inclination 70 --out " + (t / "fbp.fits").string()), 0);
+  expect_figure(t / "fbp.png", 760, 640, 0.3);
+  expect_figure(t / "fbp_predicted.png", 760, 760, 0.3);
+  expect_figure(t / "fbp_data.png", 760, 760, 0.3);
+  ASSERT_EQ(run("compare " + (o / "doppler_map.fits").string() + " " + (o / "doppler_map_fbp.fits").string() +
+                " --out " + (work_dir() / "cmp_maps").string()), 0);
+  expect_figure(work_dir() / "cmp_maps" / "residual.png", 760, 640, 0.3);
+  ASSERT_EQ(run("compare " + (t / "fbp_predicted.fits").string() + " " + list +
+                " --rest-wavelength 6562.8 --dv 75 --out " + (work_dir() / "cmp_spectra").string()), 0);
+  expect_figure(work_dir() / "cmp_spectra" / "residual.png", 760, 760, 0.3);
+  expect_figure(work_dir() / "cmp_spectra" / "model_at_data.png", 760, 760, 0.3);
+}
+
+TEST_F(PngFigures, TradeoffReplotOfTheDocsTable) {
+  const fs::path out = work_dir() / "tradeoff.png";
+  ASSERT_EQ(run("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " + out.string()), 0);
+  expect_figure(out, 860, 620, 0.02);
+}
+
+TEST_F(PngFigures, UnwritablePathIsOneErrorAndNoFile) {
+  // A figure into a folder that is a file: an error naming it, no crash, nothing left.
+  std::ofstream(work_dir() / "not_a_dir") << "x";
+  const fs::path bad = work_dir() / "not_a_dir" / "t.png";
+  EXPECT_NE(run("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " + bad.string()), 0);
+  std::ifstream log(work_dir() / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("t.png"), std::string::npos) << text;
+  EXPECT_EQ(text.find("PLPLOT"), std::string::npos) << text;
+}
+
+// The column of the 3-D M4 kernel: at R = 0 it is 2 sigma_3 int_0^2 w(u) du
+// = (2 / pi) (11/16 + 1/16) = 1.5 / pi (in 1/h^2), and it integrates to 1 over
+// the plane (2 pi int F(q) q dq, midpoint rule).
+TEST(ColumnDensity, M4ColumnKernelCentreAndNormalisation) {
+  EXPECT_NEAR(observe::m4_column_kernel(0.0), 1.5 / M_PI, 1e-6);
+  EXPECT_EQ(observe::m4_column_kernel(2.0), 0.0);
+  double s = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double q = 2.0 * (i + 0.5) / n;
+    s += 2 * M_PI * q * observe::m4_column_kernel(q) * 2.0 / n;
+  }
+  EXPECT_NEAR(s, 1.0, 1e-5);
+}
+
+// One particle of mass m and smoothing length h much larger than a cell: the
+// surface density at its position is m F(0) / h^2 (to the cell-centre offset,
+// well under 1%), the map holds exactly its mass, and a second particle
+// doubles the value.
+TEST(ColumnDensity, OneParticleMatchesTheKernelColumn) {
+  auto s = obstest::empty_snapshot(1.0);
+  const double h = 0.05, m = 2.0;
+  obstest::add_particle(s, 0.0, 0.0, 0.0, 0, 0, 0, m, 1e4);
+  s.smoothing_length = {h};
+  const int n = 201;
+  const double half = 0.3, cell = 2 * half / n;
+  auto sigma = observe::column_density(s, n, 0.0, 0.0, half);
+  const double centre = sigma[static_cast<std::size_t>(n / 2) * n + n / 2];
+  EXPECT_NEAR(centre / (m * 1.5 / M_PI / (h * h)), 1.0, 0.01);
+  double total = 0;
+  for (double v : sigma) total += v * cell * cell;
+  EXPECT_NEAR(total, m, 1e-12 * m);
+  obstest::add_particle(s, 0.0, 0.0, 0.01, 0, 0, 0, m, 1e4);
+  s.smoothing_length.push_back(h);
+  sigma = observe::column_density(s, n, 0.0, 0.0, half);
+  EXPECT_NEAR(sigma[static_cast<std::size_t>(n / 2) * n + n / 2] / centre, 2.0, 1e-12);
+}
+
+}  // namespace
