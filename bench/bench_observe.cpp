@@ -1,12 +1,15 @@
 // Throughput of the observables: line profiles (particles x phases per second)
-// and the model Doppler map, on a constructed Keplerian disc at 1e4 K.
-//   build-observe/bench/bench_observe --benchmark_counters_tabular=true
+// and the model Doppler map, on a constructed Keplerian disc at 1e4 K; and the time of the
+// maximum-entropy map of the U Gem set as `sphdisc tomogram ... --method mem` makes it.
+//   OMP_NUM_THREADS=1 build/bench/bench_observe --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <random>
 
 #include "sphdisc/observe/line_profiles.hpp"
+#include "sphdisc/observe/mem.hpp"
+#include "sphdisc/observe/observed_tomogram.hpp"
 #include "sphdisc/observe/products.hpp"
 #include "sphdisc/observe/tomography.hpp"
 
@@ -63,4 +66,22 @@ void BM_Fbp(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(filtered_back_projection(s, MapGrid{256, 2000}));
 }
 BENCHMARK(BM_Fbp)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
+// U Gem's 28 H-alpha spectra (data/observed/ugem99) on the command's default map: 100 x 100
+// pixels over +-1200 km/s, spectra rebinned to the 24 km/s pixel, floating default, chi^2/N = 1;
+// the settings of docs/observed-data.md. Loading the spectra is outside the timed loop.
+void BM_MemUGem(benchmark::State& st) {
+  ObservedTomogramOptions o;
+  o.observed.rest_wavelength_A = 6562.8;
+  o.gamma_kms = 36;
+  const MapGrid grid{100, o.observed.v_max_kms};
+  const TomogramData d = load_tomogram_data(
+      std::string(SPHDISC_SOURCE_DIR) + "/data/observed/ugem99/ugem0all.fas", o, grid.pixel_kms());
+  MemResult r;
+  for (auto _ : st) r = mem_reconstruct(d.spectra, d.sigma, d.phase_width, grid, o.mem);
+  st.counters["chi2_reduced"] = r.chi2_reduced;
+  st.counters["bfgs_iterations"] = r.bfgs_iterations;
+  st.counters["evaluations"] = r.evaluations;
+}
+BENCHMARK(BM_MemUGem)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
 BENCHMARK_MAIN();

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <deque>
 #include <numeric>
@@ -13,13 +14,6 @@
 namespace sphdisc::observe {
 namespace {
 constexpr double kTwoPi = 6.283185307179586;
-
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0;
-#pragma omp parallel for reduction(+ : s) schedule(static) if (a.size() > 20000)
-  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
 
 std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 0) {
   char buf[256];
@@ -83,7 +77,6 @@ MemProjection::MemProjection(const MapGrid& grid, const VelocityAxis& velocity,
   sub_ = pixel_subdivision > 0
              ? pixel_subdivision
              : std::max(1, static_cast<int>(std::ceil(grid_.pixel_kms() / velocity_.dv_kms - 1e-6)));
-  fine_ = MapGrid{grid_.n * sub_, grid_.v_max_kms};
   // An exposure of width w in phase smears a pixel at speed V over 2 pi w V in v_r; steps of
   // less than one map pixel at the map's corner speed sqrt(2) v_max make that smearing explicit
   // (Marsh & Horne 1988 integrate the projection over the exposure in the same way).
@@ -93,44 +86,122 @@ MemProjection::MemProjection(const MapGrid& grid, const VelocityAxis& velocity,
                   : std::clamp(static_cast<int>(std::ceil(kTwoPi * wmax * std::sqrt(2.0) *
                                                           grid_.v_max_kms / grid_.pixel_kms())),
                                1, 32);
-  for (std::size_t k = 0; k < phases_.size(); ++k)
-    for (int s = 0; s < substeps_; ++s)
-      expanded_.push_back(phases_[k] + phase_widths[k] * ((s + 0.5) / substeps_ - 0.5));
+  build_bands(phase_widths);
+}
+
+// R is linear and the same for every image: it is computed once, as one run of consecutive
+// bins per (spectrum, pixel) holding that pixel's weights summed over its sub-pixels and the
+// exposure's sub-steps, each sub-pixel shared between its two bins by forward_project's kernel
+// (linear_bin_weights). R I and R^T s then cost one pass over the weights each, instead of a
+// projection of the sub-pixel grid at every sub-step.
+void MemProjection::build_bands(const std::vector<double>& phase_widths) {
+  const int n = grid_.n, nf = n * sub_, nv = velocity_.n;
+  const std::size_t np = phases_.size(), m = grid_.size();
+  const MapGrid fine{nf, grid_.v_max_kms};
+  const double scale = fine.pixel_area() / velocity_.dv_kms / substeps_;
+  std::vector<std::vector<double>> weights(np);
+  std::vector<std::vector<std::uint32_t>> lengths(np);
+  first_.assign(np * m, 0);
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t k = 0; k < np; ++k) {
+    std::vector<double> c(substeps_), sn(substeps_);
+    for (int s = 0; s < substeps_; ++s) {
+      const double ph = phases_[k] + phase_widths[k] * ((s + 0.5) / substeps_ - 0.5);
+      c[s] = std::cos(kTwoPi * ph);
+      sn[s] = std::sin(kTwoPi * ph);
+    }
+    std::vector<double> acc(nv, 0.0);
+    lengths[k].resize(m);
+    for (int iy = 0; iy < n; ++iy)
+      for (int ix = 0; ix < n; ++ix) {
+        int lo = nv, hi = -1;
+        for (int s = 0; s < substeps_; ++s)
+          for (int sy = 0; sy < sub_; ++sy)
+            for (int sx = 0; sx < sub_; ++sx) {
+              const BinWeights h = linear_bin_weights(
+                  velocity_, gamma_ - fine.centre(ix * sub_ + sx) * c[s] + fine.centre(iy * sub_ + sy) * sn[s]);
+              if (h.j0 >= 0 && h.j0 < nv) {
+                acc[h.j0] += scale * h.w0;
+                lo = std::min(lo, h.j0), hi = std::max(hi, h.j0);
+              }
+              if (h.j0 + 1 >= 0 && h.j0 + 1 < nv) {
+                acc[h.j0 + 1] += scale * h.w1;
+                lo = std::min(lo, h.j0 + 1), hi = std::max(hi, h.j0 + 1);
+              }
+            }
+        const std::size_t p = k * m + static_cast<std::size_t>(iy) * n + ix;
+        if (hi < lo) {
+          lengths[k][p - k * m] = 0;
+          continue;
+        }
+        first_[p] = lo;
+        lengths[k][p - k * m] = static_cast<std::uint32_t>(hi - lo + 1);
+        for (int j = lo; j <= hi; ++j) {
+          weights[k].push_back(acc[j]);
+          acc[j] = 0.0;
+        }
+      }
+  }
+  offset_.assign(np * m + 1, 0);
+  for (std::size_t k = 0; k < np; ++k)
+    for (std::size_t j = 0; j < m; ++j) offset_[k * m + j + 1] = offset_[k * m + j] + lengths[k][j];
+  weights_.reserve(offset_.back());
+  for (auto& w : weights) {
+    weights_.insert(weights_.end(), w.begin(), w.end());
+    std::vector<double>().swap(w);
+  }
 }
 
 std::vector<double> MemProjection::forward(const std::vector<double>& image) const {
-  DopplerMap fine(fine_);
-  const int n = grid_.n, nf = fine_.n;
-  for (int iy = 0; iy < nf; ++iy)
-    for (int ix = 0; ix < nf; ++ix) fine.at(ix, iy) = image[(iy / sub_) * n + ix / sub_];
-  const TrailedSpectra t = forward_project(fine, velocity_, expanded_, gamma_);
-  const std::size_t nv = velocity_.n;
   std::vector<double> out(n_data(), 0.0);
-  for (std::size_t k = 0; k < phases_.size(); ++k)
-    for (int s = 0; s < substeps_; ++s) {
-      const double* row = &t.flux[(k * substeps_ + s) * nv];
-      for (std::size_t j = 0; j < nv; ++j) out[k * nv + j] += row[j] / substeps_;
-    }
+  forward(image.data(), out.data());
   return out;
+}
+
+void MemProjection::forward(const double* image, double* out) const {
+  const std::size_t np = phases_.size(), m = grid_.size(), nv = velocity_.n;
+  // One spectrum per thread: each writes only its own row, in pixel order (bitwise the same
+  // for any number of threads).
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < np; ++k) {
+    double* row = out + k * nv;
+    std::fill(row, row + nv, 0.0);
+    for (std::size_t j = 0; j < m; ++j) {
+      const double x = image[j];
+      const std::size_t a = offset_[k * m + j], b = offset_[k * m + j + 1];
+      if (x == 0.0 || a == b) continue;
+      double* r = row + first_[k * m + j];
+      for (std::size_t i = a; i < b; ++i) r[i - a] += weights_[i] * x;
+    }
+  }
 }
 
 std::vector<double> MemProjection::adjoint(const std::vector<double>& spectra) const {
-  TrailedSpectra t(velocity_, expanded_, gamma_);
-  const std::size_t nv = velocity_.n;
-  for (std::size_t k = 0; k < phases_.size(); ++k)
-    for (int s = 0; s < substeps_; ++s)
-      for (std::size_t j = 0; j < nv; ++j)
-        t.flux[(k * substeps_ + s) * nv + j] = spectra[k * nv + j] / substeps_;
-  // back_project is R^T for the fine grid; the adjoint of replication is the block sum.
-  const DopplerMap fine = back_project(t, fine_);
-  const int n = grid_.n, nf = fine_.n;
   std::vector<double> out(grid_.size(), 0.0);
-  for (int iy = 0; iy < nf; ++iy)
-    for (int ix = 0; ix < nf; ++ix) out[(iy / sub_) * n + ix / sub_] += fine.at(ix, iy);
+  adjoint(spectra.data(), out.data());
   return out;
 }
 
+void MemProjection::adjoint(const double* spectra, double* out) const {
+  const std::size_t np = phases_.size(), m = grid_.size(), nv = velocity_.n;
+  // One pixel per iteration, summed over the spectra in order: the same weights as forward, so
+  // <R m, s> = <m, R^T s> to rounding.
+#pragma omp parallel for schedule(static)
+  for (std::size_t j = 0; j < m; ++j) {
+    double sum = 0;
+    for (std::size_t k = 0; k < np; ++k) {
+      const std::size_t a = offset_[k * m + j], b = offset_[k * m + j + 1];
+      const double* s = spectra + k * nv + first_[k * m + j];
+      for (std::size_t i = a; i < b; ++i) sum += weights_[i] * s[i - a];
+    }
+    out[j] = sum;
+  }
+}
+
 namespace {
+
+constexpr double kUFloor = -30.0;  // I = D e^-30 ~ 1e-13 D: no flux
+constexpr double kUMax = 200.0;    // exp overflow guard for a wild trial step
 
 // Q(u) = -alpha S + chi^2 / 2 and its gradient in u = ln(I / D).
 struct Objective {
@@ -155,7 +226,7 @@ struct Objective {
     e.image.resize(m);
     // exp(u) may underflow to 0 for pixels the data drive to zero (u ~ -g/alpha can be -1e3):
     // then I = 0 and that pixel's gradient is 0, consistently; only overflow is guarded.
-    for (std::size_t j = 0; j < m; ++j) e.image[j] = D[j] * std::exp(std::min(u[j], 200.0));
+    for (std::size_t j = 0; j < m; ++j) e.image[j] = D[j] * std::exp(std::min(u[j], kUMax));
     std::vector<double> r = R.forward(e.image);
     for (std::size_t k = 0; k < r.size(); ++k) {
       r[k] -= d[k];
@@ -185,21 +256,38 @@ struct Objective {
   }
 };
 
-// Limited-memory BFGS (Nocedal & Wright 2006, Alg. 7.4/7.5) with a backtracking Armijo search,
-// in the scaled variables v = u / p with p_j = (alpha I_j + I_j^2 diag(R^T W R)_j)^-1/2, fixed for
+// The maximum of Q for one alpha and one default: limited-memory BFGS (Nocedal & Wright 2006,
+// Alg. 7.4/7.5) with a backtracking Armijo search, in the scaled variables v = u / p with p_j = (alpha I_j + I_j^2 diag(R^T W R)_j)^-1/2, fixed for
 // the call: the diagonal of the Gauss-Newton Hessian in u, so that the scaled problem has unit
 // curvature along every pixel and the orders of magnitude between bright and empty pixels do not
 // have to be learnt by the BFGS updates. The step is capped at |du| <= 2 so that exp(u) cannot
 // overflow on a bad first guess.
-constexpr double kUFloor = -30.0;
+// Written here rather than taken from LBFGS++ (liblbfgspp-dev), measured on the U Gem map
+// (docs/performance.md): LBFGS++'s L-BFGS and L-BFGS-B scale the whole step, with no per-pixel
+// clip, and after each floating-default update their line searches stall at stationarity
+// 0.08-0.3 after hundreds of iterations; this one takes 4-26 iterations per solve there.
+struct SolveOutcome {
+  Objective::Eval e;
+  int iterations = 0, evaluations = 0;
+  bool stuck = false;
+};
 
-Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter, double test_tol,
-                      int& iterations, bool& stuck) {
-  stuck = false;
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+
+SolveOutcome maximise_q(const Objective& obj, std::vector<double>& u, int max_iter, double test_tol) {
+  SolveOutcome out;
+  int& iterations = out.iterations;
+  bool& stuck = out.stuck;
   const int mem = 30;
   std::deque<std::vector<double>> S, Y;  // in scaled variables
   std::deque<double> rho;
-  Objective::Eval e = obj(u);
+  Objective::Eval& e = out.e;
+  e = obj(u);
+  ++out.evaluations;
   const std::size_t n = u.size();
   std::vector<double> p(n);
   for (std::size_t j = 0; j < n; ++j) {
@@ -254,6 +342,7 @@ Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter
         continue;
       }
       en = obj(un);
+      ++out.evaluations;
       if (en.f <= e.f + 1e-4 * step * gp) {
         ok = true;
         break;
@@ -293,22 +382,17 @@ Objective::Eval lbfgs(const Objective& obj, std::vector<double>& u, int max_iter
     }
     if (df <= 1e-15 * std::abs(e.f)) break;
   }
-  return e;
+  return out;
 }
 
-}  // namespace
 
-MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>& sigma,
-                          const std::vector<double>& phase_widths, const MapGrid& grid,
-                          const MemOptions& o) {
+// 1 / sigma^2 per data point, from one sigma per spectrum or one per point; every input checked.
+std::vector<double> inverse_variances(const TrailedSpectra& data, const std::vector<double>& sigma) {
   const std::size_t np = data.phases.size(), nv = data.velocity.n, N = np * nv;
-  if (np == 0 || nv < 2 || data.flux.size() != N)
-    throw InputError("MEM: no spectra, or flux does not match phases x velocity bins");
-  if (!(o.target_chi2_reduced > 0)) throw InputError("MEM: target reduced chi^2 must be > 0");
-  std::vector<double> w(N);
   if (sigma.size() != np && sigma.size() != N)
     throw InputError("MEM: " + std::to_string(sigma.size()) + " sigma values for " +
                      std::to_string(np) + " spectra of " + std::to_string(nv) + " bins");
+  std::vector<double> w(N);
   for (std::size_t k = 0; k < np; ++k)
     for (std::size_t j = 0; j < nv; ++j) {
       const double s = sigma.size() == N ? sigma[k * nv + j] : sigma[k];
@@ -319,49 +403,120 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
         throw InputError("MEM: spectrum " + std::to_string(k + 1) + " has a non-finite flux");
       w[k * nv + j] = 1.0 / (s * s);
     }
-  MemProjection R(grid, data.velocity, data.phases, phase_widths, data.gamma_kms,
-                  o.exposure_substeps, o.pixel_subdivision);
-  // Mean line flux per spectrum -> mean flux per pixel of the uniform default.
+  return w;
+}
+
+// The uniform default: the mean line flux per spectrum spread evenly over the map.
+double uniform_level(const TrailedSpectra& data, const MapGrid& grid) {
   double flux = 0;
   for (double f : data.flux) flux += f;
-  flux *= data.velocity.dv_kms / np;
+  flux *= data.velocity.dv_kms / data.phases.size();
   if (!(flux > 0))
     throw InputError("MEM: the spectra hold no net emission (mean line flux " +
                      fmt("%g", flux) + "); MEM needs a positive image");
-  const std::size_t m = grid.size();
-  const double d0 = flux / (m * grid.pixel_area());
+  return flux / (grid.size() * grid.pixel_area());
+}
 
-  Objective obj{R, data.flux, w, std::vector<double>(m, d0), 1.0, {}};
-  // diag(R^T W R) by Rademacher probing (Bekas et al. 2007): E[(R^T W^1/2 z)_j^2] over random
-  // +-1 vectors z; 8 probes give it to ~35%, enough for a preconditioner.
-  {
-    std::mt19937 rng(12345);
-    obj.normal_diag.assign(m, 0.0);
-    std::vector<double> z(N);
-    const int probes = 8;
-    for (int p = 0; p < probes; ++p) {
-      for (std::size_t k = 0; k < N; ++k) z[k] = ((rng() & 1) ? 1.0 : -1.0) * std::sqrt(w[k]);
-      const auto y = R.adjoint(z);
-      for (std::size_t j = 0; j < m; ++j) obj.normal_diag[j] += y[j] * y[j] / probes;
+// diag(R^T W R) by Rademacher probing (Bekas et al. 2007): E[(R^T W^1/2 z)_j^2] over random
+// +-1 vectors z; 8 probes give it to ~35%, enough for a preconditioner.
+std::vector<double> normal_diagonal(const MemProjection& R, const std::vector<double>& w) {
+  const std::size_t N = w.size(), m = R.grid().size();
+  std::mt19937 rng(12345);
+  std::vector<double> diag(m, 0.0), z(N), y(m);
+  const int probes = 8;
+  for (int p = 0; p < probes; ++p) {
+    for (std::size_t k = 0; k < N; ++k) z[k] = ((rng() & 1) ? 1.0 : -1.0) * std::sqrt(w[k]);
+    R.adjoint(z.data(), y.data());
+    for (std::size_t j = 0; j < m; ++j) diag[j] += y[j] * y[j] / probes;
+  }
+  return diag;
+}
+
+// Initial alpha: with I = D, the first Newton step is u = -grad(chi^2/2) / alpha; this alpha
+// keeps it at |u| <= 0.1, so the start is regularisation-dominated (Skilling & Bryan 1984).
+double starting_alpha(const MemProjection& R, const std::vector<double>& d,
+                      const std::vector<double>& w, const std::vector<double>& image) {
+  std::vector<double> r = R.forward(image);
+  for (std::size_t k = 0; k < r.size(); ++k) r[k] = w[k] * (r[k] - d[k]);
+  double gmax = 0;
+  for (double v : R.adjoint(r)) gmax = std::max(gmax, std::abs(v));
+  return std::max(gmax / 0.1, 1e-300);
+}
+
+// Floating default: D = the blurred current image, floored at 1e-3 of the uniform level so that
+// ln(I/D) stays finite where the image has (almost) no flux; u restarts at ln(I/D) for the new D.
+// Returns the relative change sum|D' - D| / sum D.
+double float_default(Objective& obj, const std::vector<double>& image, std::vector<double>& u,
+                     int n, double fwhm_pixels, double d0) {
+  std::vector<double> D = gaussian_blur(image, n, fwhm_pixels);
+  double num = 0, den = 0;
+  for (std::size_t j = 0; j < D.size(); ++j) {
+    D[j] = std::max(D[j], 1e-3 * d0);
+    num += std::abs(D[j] - obj.D[j]);
+    den += obj.D[j];
+    u[j] = std::max(kUFloor, std::log(std::max(image[j], 1e-300) / D[j]));
+  }
+  obj.D = std::move(D);
+  return num / den;
+}
+
+// The search for the alpha at which chi^2/N = target: chi^2 grows with alpha. Each step is a
+// secant of ln chi^2 against ln alpha through the last two solves, limited to a factor 4 and,
+// once the target is bracketed, to the middle 80% of the bracket (else bisection).
+class AlphaSearch {
+ public:
+  explicit AlphaSearch(double target) : target_(target) {}
+  // A default that moved by more than 2% changes chi^2(alpha): the old bracket is forgotten.
+  double next(double alpha, double chi, double default_change) {
+    if (default_change > 0.02) lo_ = hi_ = 0;
+    if (chi > target_) hi_ = alpha; else lo_ = alpha;
+    const double x2 = std::log(alpha), y2 = std::log(chi);
+    double x = chi > target_ ? x2 - std::log(4.0) : x2 + std::log(4.0);
+    if (prev_alpha_ > 0 && prev_alpha_ != alpha) {
+      const double x1 = std::log(prev_alpha_), y1 = std::log(prev_chi_);
+      if (y2 != y1) {
+        const double xs = x2 + (std::log(target_) - y2) * (x2 - x1) / (y2 - y1);
+        if (std::isfinite(xs)) x = std::clamp(xs, x2 - std::log(4.0), x2 + std::log(4.0));
+      }
     }
+    if (lo_ > 0 && hi_ > 0 && hi_ > lo_) {
+      const double a = std::log(lo_), b = std::log(hi_);
+      if (!(x > a + 0.1 * (b - a) && x < b - 0.1 * (b - a))) x = 0.5 * (a + b);
+    }
+    prev_alpha_ = alpha;
+    prev_chi_ = chi;
+    return std::exp(x);
   }
+  bool bracketed_above() const { return hi_ > 0; }
+
+ private:
+  double target_, lo_ = 0, hi_ = 0;  // alphas with chi2 below / above target (0: none yet)
+  double prev_alpha_ = 0, prev_chi_ = 0;
+};
+
+}  // namespace
+
+MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>& sigma,
+                          const std::vector<double>& phase_widths, const MapGrid& grid,
+                          const MemOptions& o) {
+  const std::size_t np = data.phases.size(), nv = data.velocity.n, N = np * nv;
+  if (np == 0 || nv < 2 || data.flux.size() != N)
+    throw InputError("MEM: no spectra, or flux does not match phases x velocity bins");
+  if (!(o.target_chi2_reduced > 0)) throw InputError("MEM: target reduced chi^2 must be > 0");
+  const std::vector<double> w = inverse_variances(data, sigma);
+  const MemProjection R(grid, data.velocity, data.phases, phase_widths, data.gamma_kms,
+                        o.exposure_substeps, o.pixel_subdivision);
+  const std::size_t m = grid.size();
+  const double d0 = uniform_level(data, grid);
+  Objective obj{R, data.flux, w, std::vector<double>(m, d0), 1.0, normal_diagonal(R, w)};
   std::vector<double> u(m, 0.0), image(m, d0);
-  // Initial alpha: with I = D, the first Newton step is u = -grad(chi^2/2) / alpha; this alpha
-  // keeps it at |u| <= 0.1, so the start is regularisation-dominated (Skilling & Bryan 1984).
-  {
-    std::vector<double> r = R.forward(image);
-    for (std::size_t k = 0; k < N; ++k) r[k] = w[k] * (r[k] - data.flux[k]);
-    const std::vector<double> g = R.adjoint(r);
-    double gmax = 0;
-    for (double v : g) gmax = std::max(gmax, std::abs(v));
-    obj.alpha = std::max(gmax / 0.1, 1e-300);
-  }
+  obj.alpha = starting_alpha(R, data.flux, w, image);
+
   MemResult res;
   const double target = o.target_chi2_reduced;
-  double lo = 0, hi = 0;            // alphas with chi2 below / above target (0: none yet)
+  AlphaSearch search(target);
   Objective::Eval e;
   double prev_chi = -1;
-  double prev_alpha = 0, prev_chi_for_secant = 0;  // the previous solve, for the secant
   // Floating default: D is replaced by the blurred image only after a solve on target, so that
   // alpha is always searched for a fixed D (a D updated at every step chases its own tail:
   // measured limit cycles of +-5% in chi^2). Converged: on target just after an update that
@@ -377,42 +532,32 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
   for (int step = 0; step < o.max_alpha_steps; ++step) {
     double dchange = 0;
     if (o.default_map == MemDefault::kFloating && update_default) {
-      // Floating default: D = blurred current image, floored at 1e-3 of the uniform level so
-      // that ln(I/D) stays finite where the image has (almost) no flux.
-      std::vector<double> D = gaussian_blur(image, grid.n, o.blur_fwhm_pixels);
-      double num = 0, den = 0;
-      for (std::size_t j = 0; j < m; ++j) {
-        D[j] = std::max(D[j], 1e-3 * d0);
-        num += std::abs(D[j] - obj.D[j]);
-        den += obj.D[j];
-        u[j] = std::max(kUFloor, std::log(std::max(image[j], 1e-300) / D[j]));
-      }
-      dchange = num / den;
-      obj.D = std::move(D);
+      dchange = float_default(obj, image, u, grid.n, o.blur_fwhm_pixels, d0);
       updated_once = true;
     }
     const bool just_updated = update_default;
     update_default = false;
-    int it = 0;
-    bool stuck = false;
-    e = lbfgs(obj, u, o.max_bfgs_iterations, o.test_tolerance, it, stuck);
-    res.bfgs_iterations += it;
+    SolveOutcome so = maximise_q(obj, u, o.max_bfgs_iterations, o.test_tolerance);
+    e = std::move(so.e);
+    res.bfgs_iterations += so.iterations;
+    res.evaluations += so.evaluations;
     res.alpha_steps = step + 1;
     image = e.image;
     const double chi = e.chi2 / N;
     res.report += fmt("alpha %.4e  chi2/N %.5f  S %.4e  TEST %.2e", obj.alpha, chi, e.entropy,
                       e.test) +
                   fmt("  stationarity %.2e", e.stationarity) +
-                  fmt("  iterations %.0f  default change %.2e", it, dchange) +
-                  (stuck ? "  (line search stalled)\n" : "\n");
+                  fmt("  iterations %.0f  evaluations %.0f", so.iterations, so.evaluations) +
+                  fmt("  default change %.2e", dchange) +
+                  (so.stuck ? "  (line search stalled)\n" : "\n");
     history.push_back({obj.alpha, chi, e, obj.D});
     const bool on_target = std::abs(chi / target - 1) < o.chi2_tolerance;
     res.alpha = obj.alpha;
     const bool default_settled = o.default_map == MemDefault::kUniform ||
                                  (updated_once && just_updated && dchange < 1e-2);
     // Stationary: the gradient test passed, or Q cannot be decreased further at rounding level
-    // along the scaled gradient (then the stationarity left is reported, not hidden).
-    if (on_target && (e.stationarity < 10 * o.test_tolerance || stuck) && default_settled) {
+    // (then the stationarity left is reported, not hidden).
+    if (on_target && (e.stationarity < 10 * o.test_tolerance || so.stuck) && default_settled) {
       if (e.stationarity >= 10 * o.test_tolerance)
         res.report += fmt("stationary to rounding (no decrease along the gradient) with "
                           "stationarity %.2e\n", e.stationarity);
@@ -424,7 +569,7 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
       continue;
     }
     // Stall: chi^2 no longer falls as alpha falls; the data cannot be fitted to the target.
-    if (hi == 0 || chi > target) {
+    if (!search.bracketed_above() || chi > target) {
       // Two alpha steps in a row (each a factor ~4) that moved chi^2 by less than 1%: a floor.
       if (prev_chi > 0 && chi > target && std::abs(prev_chi - chi) < 1e-2 * chi) ++stalls;
       else stalls = 0;
@@ -448,27 +593,7 @@ MemResult mem_reconstruct(const TrailedSpectra& data, const std::vector<double>&
       }
     }
     prev_chi = chi;
-    // A default that moved by more than 2% changes chi^2(alpha): forget the old bracket.
-    if (dchange > 0.02) lo = hi = 0;
-    if (chi > target) hi = obj.alpha; else lo = obj.alpha;
-    // Next alpha: secant step of ln chi2 against ln alpha through the last two solves, limited to
-    // a factor 4 per step and, once bracketed, to the middle 80% of the bracket (else bisection).
-    const double x2 = std::log(obj.alpha), y2 = std::log(chi);
-    double x = chi > target ? x2 - std::log(4.0) : x2 + std::log(4.0);
-    if (prev_alpha > 0 && prev_alpha != obj.alpha) {
-      const double x1 = std::log(prev_alpha), y1 = std::log(prev_chi_for_secant);
-      if (y2 != y1) {
-        const double xs = x2 + (std::log(target) - y2) * (x2 - x1) / (y2 - y1);
-        if (std::isfinite(xs)) x = std::clamp(xs, x2 - std::log(4.0), x2 + std::log(4.0));
-      }
-    }
-    if (lo > 0 && hi > 0 && hi > lo) {
-      const double a = std::log(lo), b = std::log(hi);
-      if (!(x > a + 0.1 * (b - a) && x < b - 0.1 * (b - a))) x = 0.5 * (a + b);
-    }
-    prev_alpha = obj.alpha;
-    prev_chi_for_secant = chi;
-    obj.alpha = std::exp(x);
+    obj.alpha = search.next(obj.alpha, chi, dchange);
   }
   if (!res.converged && res.report.find("floor") == std::string::npos)
     res.report += "not converged within the alpha steps allowed\n";

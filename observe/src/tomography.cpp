@@ -21,20 +21,6 @@ std::mutex& fftw_planner_mutex() {
   return m;
 }
 
-// The two bins around velocity v and their linear-interpolation weights; a bin
-// index outside [0, n) means "no bin" (the S-wave left the axis there).
-struct Hat {
-  int j0;
-  double w0, w1;
-};
-inline Hat hat_weights(const VelocityAxis& a, double v) {
-  const double u = (v - a.v_first_kms) / a.dv_kms;
-  if (!(u > -2.0 && u < a.n + 1.0)) return {-2, 0.0, 0.0};  // off the axis (and no int overflow)
-  const double f = std::floor(u);
-  const double t = u - f;
-  return {static_cast<int>(f), 1.0 - t, t};
-}
-
 // Shared kernel of back_project and filtered_back_projection: for each pixel,
 // sum over phases of factor[k] * (spectrum k linearly interpolated at v_r).
 DopplerMap interpolate_back(const TrailedSpectra& s, const MapGrid& grid,
@@ -54,7 +40,7 @@ DopplerMap interpolate_back(const TrailedSpectra& s, const MapGrid& grid,
       const double vx = grid.centre(ix);
       double sum = 0;
       for (std::size_t k = 0; k < np; ++k) {
-        const Hat h = hat_weights(s.velocity, s.gamma_kms - vx * c[k] + vy * sn[k]);
+        const BinWeights h = linear_bin_weights(s.velocity, s.gamma_kms - vx * c[k] + vy * sn[k]);
         const double* row = &s.flux[k * nv];
         double v = 0;
         if (h.j0 >= 0 && h.j0 < nv) v += h.w0 * row[h.j0];
@@ -90,6 +76,14 @@ VelocityAxis VelocityAxis::symmetric(double v_max_kms, int n) {
   return a;
 }
 
+BinWeights linear_bin_weights(const VelocityAxis& a, double v) {
+  const double u = (v - a.v_first_kms) / a.dv_kms;
+  if (!(u > -2.0 && u < a.n + 1.0)) return {-2, 0.0, 0.0};  // off the axis (and no int overflow)
+  const double f = std::floor(u);
+  const double t = u - f;
+  return {static_cast<int>(f), 1.0 - t, t};
+}
+
 double doppler_radial_velocity(double vx, double vy, double phase, double gamma_kms) {
   return gamma_kms - vx * std::cos(kTwoPi * phase) + vy * std::sin(kTwoPi * phase);
 }
@@ -110,7 +104,7 @@ TrailedSpectra forward_project(const DopplerMap& map, const VelocityAxis& veloci
       for (int ix = 0; ix < g.n; ++ix) {
         const double m = map.at(ix, iy);
         if (m == 0.0) continue;
-        const Hat h = hat_weights(velocity, gamma_kms - g.centre(ix) * c + vy * sn);
+        const BinWeights h = linear_bin_weights(velocity, gamma_kms - g.centre(ix) * c + vy * sn);
         if (h.j0 >= 0 && h.j0 < nv) row[h.j0] += scale * h.w0 * m;
         if (h.j0 + 1 >= 0 && h.j0 + 1 < nv) row[h.j0 + 1] += scale * h.w1 * m;
       }

@@ -246,3 +246,48 @@ TEST(Mem, ExposureWidthIsModelled) {
               with.chi2_reduced, pw, without.chi2_reduced, po);
   EXPECT_GT(pw, 1.2 * po);
 }
+
+namespace {
+// Pixel-scale texture: the rms of the map minus its own Gaussian blur of 3 pixels FWHM (the
+// floating default's), over the pixels where the truth has flux (within the disc), relative to
+// the mean of the map there. A smooth map scores near 0; noise fitted into the map raises it.
+double texture(const DopplerMap& m, const DopplerMap& truth) {
+  const auto blurred = gaussian_blur(m.image, m.grid.n, 3.0);
+  double tmax = 0;
+  for (double v : truth.image) tmax = std::max(tmax, v);
+  double ss = 0, s = 0, n = 0;
+  for (std::size_t j = 0; j < m.image.size(); ++j)
+    if (truth.image[j] > 0.05 * tmax) {
+      ss += (m.image[j] - blurred[j]) * (m.image[j] - blurred[j]);
+      s += m.image[j];
+      n += 1;
+    }
+  return std::sqrt(ss / n) / (s / n);
+}
+}  // namespace
+
+// Texture against the noise. A disc-like image (ring, bright spot), 30 spectra with 5% noise
+// of known sigma. MEM at chi^2/N = 1 with that sigma fits no noise, so its texture is that of
+// the truth itself (the blobs' own curvature at the pixel scale), within 50% either way (measured
+// 1.15 times the truth's). With sigma understated by a factor 0.85 the same target asks
+// chi^2 = 0.72 N of the true noise: MEM must then put noise into the map, and the texture rises
+// by more than 1.5 times (measured 2.2); a factor 0.7 is past what any positive map can fit
+// (floor chi^2/N = 1.40 in those units).
+TEST(Mem, TextureFallsToTheNoiseLevel) {
+  auto blobs = ring(400, 100, 40.0, 1.0);
+  blobs.push_back({-300.0, 250.0, 0.5, 50.0});
+  auto data = synthetic(blobs, even_phases(30), kAxis, 0.0);
+  const double noise = 0.05 * peak_of(data);
+  add_noise(data, noise, 21);
+  const auto truth = truth_map(blobs, kGrid);
+  const auto right = mem_reconstruct(data, std::vector<double>(30, noise), {}, kGrid, {});
+  const auto under = mem_reconstruct(data, std::vector<double>(30, 0.85 * noise), {}, kGrid, {});
+  ASSERT_TRUE(right.converged) << right.report;
+  ASSERT_TRUE(under.converged) << under.report;
+  const double tt = texture(truth, truth), tr = texture(right.map, truth),
+               tu = texture(under.map, truth);
+  std::printf("texture: truth %.4f, MEM with the true sigma %.4f, with 0.85 sigma %.4f\n", tt, tr, tu);
+  EXPECT_LT(tr, 1.5 * tt);
+  EXPECT_GT(tr, 0.5 * tt);
+  EXPECT_GT(tu, 1.5 * tr);
+}

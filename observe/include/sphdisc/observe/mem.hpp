@@ -9,8 +9,9 @@
 // computed by limited-memory BFGS in u = ln(I / D) (positivity for free), and alpha is lowered
 // from a value at which I = D until chi^2 reaches the target, then bisected in ln alpha.
 // The forward projection R and its adjoint are those of tomography.hpp (forward_project,
-// back_project), wrapped for the exposure's phase width and for map pixels coarser than the
-// spectral bins.
+// back_project: the same two-bin kernel, linear_bin_weights), averaged over the exposure's phase
+// width and over sub-pixels where map pixels are coarser than the spectral bins, and computed
+// once per reconstruction as a sparse band of weights.
 #include <string>
 #include <vector>
 
@@ -49,18 +50,26 @@ class MemProjection {
   std::vector<double> forward(const std::vector<double>& image) const;
   // R^T s: exact adjoint of forward for the Euclidean products of both spaces.
   std::vector<double> adjoint(const std::vector<double>& spectra) const;
+  // The same into caller-owned arrays of n_data() and grid().size() values.
+  void forward(const double* image, double* spectra) const;
+  void adjoint(const double* spectra, double* image) const;
   std::size_t n_data() const { return phases_.size() * static_cast<std::size_t>(velocity_.n); }
   const MapGrid& grid() const { return grid_; }
   int substeps() const { return substeps_; }
   int subdivision() const { return sub_; }
 
  private:
-  MapGrid grid_, fine_;
+  void build_bands(const std::vector<double>& phase_widths);
+  MapGrid grid_;
   VelocityAxis velocity_;
   std::vector<double> phases_;
-  std::vector<double> expanded_;  // substeps_ phases per spectrum
   double gamma_;
   int substeps_ = 1, sub_ = 1;
+  // R as one run of bins per (spectrum k, pixel j), index k * n_pixels + j: the run starts at
+  // bin first_[.] and holds weights_[offset_[.] .. offset_[. + 1]).
+  std::vector<int> first_;
+  std::vector<std::size_t> offset_;
+  std::vector<double> weights_;
 };
 
 struct MemResult {
@@ -73,6 +82,7 @@ struct MemResult {
   double alpha = 0;               // the Lagrange multiplier reached
   double test = 0;                // 0.5 |grad S/|grad S| - grad C/|grad C||^2, metric 1/I
   int alpha_steps = 0, bfgs_iterations = 0;
+  int evaluations = 0;            // of Q and its gradient (one R and one R^T each)
   bool converged = false;         // target chi^2 reached to tolerance with TEST below tolerance
   std::string report;             // one line per alpha step: what was done
 };

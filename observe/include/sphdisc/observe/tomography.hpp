@@ -68,6 +68,15 @@ struct TrailedSpectra {
 // Radial velocity of the Doppler point (Vx, Vy) at a phase (Marsh & Horne 1988).
 double doppler_radial_velocity(double vx, double vy, double phase, double gamma_kms);
 
+// The kernel of forward_project and back_project: the bins j0 and j0 + 1 around velocity v and
+// their linear-interpolation weights w0 + w1 = 1; a bin outside [0, n) is no bin (the S-wave left
+// the axis there). One definition, so that MEM's precomputed projection is the same operator.
+struct BinWeights {
+  int j0;
+  double w0, w1;
+};
+BinWeights linear_bin_weights(const VelocityAxis& axis, double v_kms);
+
 // Forward projection R: map -> trailed spectra. Each pixel's flux (image * pixel
 // area) is shared between the two velocity bins around its v_r by linear
 // interpolation, then divided by the bin width (flux per km/s): a discrete
