@@ -184,17 +184,26 @@ std::vector<double> MemProjection::adjoint(const std::vector<double>& spectra) c
 
 void MemProjection::adjoint(const double* spectra, double* out) const {
   const std::size_t np = phases_.size(), m = grid_.size(), nv = velocity_.n;
-  // One pixel per iteration, summed over the spectra in order: the same weights as forward, so
+  // Blocks of pixels, each summed over the spectra in order (spectrum-major, as the weights are
+  // stored, so that both are read in sequence); every pixel's sum runs over k = 0, 1, ... in
+  // the same order for any number of threads. The same weights as forward, so
   // <R m, s> = <m, R^T s> to rounding.
+  constexpr std::size_t kBlock = 256;
+  const std::ptrdiff_t nblocks = static_cast<std::ptrdiff_t>((m + kBlock - 1) / kBlock);
 #pragma omp parallel for schedule(static)
-  for (std::size_t j = 0; j < m; ++j) {
-    double sum = 0;
+  for (std::ptrdiff_t b = 0; b < nblocks; ++b) {
+    const std::size_t j0 = b * kBlock, j1 = std::min(m, j0 + kBlock);
+    std::fill(out + j0, out + j1, 0.0);
     for (std::size_t k = 0; k < np; ++k) {
-      const std::size_t a = offset_[k * m + j], b = offset_[k * m + j + 1];
-      const double* s = spectra + k * nv + first_[k * m + j];
-      for (std::size_t i = a; i < b; ++i) sum += weights_[i] * s[i - a];
+      const double* row = spectra + k * nv;
+      for (std::size_t j = j0; j < j1; ++j) {
+        const std::size_t a = offset_[k * m + j], e = offset_[k * m + j + 1];
+        const double* s = row + first_[k * m + j];
+        double sum = 0;
+        for (std::size_t i = a; i < e; ++i) sum += weights_[i] * s[i - a];
+        out[j] += sum;
+      }
     }
-    out[j] = sum;
   }
 }
 
@@ -361,7 +370,15 @@ SolveOutcome maximise_q(const Objective& obj, std::vector<double>& u, int max_it
       continue;
     }
     failures = 0;
-    std::vector<double> sv(n), yv(n);
+    // The oldest pair's storage is reused once the memory is full (no allocation per step).
+    std::vector<double> sv, yv;
+    if (static_cast<int>(S.size()) >= mem) {
+      sv = std::move(S.front());
+      yv = std::move(Y.front());
+      S.pop_front(); Y.pop_front(); rho.pop_front();
+    }
+    sv.resize(n);
+    yv.resize(n);
     const std::vector<double> gold = gv;
     scaled_grad(en);
     for (std::size_t j = 0; j < n; ++j) {
@@ -376,9 +393,6 @@ SolveOutcome maximise_q(const Objective& obj, std::vector<double>& u, int max_it
       S.push_back(std::move(sv));
       Y.push_back(std::move(yv));
       rho.push_back(1.0 / sy);
-      if (static_cast<int>(S.size()) > mem) {
-        S.pop_front(); Y.pop_front(); rho.pop_front();
-      }
     }
     if (df <= 1e-15 * std::abs(e.f)) break;
   }
