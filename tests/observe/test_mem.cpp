@@ -120,6 +120,33 @@ TEST(MemProjection, IsAdjointWithExposureSmearingAndSubpixels) {
   EXPECT_NEAR(a, b, 1e-12 * std::abs(b) + 1e-12);
 }
 
+// The precomputed R is forward_project itself: the map replicated onto sub-pixels, projected at
+// each exposure sub-step's phase (centred in its slice of the exposure) and averaged over them.
+TEST(MemProjection, EqualsForwardProjectOverSubstepsAndSubpixels) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  const auto phases = even_phases(12);
+  const double width = 0.04, gamma = 30.0;
+  const MemProjection R(kCoarse, kAxis, phases, std::vector<double>(12, width), gamma);
+  const int sub = R.subdivision(), ns = R.substeps();
+  std::vector<double> m(kCoarse.size());
+  for (auto& v : m) v = u(rng);
+  DopplerMap fine(MapGrid{kCoarse.n * sub, kCoarse.v_max_kms});
+  for (int iy = 0; iy < fine.grid.n; ++iy)
+    for (int ix = 0; ix < fine.grid.n; ++ix) fine.at(ix, iy) = m[(iy / sub) * kCoarse.n + ix / sub];
+  std::vector<double> expected(R.n_data(), 0.0);
+  for (int s = 0; s < ns; ++s) {
+    std::vector<double> p(phases.size());
+    for (std::size_t k = 0; k < p.size(); ++k) p[k] = phases[k] + width * ((s + 0.5) / ns - 0.5);
+    const auto t = forward_project(fine, kAxis, p, gamma);
+    for (std::size_t i = 0; i < expected.size(); ++i) expected[i] += t.flux[i] / ns;
+  }
+  const auto got = R.forward(m);
+  double peak = 0;
+  for (double v : expected) peak = std::max(peak, v);
+  for (std::size_t i = 0; i < got.size(); ++i) ASSERT_NEAR(got[i], expected[i], 1e-12 * peak) << i;
+}
+
 // A point emitter (a blob of 25 km/s, under a 40 km/s pixel) at (Vx, Vy) = (200, 320) km/s, noise
 // 2% of the peak spectral flux: the MEM peak is within one pixel of the emitter.
 TEST(Mem, PointEmitterPeakWithinAPixel) {
