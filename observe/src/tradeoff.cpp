@@ -42,7 +42,8 @@ double rel_err(double a, double ref) {
 std::size_t last_injected(const std::string& path) {
   std::ifstream in(path);
   std::string line, last;
-  std::getline(in, line);
+  while (std::getline(in, line) && (line.empty() || line[0] == '#')) {
+  }  // the "# sphdisc run" line, then the header
   std::vector<std::string> head;
   {
     std::stringstream ss(line);

@@ -88,10 +88,13 @@ class ObserveFiles : public ::testing::Test {
 Result* ObserveFiles::observe_run = nullptr;
 
 // No file in dir but those listed (and no temporary leftovers).
+// The products in dir: every entry but the run's record and lock (output_claim.hpp).
 void expect_only(const fs::path& dir, const std::set<std::string>& names) {
   std::set<std::string> found;
   if (fs::exists(dir))
-    for (const auto& e : fs::directory_iterator(dir)) found.insert(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().filename() != "run.json" && e.path().filename() != ".sphdisc.lock")
+        found.insert(e.path().filename().string());
   EXPECT_EQ(found, names);
 }
 }  // namespace
@@ -101,7 +104,7 @@ TEST_F(ObserveFiles, ObserveWritesEveryProduct) {
   expect_only(out(), {"line_profiles.fits", "line_profiles.csv", "line_profiles.png",
                       "trailed_spectra.fits", "trailed_spectra.png", "doppler_map.fits",
                       "doppler_map.png", "doppler_map_fbp.fits", "doppler_map_fbp.png",
-                      "overlays.fits", "overlays.csv", "run.json", ".sphdisc.lock"});
+                      "overlays.fits", "overlays.csv"});
 }
 
 TEST_F(ObserveFiles, EveryFitsPassesFitsverify) {
