@@ -11,4 +11,6 @@ export GOMP_SPINCOUNT=${GOMP_SPINCOUNT:-10000}
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)" --target sphdisc
-./build/apps/sphdisc pipeline --out out "$@"
+# Remakes out/ each time (the demo); a run of your own goes to a folder of its
+# own, which sphdisc then protects (docs/robustness.md, "Output folders").
+./build/apps/sphdisc pipeline --out out --overwrite "$@"
