@@ -212,7 +212,8 @@ struct OutputClaim::State {
     if (fd >= 0) ::close(fd);  // releases the lock
   }
   void write_record() {
-    write_file_atomically(record_path, record.dump(2) + "\n");
+    // replace: a path or argument that is not UTF-8 must not make the record unwritable.
+    write_file_atomically(record_path, record.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
   }
 };
 
