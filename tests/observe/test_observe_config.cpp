@@ -104,7 +104,7 @@ TEST(ObserveConfig, ErrorsNameFileAndKey) {
 TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
   const auto s = obstest::constructed_disc(1.0, 2000, 1e4);
   ObserveConfig c;
-  c.products = ObserveProducts{false, false, false, false, false, false};
+  c.products = ObserveProducts{false, false, false, false, false, false, false};
   c.products.line_profiles = true;
   c.velocity_bins = 64;
   const auto dir = std::filesystem::temp_directory_path() / "sphdisc_observe_config_test";
@@ -132,7 +132,7 @@ TEST(ObserveConfig, SnapshotParametersSetStreamSpeedAndScene) {
   EXPECT_EQ(s.parameters.at("injection.velocity_kms"), "130");
   ObserveConfig c;
   c.observer.inclination_deg = 60;
-  c.products = ObserveProducts{false, false, false, false, true, false};
+  c.products = ObserveProducts{false, false, false, false, true, false, false};
   run_products(s, c, (dir / "out").string());
   std::ifstream csv(dir / "out" / "overlays.csv");
   std::string line;

@@ -101,7 +101,7 @@ TEST_F(ObserveFiles, ObserveWritesEveryProduct) {
   expect_only(out(), {"line_profiles.fits", "line_profiles.csv", "line_profiles.png",
                       "trailed_spectra.fits", "trailed_spectra.png", "doppler_map.fits",
                       "doppler_map.png", "doppler_map_fbp.fits", "doppler_map_fbp.png",
-                      "overlays.fits", "overlays.csv"});
+                      "overlays.fits", "overlays.csv", "disc.png", "column_density.png"});
 }
 
 TEST_F(ObserveFiles, EveryFitsPassesFitsverify) {

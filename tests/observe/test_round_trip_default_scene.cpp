@@ -65,7 +65,7 @@ TEST(RoundTrip, DefaultSceneModelMapVersusFbp) {
   const Snapshot snap = read_snapshot(snaps.back().string());
 
   ObserveConfig cfg = observe_config_from_toml(toml::parse_file(scene), scene);
-  cfg.products = ObserveProducts{false, false, true, true, false, false};
+  cfg.products = ObserveProducts{false, false, true, true, false, false, false};
   run_products(snap, cfg, (dir / "obs").string());
   const DopplerMap model = read_doppler_map_fits((dir / "obs" / "doppler_map.fits").string());
   const DopplerMap fbp = read_doppler_map_fits((dir / "obs" / "doppler_map_fbp.fits").string());

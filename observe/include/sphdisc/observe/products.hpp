@@ -20,12 +20,12 @@ struct ObserveProducts {
   bool doppler_map = true;      // doppler_map.fits (model map)
   bool doppler_map_fbp = true;  // doppler_map_fbp.fits (needs trailed spectra, computed if absent)
   bool overlays = true;         // overlays.fits, overlays.csv
-  bool disc = true;             // disc.png (XY and XZ particles), column_density.png
   bool png = true;              // a PNG beside each product above
+  bool disc = true;             // disc.png (XY and XZ particles), column_density.png
 };
 // Names used in TOML and on the command line.
 inline const std::vector<std::string> kProductNames = {
-    "line_profiles", "trailed_spectra", "doppler_map", "doppler_map_fbp", "overlays", "disc", "png"};
+    "line_profiles", "trailed_spectra", "doppler_map", "doppler_map_fbp", "overlays", "png", "disc"};
 
 struct ObserveConfig {
   Observer observer;                  // inclination (deg), gamma (km/s)
