@@ -91,7 +91,7 @@ int run(const Options& o) {
       else if (p == "disc") c.products.disc = true;
       else if (p == "png") c.products.png = true;
       else throw sphdisc::InputError("--products: '" + p + "' is not one of line_profiles, "
-                                     "trailed_spectra, doppler_map, doppler_map_fbp, overlays, disc, png");
+                                     "trailed_spectra, doppler_map, doppler_map_fbp, overlays, png, disc");
     }
   }
   ob::validate(c, "option");
@@ -133,7 +133,7 @@ const sphdisc::app::Register reg{
        g["--cutoff"] = sub.add_option("--cutoff", o->cutoff, "FBP cut-off, fraction of Nyquist");
        g["--products"] = sub.add_option("--products", o->products,
                                         "comma list of line_profiles,trailed_spectra,doppler_map,"
-                                        "doppler_map_fbp,overlays,disc,png (default all)");
+                                        "doppler_map_fbp,overlays,png,disc (default all)");
        return [o] { return run(*o); };
      }}};
 }  // namespace

@@ -136,7 +136,7 @@ ObserveConfig observe_config_from_toml(const toml::table& scene, const std::stri
       else if (*name == "png") c.products.png = true;
       else
         s.fail("products", "'" + *name + "' is not one of line_profiles, trailed_spectra, "
-                           "doppler_map, doppler_map_fbp, overlays, disc, png");
+                           "doppler_map, doppler_map_fbp, overlays, png, disc");
     }
   }
   // [observe.emission]
