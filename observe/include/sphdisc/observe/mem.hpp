@@ -66,7 +66,9 @@ class MemProjection {
   double gamma_;
   int substeps_ = 1, sub_ = 1;
   // R as one run of bins per (spectrum k, pixel j), index k * n_pixels + j: the run starts at
-  // bin first_[.] and holds weights_[offset_[.] .. offset_[. + 1]).
+  // bin first_[.] and holds weights_[offset_[.] .. offset_[. + 1]). Memory: 12 bytes per
+  // (spectrum, pixel) plus 8 per weight, the run being the pixel's smear over the exposure
+  // plus 2 bins (U Gem, 28 spectra on 100^2 pixels: 2.1e6 weights, 20 MB).
   std::vector<int> first_;
   std::vector<std::size_t> offset_;
   std::vector<double> weights_;
