@@ -5,6 +5,8 @@
 
 #include "sphdisc/observe/compare.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -317,4 +319,22 @@ TEST(Mem, TextureFallsToTheNoiseLevel) {
   EXPECT_LT(tr, 1.5 * tt);
   EXPECT_GT(tr, 0.5 * tt);
   EXPECT_GT(tu, 1.5 * tr);
+}
+
+// The projection's loops are split between threads by spectrum (R) and by block of pixels (R^T),
+// each sum in a fixed order: the map is bitwise the same on 1 and 2 threads (sub-pixels and
+// exposure sub-steps included).
+TEST(Mem, SameMapOnOneAndTwoThreads) {
+  auto data = synthetic({{150.0, 300.0, 1.0, 40.0}, {-200.0, -100.0, 0.5, 60.0}}, even_phases(12),
+                        kAxis, 10.0);
+  add_noise(data, 0.03 * peak_of(data), 16);
+  const std::vector<double> sigma(12, 0.03 * peak_of(data)), widths(12, 0.03);
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto one = mem_reconstruct(data, sigma, widths, kCoarse, {});
+  omp_set_num_threads(2);
+  const auto two = mem_reconstruct(data, sigma, widths, kCoarse, {});
+  omp_set_num_threads(before);
+  EXPECT_EQ(one.map.image, two.map.image);
+  EXPECT_EQ(one.chi2, two.chi2);
 }
