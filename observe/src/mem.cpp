@@ -124,8 +124,9 @@ struct Objective {
 // overflow on a bad first guess.
 // Written here rather than taken from LBFGS++ (liblbfgspp-dev), measured on the U Gem map
 // (docs/performance.md): LBFGS++'s L-BFGS and L-BFGS-B scale the whole step, with no per-pixel
-// clip, and after each floating-default update their line searches stall at stationarity
-// 0.08-0.3 after hundreds of iterations; this one takes 4-26 iterations per solve there.
+// clip, and after the floating-default updates their solves end (line search failed, or
+// hundreds of iterations) at stationarity 0.02-0.3, above the 0.01 asked; this one reaches it
+// in 4-26 iterations per solve there, with 4-19 times fewer evaluations in all.
 struct SolveOutcome {
   Objective::Eval e;
   int iterations = 0, evaluations = 0;
