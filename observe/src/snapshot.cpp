@@ -53,14 +53,8 @@ double read_scalar_attr(const std::string& file, hid_t obj, const std::string& g
   return v[0];
 }
 
-template <class T>
-hid_t native();
-template <>
-hid_t native<double>() { return H5T_NATIVE_DOUBLE; }
-template <>
-hid_t native<std::uint64_t>() { return H5T_NATIVE_UINT64; }
-
-// Reads dataset `name` of the gas group as T, checking its shape is N x cols.
+// Reads dataset `name` of the gas group as T (double or uint64), checking its
+// shape is N x cols.
 template <class T>
 std::vector<T> read_dataset(const std::string& file, hid_t gas, const char* name,
                             std::size_t cols, std::size_t n_rows, bool required, bool& present) {
@@ -88,7 +82,8 @@ std::vector<T> read_dataset(const std::string& file, hid_t gas, const char* name
     fail(file, where, "has " + std::to_string(dims[0]) + " rows, expected " +
                           std::to_string(n_rows) + " (NumPart_ThisFile[0])");
   std::vector<T> v(dims[0] * cols);
-  if (!v.empty() && H5Dread(d.id, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+  const hid_t mem = std::is_integral_v<T> ? H5T_NATIVE_UINT64 : H5T_NATIVE_DOUBLE;
+  if (!v.empty() && H5Dread(d.id, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     fail(file, where, "cannot be read (truncated or corrupt file?)");
   if constexpr (std::is_floating_point_v<T>)
     for (T x : v)
@@ -96,23 +91,15 @@ std::vector<T> read_dataset(const std::string& file, hid_t gas, const char* name
   return v;
 }
 
-// Column `col` of N x cols values into a field; fields snapshots do not hold
-// take nothing.
-template <class T>
-void take_column(const std::vector<T>& values, std::vector<T>& field, std::size_t col, std::size_t cols) {
-  field.resize(values.size() / cols);
-  for (std::size_t i = 0; i < field.size(); ++i) field[i] = values[i * cols + col];
-}
+using layout::put_column;
+using layout::take_column;
+// Fields that snapshots do not hold take and give nothing.
 template <class V>
 void take_column(const V&, NotInSnapshots&, std::size_t, std::size_t) {}
-
-// The buffer of the field's type.
-std::vector<double>& buffer_for(const std::vector<double>&, std::vector<double>& real,
-                                std::vector<std::uint64_t>&) { return real; }
-std::vector<std::uint64_t>& buffer_for(const std::vector<std::uint64_t>&, std::vector<double>&,
-                                       std::vector<std::uint64_t>& integer) { return integer; }
-std::vector<double>& buffer_for(const NotInSnapshots&, std::vector<double>& real,
-                                std::vector<std::uint64_t>&) { return real; }
+void put_column(std::vector<double>&, const NotInSnapshots&, std::size_t, std::size_t) {}
+std::vector<double>& values_for(layout::DatasetValues& v, const NotInSnapshots&) { return v.real; }
+template <class T>
+std::vector<T>& values_for(layout::DatasetValues& v, const std::vector<T>& field) { return v.of(field); }
 
 // Dataset d into the fields that SPHDISC_PARTICLE_FIELDS places in it.
 void read_gas_dataset(const std::string& file, hid_t gas, const layout::GasDatasetInfo& d,
@@ -123,28 +110,19 @@ void read_gas_dataset(const std::string& file, hid_t gas, const layout::GasDatas
   SPHDISC_PARTICLE_FIELDS(SPHDISC_TYPE_OF)
 #undef SPHDISC_TYPE_OF
   bool present = false;
-  std::vector<double> real;
-  std::vector<std::uint64_t> integer;
-  if (is_integer) integer = read_dataset<std::uint64_t>(file, gas, d.name, d.columns, n, d.required, present);
-  else real = read_dataset<double>(file, gas, d.name, d.columns, n, d.required, present);
+  layout::DatasetValues v;
+  if (is_integer) v.integer = read_dataset<std::uint64_t>(file, gas, d.name, d.columns, n, d.required, present);
+  else v.real = read_dataset<double>(file, gas, d.name, d.columns, n, d.required, present);
   if (!present) return;
   if (d.positive)
-    for (std::size_t i = 0; i < real.size(); ++i)
-      if (!(real[i] > 0))
+    for (std::size_t i = 0; i < v.real.size(); ++i)
+      if (!(v.real[i] > 0))
         fail(file, std::string(layout::kGas) + "/" + d.name, "must be > 0 (row " + std::to_string(i / d.columns) + ")");
 #define SPHDISC_TAKE(type, name, what, snapshot, column) \
-  if (layout::GasDataset::k##snapshot == d.id)           \
-    take_column(buffer_for(s.name, real, integer), s.name, column, d.columns);
+  if (layout::GasDataset::k##snapshot == d.id) take_column(values_for(v, s.name), s.name, column, d.columns);
   SPHDISC_PARTICLE_FIELDS(SPHDISC_TAKE)
 #undef SPHDISC_TAKE
 }
-
-template <class T>
-void put_column(std::vector<double>& out, const std::vector<T>& field, std::size_t col, std::size_t cols) {
-  out.resize(field.size() * cols);
-  for (std::size_t i = 0; i < field.size(); ++i) out[i * cols + col] = static_cast<double>(field[i]);
-}
-void put_column(std::vector<double>&, const NotInSnapshots&, std::size_t, std::size_t) {}
 
 // Every attribute of /Parameters as text: strings as they are, numbers printed.
 // Attributes of other types are skipped (they are informative, never required).

@@ -140,33 +140,22 @@ double to_cgs(layout::Unit unit, const Units& u) {
   return 1.0;
 }
 
-template <class T>
-void fill_column(std::vector<T>& out, const std::vector<T>& field, std::size_t col, std::size_t cols) {
-  out.resize(field.size() * cols);
-  for (std::size_t i = 0; i < field.size(); ++i) out[i * cols + col] = field[i];
-}
-std::vector<double>& buffer_for(const std::vector<double>&, std::vector<double>& real,
-                                std::vector<std::uint64_t>&) { return real; }
-std::vector<std::uint64_t>& buffer_for(const std::vector<std::uint64_t>&, std::vector<double>&,
-                                       std::vector<std::uint64_t>& integer) { return integer; }
-
 // Dataset d of /PartType0 from the particle fields that SPHDISC_PARTICLE_FIELDS
 // places in it, each in its column.
 void gas_dataset(hid_t gas, const layout::GasDatasetInfo& d, const Particles& p, const Units& u,
                  const std::string& path) {
-  std::vector<double> real;
-  std::vector<std::uint64_t> integer;
+  layout::DatasetValues v;
   bool is_integer = false;
-#define SPHDISC_FILL(type, name, what, snapshot, column)                     \
-  if (layout::GasDataset::k##snapshot == d.id) {                             \
-    fill_column(buffer_for(p.name, real, integer), p.name, column, d.columns); \
-    is_integer = std::is_integral_v<type>;                                    \
+#define SPHDISC_FILL(type, name, what, snapshot, column)              \
+  if (layout::GasDataset::k##snapshot == d.id) {                      \
+    layout::put_column(v.of(p.name), p.name, column, d.columns);       \
+    is_integer = std::is_integral_v<type>;                             \
   }
   SPHDISC_PARTICLE_FIELDS(SPHDISC_FILL)
 #undef SPHDISC_FILL
   const double cgs = to_cgs(d.unit, u);
-  if (is_integer) dataset(gas, d.name, integer, d.columns, d.units, cgs, path);
-  else dataset(gas, d.name, real, d.columns, d.units, cgs, path);
+  if (is_integer) dataset(gas, d.name, v.integer, d.columns, d.units, cgs, path);
+  else dataset(gas, d.name, v.real, d.columns, d.units, cgs, path);
 }
 
 std::string hms(double s) {

@@ -5,6 +5,8 @@
 // once, in SPHDISC_PARTICLE_FIELDS (particles.hpp); the datasets themselves,
 // their order in the file, units and reading rules are kGasDatasets below.
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 namespace sphdisc::layout {
 inline constexpr const char* kHeader = "/Header";
@@ -84,5 +86,25 @@ constexpr const GasDatasetInfo& gas_dataset(GasDataset d) {
   for (const auto& g : kGasDatasets)
     if (g.id == d) return g;
   return kGasDatasets[0];  // unreachable for a listed dataset
+}
+
+// A dataset's values, row-major N x columns, in the type of its fields.
+struct DatasetValues {
+  std::vector<double> real;
+  std::vector<std::uint64_t> integer;
+  std::vector<double>& of(const std::vector<double>&) { return real; }
+  std::vector<std::uint64_t>& of(const std::vector<std::uint64_t>&) { return integer; }
+};
+
+// One field into column `col` of N x cols rows, and back.
+template <class Row, class Field>
+void put_column(std::vector<Row>& rows, const std::vector<Field>& field, std::size_t col, std::size_t cols) {
+  rows.resize(field.size() * cols);
+  for (std::size_t i = 0; i < field.size(); ++i) rows[i * cols + col] = static_cast<Row>(field[i]);
+}
+template <class T>
+void take_column(const std::vector<T>& rows, std::vector<T>& field, std::size_t col, std::size_t cols) {
+  field.resize(rows.size() / cols);
+  for (std::size_t i = 0; i < field.size(); ++i) field[i] = rows[i * cols + col];
 }
 }  // namespace sphdisc::layout
