@@ -32,6 +32,15 @@ fs::path work_dir() {
   return d;
 }
 
+// Each test process removes its folder at the end.
+struct RemoveWorkDir : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(work_dir(), ec);
+  }
+};
+const auto* const kRemoveWorkDir = ::testing::AddGlobalTestEnvironment(new RemoveWorkDir);
+
 struct Result {
   int rc;
   std::string out;
