@@ -76,7 +76,8 @@ constexpr Block kAfterIds[] = {{"MASS", GasDataset::kMasses, 1.0},
                                {"RHO", GasDataset::kDensity, 1.0},
                                {"HSML", GasDataset::kSmoothingLength, 2.0}};
 
-void write_gadget(const Snapshot& s, const std::string& path) {
+// What the format cannot do without, checked before anything is written.
+void check_gadget(const Snapshot& s) {
   const std::size_t n = s.size();
   if (n > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
     throw InputError(s.source + ": " + std::to_string(n) + " particles: more than a GADGET-2 file holds");
@@ -84,6 +85,10 @@ void write_gadget(const Snapshot& s, const std::string& path) {
     if (snapshot_values(s, b.data).size() != n * layout::gas_dataset(b.data).columns)
       throw InputError(s.source + ": " + layout::kGas + "/" + layout::gas_dataset(b.data).name +
                        ": missing (the GADGET format needs it for the " + b.label + " block)");
+}
+
+void write_gadget(const Snapshot& s, const std::string& path) {
+  const std::size_t n = s.size();
   const bool have_ids = s.id.size() == n;
 
   AtomicOutput file(path);
@@ -124,6 +129,11 @@ ExportFormat parse_export_format(const std::string& name, const std::string& opt
 }
 
 void export_snapshot(const Snapshot& s, const std::string& path, ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kGadget:
+      check_gadget(s);
+      break;
+  }
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) {
     std::error_code ec;

@@ -243,13 +243,17 @@ TEST(Export, SplashRendersTheColumnDensityOfTheParticles) {
   EXPECT_NEAR(total / mass, 1.0, 0.005);
 }
 
-// Bad input: one line naming the file or the format, exit code 2, no output.
+// Bad input: one line naming the file, the dataset or the format, exit code 2,
+// nothing written.
 TEST(Export, BadInputIsOneClearLine) {
   const fs::path dir = work_dir() / "bad";
   fs::create_directories(dir);
   test::write_test_snapshot((dir / "ok.h5").string(), blob_snapshot());
   std::ofstream(dir / "text.h5") << "not a snapshot\n";
-  const std::string out = (dir / "out.gadget").string();
+  observe::Snapshot no_density = blob_snapshot();
+  no_density.density.clear();
+  test::write_test_snapshot((dir / "no_density.h5").string(), no_density);
+  const std::string out = (dir / "new" / "out.gadget").string();
   struct Case {
     std::string args, expect;
   };
@@ -257,12 +261,14 @@ TEST(Export, BadInputIsOneClearLine) {
       {(dir / "missing.h5").string() + " --format gadget --out " + out, "missing.h5: file: does not exist"},
       {(dir / "text.h5").string() + " --format gadget --out " + out, "text.h5: file: is not an HDF5 file"},
       {(dir / "ok.h5").string() + " --format vtk --out " + out, "--format vtk: unknown export format (expected: gadget)"},
+      {(dir / "no_density.h5").string() + " --format gadget --out " + out,
+       "no_density.h5: /PartType0/Density: missing (the GADGET format needs it for the RHO block)"},
   };
   for (const Case& c : cases) {
     const Result r = run_sphdisc("export " + c.args);
     EXPECT_EQ(r.rc, 2) << c.args << "\n" << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
     EXPECT_NE(r.out.find(c.expect), std::string::npos) << r.out;
-    EXPECT_FALSE(fs::exists(out)) << c.args;
+    EXPECT_FALSE(fs::exists(dir / "new")) << c.args;  // not even its folder
   }
 }
