@@ -92,6 +92,8 @@ int run(const Options& o) {
               summary.final_particles, scene.end_time);
   for (const auto& s : summary.snapshots) std::printf("snapshot: %s\n", s.c_str());
   std::printf("diagnostics: %s\n", summary.diagnostics.c_str());
+  if (const std::string c = describe_clamps(summary.clamps); !c.empty())
+    std::printf("floors that bound (counts over the run, docs/robustness.md):\n%s", c.c_str());
   return 0;
 }
 

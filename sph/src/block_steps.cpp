@@ -11,8 +11,24 @@
 // Steps are counted in integer ticks (2^30 per big step), so the block
 // hierarchy is exact; a particle may lengthen its step only where the new step
 // is aligned on the hierarchy.
+//
+// The time-step limiter ([time] limiter, on by default) keeps a particle on a
+// long step from missing a shock that its neighbours on short steps carry in:
+// - no step starts longer than kLimiterRatio times the shortest step among the
+//   particle's neighbours at its force time (Saitoh & Makino 2009, ApJ 697, L99);
+// - a particle whose pair signal speed with an active neighbour asks for a
+//   step kLimiterRatio times shorter than the one it is on is woken at the next
+//   substep (Durier & Dalla Vecchia 2012, MNRAS 419, 465): the part of its
+//   opening half kick that belongs to the time not yet elapsed is undone, its
+//   drift is redone with the corrected half-step velocity, and the step ends
+//   now, so that it gets forces, the closing half kick of the elapsed time and
+//   a new, shorter step. The step is then an ordinary kick-drift-kick of the
+//   elapsed time: no energy is created or lost by the wake-up itself.
+// The force passes gather both (LimiterGather in hydro.cpp), so the limiter
+// adds no neighbour loop.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "parallel_filter.hpp"
@@ -23,6 +39,10 @@ namespace sphdisc {
 namespace {
 
 constexpr std::uint64_t kTicks = std::uint64_t{1} << 30;
+// Saitoh & Makino (2009) find a ratio of 4 between neighbours' steps enough
+// for strong shocks; Durier & Dalla Vecchia (2012) wake at the same ratio.
+constexpr std::uint64_t kLimiterRatio = 4;
+constexpr double kNoSignal = std::numeric_limits<double>::max();
 
 // The longest power-of-two step (ticks) that starts at `now` on the hierarchy,
 // ends by the end of the big step and does not exceed dt_limit.
@@ -49,6 +69,49 @@ inline void half_kick(double c, bool coriolis, double ax, double ay, double az, 
 
 }  // namespace
 
+// The wake-up of the limiter (see the top of this file). A woken particle i
+// started at s with length L and opening half kick L/2 a; now, tau = now - s
+// later, its step becomes one of length tau: v(s) is recovered by the inverse
+// half kick (the implicit Coriolis map with -L/2 is the exact inverse), the
+// opening kick redone with tau/2, and the drift of tau redone with the new
+// half-step velocity.
+void Simulation::wake_up(std::uint64_t now, double tick_dt) {
+  auto& p = p_;
+  const std::size_t n = p.size();
+  const double ratio = static_cast<double>(kLimiterRatio);
+  std::size_t woken = 0;
+#pragma omp parallel for reduction(+ : woken) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t len = p.tick_length[i], start = p.tick_start[i];
+    if (len == 0 || start + len <= now) continue;
+    if (!(static_cast<double>(len) * tick_dt > ratio * p.dt_signal[i])) continue;
+    const std::uint64_t tau = now - start;
+    const double half_old = 0.5 * static_cast<double>(len) * tick_dt;
+    const double half_new = 0.5 * static_cast<double>(tau) * tick_dt;
+    const double elapsed = static_cast<double>(tau) * tick_dt;
+    double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
+    half_kick(-half_old, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);  // v(s)
+    half_kick(half_new, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);
+    p.x[i] += elapsed * (vx - p.vhx[i]);
+    p.y[i] += elapsed * (vy - p.vhy[i]);
+    p.z[i] += elapsed * (vz - p.vhz[i]);
+    p.vhx[i] = vx;
+    p.vhy[i] = vy;
+    p.vhz[i] = vz;
+    p.u_half[i] -= (half_old - half_new) * p.du_dt[i];
+    p.tick_length[i] = tau;
+    ++woken;
+  }
+  clamps_.limiter_wakeups += woken;
+  if (woken == 0) return;
+  for (int k = 0; k < 3; ++k) {
+    if (!domain_.periodic[k]) continue;
+    auto& c = k == 0 ? p.x : k == 1 ? p.y : p.z;
+    const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
+    for (std::size_t i = 0; i < n; ++i) c[i] -= len * std::floor((c[i] - lo) / len);
+  }
+}
+
 double Simulation::step_block(double t_stop) {
   const double big = std::min(scene_.max_dt, t_stop - time_);
   if (!(big > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(big) + " at t = " + std::to_string(time_));
@@ -58,10 +121,16 @@ double Simulation::step_block(double t_stop) {
     grid_.build(p, hydro_.support_radius(), domain_);
     p.permute(grid_.cell_order());
   }
+  const bool limiter = scene_.step_limiter;
   // Everyone starts a step now (synchronised).
   auto start_step = [&](std::size_t i, std::uint64_t now) {
     p.tick_start[i] = now;
-    p.tick_length[i] = block_length(p.dt_limit[i], tick_dt, now);
+    std::uint64_t len = block_length(p.dt_limit[i], tick_dt, now);
+    // A shorter power of two stays aligned on the hierarchy.
+    if (limiter && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
+      len = std::min(len, kLimiterRatio * p.tick_neighbour[i]);
+    p.tick_length[i] = len;
+    p.dt_signal[i] = kNoSignal;  // its own forces now cover its neighbours' signals
     const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
     p.vhx[i] = p.vx[i];
     p.vhy[i] = p.vy[i];
@@ -86,6 +155,7 @@ double Simulation::step_block(double t_stop) {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
       if (p.tick_length[i] == 0) p.tick_start[i] = now;  // injected just now: a step of length 0 ends now
+    if (limiter) wake_up(now, tick_dt);
     parallel_filter(n, [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
     // Velocities and energies at `now`: closing values for the particles whose
     // step ends, linear predictions from the midpoint for the others.
@@ -114,7 +184,8 @@ double Simulation::step_block(double t_stop) {
     }
     compute_forces(ending);
     // Close the ending steps with the new forces and open the next ones.
-#pragma omp parallel for schedule(static)
+    std::uint64_t floored = 0;
+#pragma omp parallel for reduction(+ : floored) schedule(static)
     for (std::size_t k = 0; k < ending.size(); ++k) {
       const std::size_t i = ending[k];
       const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
@@ -122,9 +193,12 @@ double Simulation::step_block(double t_stop) {
       p.vy[i] = p.vhy[i];
       p.vz[i] = p.vhz[i];
       half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
-      p.internal_energy[i] = std::max(p.u_half[i] + half * p.du_dt[i], 1e-3 * p.u_half[i]);
+      const double u = p.u_half[i] + half * p.du_dt[i], floor = 1e-3 * p.u_half[i];
+      p.internal_energy[i] = std::max(u, floor);
+      floored += u < floor;
       if (now < kTicks) start_step(i, now);
     }
+    clamps_.energy_floor += floored;
   }
   // All steps end together at the end of the big step: the last substep gave
   // every particle its forces and limits (dt_next_ is the global minimum).

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <type_traits>
 
 #include "h5_memory_file.hpp"
 #include "sphdisc/error.hpp"
@@ -22,8 +23,13 @@ namespace fs = std::filesystem;
 constexpr const char* kStateGroup = "/Checkpoint";
 constexpr const char* kParticlesGroup = "/Particles";
 constexpr const char* kDiagnostics = "/Diagnostics";
-constexpr double kFormatVersion = 1;
-constexpr int kDiagnosticsColumns = 12;
+constexpr double kFormatVersion = 2;  // 2: limiter fields, floor counts
+const std::size_t kDiagnosticsColumns = [] {
+  std::size_t n = 0;
+  const DiagnosticsRow row{};
+  for_each_diagnostics_column(row, [&](const char*, const auto&) { ++n; });
+  return n;
+}();
 
 struct Handle {
   hid_t id;
@@ -174,6 +180,9 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const RunL
         w.scalar<std::uint64_t>(g.id, "Ejected", st.counts.ejected);
         w.scalar<std::uint64_t>(g.id, "NextID", st.next_id);
         w.scalar(g.id, "ParticleMass", st.particle_mass);
+#define SPHDISC_WRITE_CLAMP(name, column, attribute, what) w.scalar<std::uint64_t>(g.id, attribute, st.clamps.name);
+        SPHDISC_CLAMPS(SPHDISC_WRITE_CLAMP)
+#undef SPHDISC_WRITE_CLAMP
         w.scalar<std::uint64_t>(g.id, "NumParticles", sim.particles().size());
         w.scalar<std::uint64_t>(g.id, "NextOutput", loop.next_output);
         w.scalar<std::uint64_t>(g.id, "DiagnosticsCount", loop.diagnostics_count);
@@ -199,13 +208,8 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const RunL
       {
         std::vector<double> d;
         d.reserve(loop.rows.size() * kDiagnosticsColumns);
-        for (const auto& r : loop.rows) {
-          const double v[kDiagnosticsColumns] = {
-              r.time, double(r.particles), double(r.injected), double(r.accreted),
-              double(r.ejected), r.accretion_rate, r.accretion_rate_g_s, r.total_mass,
-              r.kinetic, r.thermal, r.potential, r.angular_momentum};
-          d.insert(d.end(), v, v + kDiagnosticsColumns);
-        }
+        for (const auto& r : loop.rows)
+          for_each_diagnostics_column(r, [&](const char*, const auto& v) { d.push_back(static_cast<double>(v)); });
         w.dataset<double>(f.id, kDiagnostics, d.data(), loop.rows.size(), kDiagnosticsColumns);
       }
       // fsync before the rename: a crash after it must not find the name
@@ -242,6 +246,9 @@ Checkpoint read_checkpoint(const std::string& path) {
     s.counts.ejected = r.scalar<std::uint64_t>(g.id, "Ejected");
     s.next_id = r.scalar<std::uint64_t>(g.id, "NextID");
     s.particle_mass = r.scalar<double>(g.id, "ParticleMass");
+#define SPHDISC_READ_CLAMP(name, column, attribute, what) s.clamps.name = r.scalar<std::uint64_t>(g.id, attribute);
+    SPHDISC_CLAMPS(SPHDISC_READ_CLAMP)
+#undef SPHDISC_READ_CLAMP
     n = r.scalar<std::uint64_t>(g.id, "NumParticles");
     auto& l = c.loop;
     l.next_output = r.scalar<std::uint64_t>(g.id, "NextOutput");
@@ -270,8 +277,10 @@ Checkpoint read_checkpoint(const std::string& path) {
   const auto d = r.dataset<double>(f.id, "", kDiagnostics + 1, n_rows, kDiagnosticsColumns);
   for (std::size_t i = 0; i < n_rows; ++i) {
     const double* v = &d[i * kDiagnosticsColumns];
-    c.loop.rows.push_back({v[0], std::size_t(v[1]), std::size_t(v[2]), std::size_t(v[3]),
-                           std::size_t(v[4]), v[5], v[6], v[7], v[8], v[9], v[10], v[11]});
+    DiagnosticsRow row{};
+    std::size_t k = 0;
+    for_each_diagnostics_column(row, [&](const char*, auto& m) { m = static_cast<std::decay_t<decltype(m)>>(v[k++]); });
+    c.loop.rows.push_back(row);
   }
   return c;
 }

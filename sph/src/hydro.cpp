@@ -1,6 +1,8 @@
 #include "sphdisc/hydro.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <limits>
 
 namespace sphdisc {
 
@@ -25,6 +27,7 @@ HydroConfig HydroConfig::from_scene(const Scene& s) {
   c.kernel = s.kernel;
   c.courant = s.courant;
   c.viscous_factor = s.viscous_factor;
+  c.limiter = s.block_steps && s.step_limiter;
   c.adaptive_h = s.adaptive_h;
   c.xi_factor = s.xi;
   c.h_factor = smoothing_factor(s.target_neighbours, s.dimensions);
@@ -61,6 +64,24 @@ void ViscousState::resize(std::size_t n) {
 
 
 namespace {
+
+// The time-step limiter's gather, one neighbour j of an active particle i at a
+// time (Saitoh & Makino 2009): the shortest step among i's neighbours (a step
+// of 0 ticks is a particle injected this substep, not yet on a step), and, into
+// j, the Courant step C h_j / v_sig,ij of the pair (v_sig symmetric in i and j,
+// so it is the step j would choose itself were it active). The push is an
+// atomic minimum: order-independent, hence the same with any thread count.
+struct LimiterGather {
+  std::uint64_t shortest = std::numeric_limits<std::uint64_t>::max();
+  void visit(Particles& p, std::size_t j, double courant_h_j, double v_sig) {
+    if (p.tick_length[j] > 0) shortest = std::min(shortest, p.tick_length[j]);
+    const double dt = courant_h_j / v_sig;
+    std::atomic_ref<double> target(p.dt_signal[j]);
+    double cur = target.load(std::memory_order_relaxed);
+    while (dt < cur && !target.compare_exchange_weak(cur, dt, std::memory_order_relaxed)) {
+    }
+  }
+};
 
 // Eq. 11: rho_i = sum_j m_j W_ij (self term included); then Eq. 4.
 template <class K>
@@ -173,9 +194,11 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
       Si[0] = vs.sxx[i]; Si[1] = vs.syy[i]; Si[2] = vs.szz[i];
       Si[3] = vs.sxy[i]; Si[4] = vs.sxz[i]; Si[5] = vs.syz[i];
     }
+    LimiterGather lim;
     grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i,
                             [&](std::size_t j, double dx, double dy, double dz, double r2) {
       if (r2 <= 0) return;
+      double v_sig = std::max(c_i, p.sound_speed[j]);
       const double r = std::sqrt(r2);
       const double f = W.dW_dr(r) / r;
       const double gx = f * dx, gy = f * dy, gz = f * dz;  // grad_i W_ij
@@ -187,9 +210,11 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
         if (v_dot_r < 0) {
           const double mu = pair::av_mu(h, v_dot_r, c_i, p.sound_speed[j], r2, c.xi);
           eta = pair::av_eta(mu, c.alpha, c.beta);
-          vsig_max = std::max(vsig_max, pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / r));
+          v_sig = pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / r);
+          vsig_max = std::max(vsig_max, v_sig);
         }
       }
+      if (c.limiter) lim.visit(p, j, c.courant * h, v_sig);
       const double Pi_term = p_i / (rho_i * rho_i);
       const double P = pair::pressure_term(p_i, rho_i, p.pressure[j], p.density[j], eta);
       ax -= m_j * P * gx;
@@ -214,6 +239,7 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
         du -= m_j * (vx * sgx + vy * sgy + vz * sgz);
       }
     });
+    if (c.limiter) p.tick_neighbour[i] = lim.shortest;
     store_forces<Viscous>(p, vs, c, i, h, ax, ay, az, du, vsig_max);
   }
 }
@@ -249,12 +275,13 @@ struct KernelOfH {
 // A particle whose root lies beyond [h_min, h_max] keeps the bound (Omega = 1).
 template <class K>
 void adaptive_density_pass(Particles& p, const LevelGrid& levels, const HydroConfig& c,
-                           const ActiveSet* active) {
+                           const ActiveSet* active, HydroFloors& floors) {
   const KernelOfH<K> W(c.dimensions);
   const int d = c.dimensions;
   const double eta_d = std::pow(c.h_factor, d);
   const std::size_t n = active ? active->size() : p.size();
-#pragma omp parallel for schedule(dynamic, 64)
+  std::uint64_t n_omega = 0, n_hmax = 0, n_hmin = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : n_omega, n_hmax, n_hmin)
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = active ? (*active)[k] : k;
     const double m_i = p.mass[i];
@@ -292,6 +319,7 @@ void adaptive_density_pass(Particles& p, const LevelGrid& levels, const HydroCon
       const double f = rho - rho_h;
       if ((f < 0 && h >= c.h_max) || (f > 0 && h <= c.h_min)) {
         capped = true;
+        ++(f < 0 ? n_hmax : n_hmin);
         break;
       }
       if (f < 0) lo = h; else hi = h;
@@ -312,14 +340,20 @@ void adaptive_density_pass(Particles& p, const LevelGrid& levels, const HydroCon
     double omega = 1.0;
     if (!capped) omega = 1.0 + h / (d * rho) * dsum;
     // Omega -> 0 would blow up the pressure force: a guard for pathological
-    // clumps (how often it binds in a run is not recorded).
-    omega = std::max(omega, 0.1);
+    // clumps, counted (HydroFloors) so that a run says when it bound.
+    if (omega < 0.1) {
+      omega = 0.1;
+      ++n_omega;
+    }
     p.smoothing_length[i] = h;
     p.grad_h[i] = omega;
     p.density[i] = rho;
     p.pressure[i] = (c.gamma - 1.0) * rho * p.internal_energy[i];
     p.sound_speed[i] = std::sqrt(c.gamma * p.pressure[i] / rho);
   }
+  floors.omega_floor += n_omega;
+  floors.h_max += n_hmax;
+  floors.h_min += n_hmin;
 }
 
 // Eq. 18 with the particle's own h_i: V_ab = sum_j m_j (v_j - v_i)_a / rho_j dW(r_ij, h_i)/dx_b,
@@ -371,11 +405,13 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
       Si[0] = vs.sxx[i]; Si[1] = vs.syy[i]; Si[2] = vs.szz[i];
       Si[3] = vs.sxy[i]; Si[4] = vs.sxz[i]; Si[5] = vs.syz[i];
     }
+    LimiterGather lim;
     levels.pairs(p, i, K::kSupport * h_i, [&](std::size_t j, double dx, double dy, double dz, double r2) {
       const double r = std::sqrt(r2);
       const double h_j = p.smoothing_length[j];
       const double fi = W.grad_over_r(r, inv_hi), fj = W.grad_over_r(r, 1.0 / h_j);
       if (fi == 0.0 && fj == 0.0) return;
+      double v_sig = std::max(c_i, p.sound_speed[j]);
       const double vx = vxi - p.vx[j], vy = vyi - p.vy[j], vz = vzi - p.vz[j];
       const double v_dot_r = vx * dx + vy * dy + vz * dz;
       const double m_j = p.mass[j];
@@ -391,9 +427,11 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
           const double av = eta * (Pi_term + p_j / (rho_j * rho_j)) * 0.5 * (fi + fj);
           f += av;
           e += 0.5 * av;
-          vsig_max = std::max(vsig_max, pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / r));
+          v_sig = pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / r);
+          vsig_max = std::max(vsig_max, v_sig);
         }
       }
+      if (c.limiter) lim.visit(p, j, c.courant * h_j, v_sig);
       ax -= m_j * f * dx;
       ay -= m_j * f * dy;
       az -= m_j * f * dz;
@@ -411,6 +449,7 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
         du -= m_j * (vx * sgx + vy * sgy + vz * sgz);
       }
     });
+    if (c.limiter) p.tick_neighbour[i] = lim.shortest;
     store_forces<Viscous>(p, vs, c, i, h_i, ax, ay, az, du, vsig_max);
   }
 }
@@ -418,7 +457,7 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
 template <class K>
 void compose_adaptive(const HydroConfig& c, Hydro::AdaptiveDensityPass& density, Hydro::AdaptivePass& gradient,
                       Hydro::AdaptivePass& force) {
-  density = [c](Particles& p, const LevelGrid& g, const ActiveSet* a) { adaptive_density_pass<K>(p, g, c, a); };
+  density = [c](Particles& p, const LevelGrid& g, const ActiveSet* a, HydroFloors& fl) { adaptive_density_pass<K>(p, g, c, a, fl); };
   gradient = nullptr;
   if (c.physical_viscosity)
     gradient = [c](Particles& p, const LevelGrid& g, ViscousState& vs, const ActiveSet* a) { adaptive_gradient_pass<K>(p, g, vs, c, a); };
@@ -466,9 +505,10 @@ Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
 }
 
 void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
+  floors_ = {};
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);
-    adaptive_density_(p, levels_, nullptr);
+    adaptive_density_(p, levels_, nullptr, floors_);
     return;
   }
   density_pass_(p, grid, nullptr);
@@ -479,8 +519,9 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
     // Levels from the h of the last step (a good guess); after the density
     // pass has moved h, each level's support is refreshed so the pair search
     // stays exact.
+    floors_ = {};
     levels_.build(p, cfg_.domain);
-    adaptive_density_(p, levels_, active);
+    adaptive_density_(p, levels_, active, floors_);
     levels_.update_support(p);
     if (adaptive_gradient_) adaptive_gradient_(p, levels_, visc_, nullptr);
     adaptive_force_(p, levels_, visc_, active);

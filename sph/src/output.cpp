@@ -193,6 +193,11 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
       attr(hdr, "Accreted", static_cast<double>(sim.counts().accreted), path);
       attr(hdr, "Ejected", static_cast<double>(sim.counts().ejected), path);
       attr(hdr, "Steps", static_cast<double>(sim.steps()), path);
+      // How often each floor bound over the run (docs/robustness.md).
+#define SPHDISC_CLAMP_ATTR(name, column, attribute, what) \
+  attr(hdr, attribute, static_cast<double>(sim.clamps().name), path);
+      SPHDISC_CLAMPS(SPHDISC_CLAMP_ATTR)
+#undef SPHDISC_CLAMP_ATTR
       H5Gclose(hdr);
 
       hid_t un = H5Gcreate2(f.id, layout::kUnits, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -236,13 +241,22 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
 
 void write_diagnostics_csv(const std::string& path, const std::vector<DiagnosticsRow>& rows) {
   std::ostringstream o;
-  o << "time,particles,injected,accreted,ejected,accretion_rate,accretion_rate_g_s,total_mass,"
-       "kinetic_energy,thermal_energy,potential_energy,angular_momentum\n";
+  const char* sep = "";
+  const DiagnosticsRow header{};
+  for_each_diagnostics_column(header, [&](const char* name, const auto&) {
+    o << sep << name;
+    sep = ",";
+  });
+  o << '\n';
   o.precision(10);
-  for (const auto& r : rows)
-    o << r.time << ',' << r.particles << ',' << r.injected << ',' << r.accreted << ',' << r.ejected
-      << ',' << r.accretion_rate << ',' << r.accretion_rate_g_s << ',' << r.total_mass << ','
-      << r.kinetic << ',' << r.thermal << ',' << r.potential << ',' << r.angular_momentum << '\n';
+  for (const auto& r : rows) {
+    sep = "";
+    for_each_diagnostics_column(r, [&](const char*, const auto& v) {
+      o << sep << v;
+      sep = ",";
+    });
+    o << '\n';
+  }
   write_file_atomically(path, o.str());
 }
 
@@ -424,6 +438,7 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       out.snapshots.push_back(path);
     }
   out.steps = sim.steps();
+  out.clamps = sim.clamps();
   out.final_particles = sim.particles().size();
   out.wall_s = std::chrono::duration<double>(clock::now() - t0).count();
   return out;

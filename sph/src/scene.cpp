@@ -315,6 +315,7 @@ Scene parse_scene(const std::string& text, const std::string& source,
   s.max_dt = r.number("time", "max_dt", 0.05, R{0, 1e9, true, false});
   s.reorder_every = r.integer("time", "reorder_every", 25, 0, 1000000);
   s.block_steps = r.choice("time", "stepping", "global", {"global", "block"}) == "block";
+  s.step_limiter = r.boolean("time", "limiter", true);
   // Run health and restart checkpoints (docs/robustness.md).
   s.min_dt = r.number("time", "min_dt", 1e-10, R{0, 1e9});
   s.checkpoint_wall_s = r.number("time", "checkpoint_wall_s", 900.0, R{0, 1e9});

@@ -34,10 +34,11 @@ Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& s
   counts_ = st.counts;
   next_id_ = st.next_id;
   particle_mass_ = st.particle_mass;
+  clamps_ = st.clamps;
 }
 
 SimulationState Simulation::state() const {
-  return {time_, steps_, dt_next_, counts_, next_id_, particle_mass_};
+  return {time_, steps_, dt_next_, counts_, next_id_, particle_mass_, clamps_};
 }
 
 void Simulation::init_frame() {
@@ -94,6 +95,7 @@ void Simulation::compute_forces() {
   }
   if (!hydro_.adaptive_h()) grid_.build(p_, support, domain_);
   hydro_.compute(p_, grid_);
+  add_hydro_clamps();
   particle_updates_ += p_.size();
   external_acceleration();
   time_step_limits(nullptr);
@@ -103,10 +105,27 @@ void Simulation::compute_forces() {
 void Simulation::compute_forces(const ActiveSet& active) {
   if (!hydro_.adaptive_h()) grid_.build(p_, hydro_.support_radius(), domain_);
   hydro_.compute(p_, grid_, &active);
+  add_hydro_clamps();
   particle_updates_ += active.size();
   external_acceleration(&active);
   time_step_limits(&active);
   check_update_limit();
+}
+
+void Simulation::add_hydro_clamps() {
+  const HydroFloors& f = hydro_.floors();
+  clamps_.omega_floor += f.omega_floor;
+  clamps_.h_max += f.h_max;
+  clamps_.h_min += f.h_min;
+}
+
+std::string describe_clamps(const ClampCounts& c) {
+  std::string out;
+#define SPHDISC_DESCRIBE_CLAMP(name, column, attribute, what) \
+  if (c.name > 0) out += std::string(column) + " = " + std::to_string(c.name) + ": " + what + "\n";
+  SPHDISC_CLAMPS(SPHDISC_DESCRIBE_CLAMP)
+#undef SPHDISC_DESCRIBE_CLAMP
+  return out;
 }
 
 void Simulation::check_update_limit() const {
@@ -212,21 +231,34 @@ double Simulation::step(double t_stop) {
   apply_boundaries();
   n = p_.size();
   // v and eps at the end of the step from the half-step values and the current
-  // accelerations.
-  auto close_step = [&] {
+  // accelerations. Particles injected in this step (from first_injected_ on)
+  // start now: they keep their injection state and get their first half kick
+  // when the next step opens, as under block steps.
+  auto close_step = [&](bool closing) {
     p_.vx = p_.vhx;
     p_.vy = p_.vhy;
     p_.vz = p_.vhz;
     kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+    std::uint64_t floored = 0;
+#pragma omp parallel for reduction(+ : floored) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double u = p_.u_half[i] + half * p_.du_dt[i], floor = 1e-3 * p_.u_half[i];
+      p_.internal_energy[i] = std::max(u, floor);
+      floored += u < floor;
+    }
+    for (std::size_t i = first_injected_; i < n; ++i) {
+      p_.vx[i] = p_.vhx[i];
+      p_.vy[i] = p_.vhy[i];
+      p_.vz[i] = p_.vhz[i];
+      p_.internal_energy[i] = p_.u_half[i];
+    }
+    if (closing) clamps_.energy_floor += floored;
   };
   // First predicted with the old accelerations, for the velocity-dependent
   // terms (viscosities) and the pressure; then closed with the new ones.
-  close_step();
+  close_step(false);
   compute_forces();
-  close_step();
+  close_step(true);
   ++steps_;
   return dt;
 }
@@ -275,6 +307,7 @@ void Simulation::apply_boundaries() {
     counts_.accreted += acc;
     counts_.ejected += ej;
   }
+  first_injected_ = p_.size();
   if (injectors_.empty()) return;
   // A new particle is made at an injector whenever no particle lies within h
   // of it (Sect. 3). Only particles near L1 can matter: collect them first.
@@ -358,7 +391,7 @@ DiagnosticsRow Simulation::diagnostics(double accretion_rate) const {
   const double g_per_s = particle_mass_ * units_.gas_mass_g() / units_.time_s();
   return {time_, p_.size(), counts_.injected, counts_.accreted, counts_.ejected, accretion_rate,
           accretion_rate * g_per_s, mass, e.kinetic, e.thermal, e.potential,
-          angular_momentum_about_primary()};
+          angular_momentum_about_primary(), clamps_};
 }
 
 }  // namespace sphdisc

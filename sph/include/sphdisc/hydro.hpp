@@ -8,6 +8,7 @@
 // over which terms are present; the combination is chosen once, at scene load,
 // so an absent term costs nothing (not computed, not stored).
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -57,6 +58,11 @@ struct HydroConfig {
   double central_mass = 1.0;  // M1 for the Shakura-Sunyaev H
   KernelKind kernel = KernelKind::kM4CubicSpline;
   double courant = 0.3, viscous_factor = 0.25;
+  // Block steps with the time-step limiter: the force passes also gather each
+  // active particle's shortest neighbour step (p.tick_neighbour) and push to
+  // every neighbour the Courant step its pair signal speed asks for
+  // (p.dt_signal, a minimum), for Simulation::step_block.
+  bool limiter = false;
   // Variable smoothing length ([sph] smoothing = "adaptive"): h_i = eta
   // (m_i / rho_i)^(1/d) solved with rho_i by Newton-Raphson, and the grad-h
   // terms Omega_i in the forces (docs/physics.md). The paper's h is fixed.
@@ -88,6 +94,13 @@ struct ViscousState {
   void resize(std::size_t n);
 };
 
+// How often the adaptive-h density pass held a particle at a floor or bound
+// (reported by the run, docs/robustness.md): Omega raised to 0.1, h at h_max,
+// h at h_min. Zero with fixed h.
+struct HydroFloors {
+  std::uint64_t omega_floor = 0, h_max = 0, h_min = 0;
+};
+
 class Hydro {
  public:
   explicit Hydro(const HydroConfig& c);
@@ -101,6 +114,8 @@ class Hydro {
   void compute_density(Particles& p, const NeighbourGrid& grid);
   const HydroConfig& config() const { return cfg_; }
   const ViscousState& viscous() const { return visc_; }
+  // The floors that bound in the last compute() or compute_density().
+  const HydroFloors& floors() const { return floors_; }
   // Fixed h: the kernel support 2h, the width of the caller's grid. With
   // adaptive h the caller's grid is not used (Hydro bins by h itself).
   double support_radius() const { return 2.0 * cfg_.h; }
@@ -109,12 +124,13 @@ class Hydro {
 
   using DensityPass = std::function<void(Particles&, const NeighbourGrid&, const ActiveSet*)>;
   using ViscousPass = std::function<void(Particles&, const NeighbourGrid&, ViscousState&, const ActiveSet*)>;
-  using AdaptiveDensityPass = std::function<void(Particles&, const LevelGrid&, const ActiveSet*)>;
+  using AdaptiveDensityPass = std::function<void(Particles&, const LevelGrid&, const ActiveSet*, HydroFloors&)>;
   using AdaptivePass = std::function<void(Particles&, const LevelGrid&, ViscousState&, const ActiveSet*)>;
 
  private:
   HydroConfig cfg_;
   ViscousState visc_;
+  HydroFloors floors_;
   DensityPass density_pass_;
   ViscousPass gradient_pass_;
   ViscousPass force_pass_;

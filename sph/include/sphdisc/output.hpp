@@ -45,6 +45,7 @@ struct RunSummary {
   std::size_t final_particles = 0;
   int stopped_by_signal = 0;      // non-zero: stopped early by this signal, after a checkpoint
   std::string last_checkpoint;    // the newest checkpoint written, if any
+  ClampCounts clamps;             // the run's floor counts (describe_clamps)
 };
 
 // Runs the scene from t = 0 (or from opt.resume) to its end, writing

@@ -34,7 +34,9 @@ namespace sphdisc {
   X(double, u_half, "half-step thermal energy")                                 \
   X(std::uint64_t, id, "unique particle id")                                    \
   X(std::uint64_t, tick_start, "block steps: start of the current step, ticks") \
-  X(std::uint64_t, tick_length, "block steps: length of the current step, ticks")
+  X(std::uint64_t, tick_length, "block steps: length of the current step, ticks") \
+  X(std::uint64_t, tick_neighbour, "block steps: shortest neighbour step at the last force time, ticks") \
+  X(double, dt_signal, "block steps: shortest Courant step a neighbour's pair signal asked for")
 
 struct Particles {
 #define SPHDISC_DECLARE(type, name, what) std::vector<type> name;

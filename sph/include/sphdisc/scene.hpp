@@ -84,10 +84,14 @@ struct Scene {
   double energy_factor = 0.3;
   double viscous_factor = 0.25;
   double max_dt = 0.05;
-  int reorder_every = 25;
+  int reorder_every = 25;  // steps between space-filling reorders of the arrays
   // Global steps (every particle on the smallest step) or individual
   // power-of-two block steps (docs/physics.md).
-  bool block_steps = false;  // steps between space-filling reorders of the arrays
+  bool block_steps = false;
+  // Block steps only: the time-step limiter of Saitoh & Makino (2009) with the
+  // wake-up of Durier & Dalla Vecchia (2012) (docs/physics.md). Off only to
+  // show what it prevents.
+  bool step_limiter = true;
   double min_dt = 1e-10;           // a time-step below this stops the run (collapse)
   double checkpoint_wall_s = 900;  // restart checkpoint every this many wall seconds (0: off)
   double checkpoint_interval = 0;  // and every this much simulated time (0: off)

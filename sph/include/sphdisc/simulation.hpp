@@ -2,6 +2,7 @@
 // A run: particles, the hydro composed for the scene, the external frame, the
 // boundaries and a second-order kick-drift-kick leapfrog.
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,28 @@ struct Energies {
   double total() const { return kinetic + thermal + potential; }
 };
 
+// Every floor or cap that can change a particle's state, and the limiter's
+// wake-ups, counted over the run (docs/robustness.md): a non-zero count means
+// the floor shaped the result. X(member, diagnostics.csv column, snapshot
+// Header attribute, what one count is).
+#define SPHDISC_CLAMPS(X)                                                                            \
+  X(energy_floor, "clamp_energy_floor", "ClampEnergyFloor",                                          \
+    "particle-steps whose closing thermal energy was raised to the floor 1e-3 eps_half")             \
+  X(omega_floor, "clamp_omega_floor", "ClampOmegaFloor",                                             \
+    "adaptive-h density evaluations whose grad-h Omega was raised to the floor 0.1")                 \
+  X(h_max, "clamp_h_max", "ClampHMax", "adaptive-h density evaluations held at [sph] h_max_h")      \
+  X(h_min, "clamp_h_min", "ClampHMin", "adaptive-h density evaluations held at [sph] h_min_h")      \
+  X(limiter_wakeups, "limiter_wakeups", "LimiterWakeups",                                            \
+    "block steps: steps cut short by the time-step limiter (a neighbour's signal arrived)")
+
+struct ClampCounts {
+#define SPHDISC_DECLARE_CLAMP(name, column, attribute, what) std::uint64_t name = 0;
+  SPHDISC_CLAMPS(SPHDISC_DECLARE_CLAMP)
+#undef SPHDISC_DECLARE_CLAMP
+};
+// One line per non-zero count ("" when none bound), for the end of a run.
+std::string describe_clamps(const ClampCounts& c);
+
 struct DiagnosticsRow {
   double time;
   std::size_t particles, injected, accreted, ejected;
@@ -30,7 +53,29 @@ struct DiagnosticsRow {
   double total_mass;          // code units
   double kinetic, thermal, potential;
   double angular_momentum;    // z, about the primary, non-rotating velocities
+  ClampCounts clamps;         // cumulative, since t = 0
 };
+
+// The diagnostics columns in order, f(column name, member): the one list that
+// diagnostics.csv and the checkpoint's copy of the rows are written from.
+template <class Row, class F>
+void for_each_diagnostics_column(Row& r, F&& f) {
+  f("time", r.time);
+  f("particles", r.particles);
+  f("injected", r.injected);
+  f("accreted", r.accreted);
+  f("ejected", r.ejected);
+  f("accretion_rate", r.accretion_rate);
+  f("accretion_rate_g_s", r.accretion_rate_g_s);
+  f("total_mass", r.total_mass);
+  f("kinetic_energy", r.kinetic);
+  f("thermal_energy", r.thermal);
+  f("potential_energy", r.potential);
+  f("angular_momentum", r.angular_momentum);
+#define SPHDISC_CLAMP_COLUMN(name, column, attribute, what) f(column, r.clamps.name);
+  SPHDISC_CLAMPS(SPHDISC_CLAMP_COLUMN)
+#undef SPHDISC_CLAMP_COLUMN
+}
 
 // Everything besides the particles and the scene that determines the next
 // step: what a checkpoint must hold for a resumed run to be bitwise identical.
@@ -41,6 +86,7 @@ struct SimulationState {
   BoundaryCounts counts;
   std::uint64_t next_id = 0;
   double particle_mass = 0;
+  ClampCounts clamps;
 };
 
 // Lays down the particles of the scene's [initial] setup (none: empty).
@@ -71,6 +117,7 @@ class Simulation {
   const Units& units() const { return units_; }
   const Binary& binary() const { return binary_; }
   const BoundaryCounts& counts() const { return counts_; }
+  const ClampCounts& clamps() const { return clamps_; }
   const std::vector<Injector>& injectors() const { return injectors_; }
   const Hydro& hydro() const { return hydro_; }
   double particle_mass() const { return particle_mass_; }
@@ -107,6 +154,8 @@ class Simulation {
   void external_acceleration(const ActiveSet* active = nullptr);
   void time_step_limits(const ActiveSet* active);  // force and energy limits; sets dt_next_
   double step_block(double t_stop);  // block_steps.cpp
+  void wake_up(std::uint64_t now, double tick_dt);  // the limiter's wake-up (block_steps.cpp)
+  void add_hydro_clamps();           // the hydro's floor counts of its last compute()
   void drift(double dt);             // all particles with their half-step velocities
   void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
             const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
@@ -121,6 +170,8 @@ class Simulation {
   Particles p_;
   std::vector<Injector> injectors_;
   BoundaryCounts counts_;
+  ClampCounts clamps_;
+  std::size_t first_injected_ = 0;  // index of the first particle the last apply_boundaries() made
   double particle_mass_ = 0;
   double u_injection_ = 0;
   double time_ = 0;
