@@ -42,7 +42,7 @@ int run(const Options& o) {
   std::printf("%zu steps in %.1f s; %zu particles at t = %g\n", summary.steps, summary.wall_s,
               summary.final_particles, scene.end_time);
   if (const std::string c = sphdisc::describe_clamps(summary.clamps); !c.empty())
-    std::printf("floors that bound (counts over the run, docs/robustness.md):\n%s", c.c_str());
+    std::printf("floors, caps and limiter that acted (counts over the run, docs/robustness.md):\n%s", c.c_str());
   if (summary.snapshots.empty()) throw sphdisc::RuntimeError("the run wrote no snapshot");
   const std::string last = summary.snapshots.back();
   std::printf("observing %s -> %s\n", last.c_str(), obs_dir.c_str());

@@ -93,7 +93,7 @@ int run(const Options& o) {
   for (const auto& s : summary.snapshots) std::printf("snapshot: %s\n", s.c_str());
   std::printf("diagnostics: %s\n", summary.diagnostics.c_str());
   if (const std::string c = describe_clamps(summary.clamps); !c.empty())
-    std::printf("floors that bound (counts over the run, docs/robustness.md):\n%s", c.c_str());
+    std::printf("floors, caps and limiter that acted (counts over the run, docs/robustness.md):\n%s", c.c_str());
   return 0;
 }
 

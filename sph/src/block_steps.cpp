@@ -127,7 +127,7 @@ double Simulation::step_block(double t_stop) {
     p.tick_start[i] = now;
     std::uint64_t len = block_length(p.dt_limit[i], tick_dt, now);
     // A shorter power of two stays aligned on the hierarchy.
-    if (limiter && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
+    if (limiter && p.tick_neighbour[i] > 0 && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
       len = std::min(len, kLimiterRatio * p.tick_neighbour[i]);
     p.tick_length[i] = len;
     p.dt_signal[i] = kNoSignal;  // its own forces now cover its neighbours' signals

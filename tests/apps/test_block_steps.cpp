@@ -61,12 +61,15 @@ TEST(BlockSteps, AgreeWithGlobalSteppingOnTheDefaultScene) {
               b.structure.r_mean, l1, g.wall, b.wall);
   // The two schemes follow the same flow with different truncation errors;
   // in a flow with shocks and ~1000 particles the runs decorrelate at the
-  // particle level, so the comparison is statistical. Measured: disc mass
-  // +2.3%, accreted equal (106), r_mean -0.7%, profile L1 0.10 (the profile of
-  // ~800 disc particles carries shot noise of that order), 2.7x faster. Bounds:
-  // 5% for the integrals, 2% for the radius, 0.2 for the profile.
+  // particle level, so the comparison is statistical. Measured (with the
+  // time-step limiter): disc mass -1.5%, accreted 110 vs 103, r_mean +0.1%,
+  // profile L1 0.088 (the profile of ~800 disc particles carries shot noise of
+  // that order), 2.4x faster. Bounds: 5% for the disc mass, 15% for the
+  // accreted count (~100 events: two decorrelated realisations differ by
+  // sqrt(2 x 100) / 100 = 14% at one sigma), 2% for the radius, 0.2 for the
+  // profile.
   EXPECT_NEAR(b.structure.mass_disc / g.structure.mass_disc, 1.0, 0.05);
-  EXPECT_NEAR(b.accreted / g.accreted, 1.0, 0.05);
+  EXPECT_NEAR(b.accreted / g.accreted, 1.0, 0.15);
   EXPECT_NEAR(b.structure.r_mean / g.structure.r_mean, 1.0, 0.02);
   EXPECT_LT(l1, 0.2);
 }
