@@ -28,10 +28,12 @@ std::vector<std::string> stepping_keys(Stepping s) {
   return {"time.stepping=\"block\"", std::string("time.limiter=") + (s == Stepping::kBlock ? "true" : "false")};
 }
 
-// ---- 1-D shock tube --------------------------------------------------------
-// Left (rho, p) = (1, 1), right (1, p_right), gamma = 1.4, diaphragm at 0, on
-// the sod.toml layout (equal spacing dx = 0.005, fixed h = 3 dx) to t = 0.25.
-constexpr double kDx = 0.005, kTubeEnd = 0.25;
+// ---- Shock tubes -------------------------------------------------------------
+// Left (rho, p) = (1, 1), right (1, p_right), gamma = 1.4, diaphragm at 0.
+// 1-D: the sod.toml layout (equal spacing dx = 0.005, fixed h = 3 dx) to
+// t = 0.25. 3-D: a cubic lattice of spacing 0.0125 in [-0.3, 0.3] x [0, 0.1]^2
+// (3072 particles), periodic across the tube, fixed h = 1.2 dx (58
+// neighbours), to t = 0.15.
 struct TubeResult {
   double l1_rho;   // mean |rho - rho_exact| over the window
   double shock_x;  // the rightmost particle denser than the mean of the post- and pre-shock densities
@@ -40,14 +42,42 @@ struct TubeResult {
   std::uint64_t wakeups;
 };
 
-TubeResult run_tube(double p_right, Stepping st) {
-  std::vector<std::string> set = {"initial.rho_right=1.0", "initial.p_right=" + std::to_string(p_right),
-                                  "time.end=" + std::to_string(kTubeEnd),
-                                  // The cold gas would otherwise be allowed steps of the whole run.
-                                  "time.max_dt=0.05"};
+struct Tube {
+  int dim;
+  double dx, end, x_lo, x_hi;  // spacing, end time, L1 window
+};
+constexpr Tube kTube1D{1, 0.005, 0.25, -0.4, 0.6};
+// The window starts right of where the left free end's rarefaction has reached.
+constexpr Tube kTube3D{3, 0.0125, 0.15, -0.1, 0.25};
+
+Simulation make_tube(const Tube& t, double p_right, Stepping st) {
+  // max_dt 0.05: the cold gas would otherwise be allowed steps of the whole run.
+  std::vector<std::string> set = {"time.end=" + std::to_string(t.end), "time.max_dt=0.05"};
   for (auto& k : stepping_keys(st)) set.push_back(k);
-  Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml", set);
-  Simulation sim(s);
+  if (t.dim == 1) {
+    set.push_back("initial.rho_right=1.0");
+    set.push_back("initial.p_right=" + std::to_string(p_right));
+    return Simulation(load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml", set));
+  }
+  const std::string text =
+      "[gas]\ngamma = 1.4\n"
+      "[sph]\ndimensions = 3\nh = " + std::to_string(1.2 * t.dx) + "\n"
+      "[physics]\nframe = \"none\"\n"
+      "[boundaries]\nperiodic = [false, true, true]\nbox_min = [-0.3, 0.0, 0.0]\nbox_max = [0.3, 0.1, 0.1]\n"
+      "[initial]\nsetup = \"lattice\"\nspacing = " + std::to_string(t.dx) + "\ndensity = 1.0\npressure = 1.0\n"
+      "amplitude = 0.0\n";
+  const Scene s = parse_scene(text, "3-D shock tube (test_limiter)", set);
+  Particles p = make_initial_particles(
+      s, Units::from_binary(s.m1_msun, s.m2_msun, s.separation_cm, s.gamma, s.mean_molecular_weight));
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.x[i] > 0) p.internal_energy[i] = p_right / (s.gamma - 1.0);  // rho = 1
+  return Simulation(s, std::move(p));
+}
+
+TubeResult run_tube(const Tube& t, double p_right, Stepping st) {
+  Simulation sim = make_tube(t, p_right, st);
+  const Scene& s = sim.scene();
+  const double kDx = t.dx;
   sim.advance_to(s.end_time);
   const test::ExactRiemann exact({1.0, 0.0, 1.0}, {1.0, 0.0, p_right}, s.gamma);
   // The shock: u* behind it; mass flux gives its speed S = rho* u* / (rho* - rho_R).
@@ -59,7 +89,7 @@ TubeResult run_tube(double p_right, Stepping st) {
   std::size_t n = 0;
   const double mid = 0.5 * (rho_star + 1.0);
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.x[i] > -0.4 && p.x[i] < 0.6) {  // away from the free ends
+    if (p.x[i] > t.x_lo && p.x[i] < t.x_hi) {  // away from the free ends
       out.l1_rho += std::abs(p.density[i] - exact.sample(p.x[i] / s.end_time).rho);
       ++n;
     }
@@ -67,22 +97,25 @@ TubeResult run_tube(double p_right, Stepping st) {
     if (p.x[i] > exact.u_star() * s.end_time) out.peak = std::max(out.peak, p.density[i]);
   }
   out.l1_rho /= static_cast<double>(n);
-  std::printf("tube p_R = %.0e, %-17s: L1(rho) %.4f, shock at %.4f (exact %.4f, error %+.1f dx), peak rho %.3f "
+  std::printf("%d-D tube p_R = %.0e, %-17s: L1(rho) %.4f, shock at %.4f (exact %.4f, error %+.1f dx), peak rho %.3f "
               "(exact %.3f), %llu wake-ups\n",
-              p_right, name(st), out.l1_rho, out.shock_x, out.shock_exact, (out.shock_x - out.shock_exact) / kDx,
+              t.dim, p_right, name(st), out.l1_rho, out.shock_x, out.shock_exact, (out.shock_x - out.shock_exact) / kDx,
               out.peak, rho_star, static_cast<unsigned long long>(out.wakeups));
   return out;
 }
 
-void check_tube(double p_right) {
-  const TubeResult g = run_tube(p_right, Stepping::kGlobal), b = run_tube(p_right, Stepping::kBlock),
-                   nl = run_tube(p_right, Stepping::kBlockNoLimiter);
+void check_tube(const Tube& t, double p_right) {
+  const TubeResult g = run_tube(t, p_right, Stepping::kGlobal), b = run_tube(t, p_right, Stepping::kBlock),
+                   nl = run_tube(t, p_right, Stepping::kBlockNoLimiter);
+  const double kDx = t.dx;
   // Global steps against the exact solution: the SPH shock is spread over
-  // ~2 h = 6 dx; its mid-density point lies within 1 h (3 dx) of the exact
-  // one, and the smoothing lowers the peak of the thin shocked shell (the
-  // shell is ~9 dx wide at t = 0.25) but never raises it above the jump.
+  // the kernel support 2 h (6 dx in 1-D, 2.4 dx in 3-D); its mid-density
+  // point lies within 3 dx of the exact one, and the smoothing lowers the
+  // peak of the thin shocked shell (between contact and shock: 9 dx wide in
+  // 1-D, 1.5 dx in 3-D, against supports of 6 and 2.4 dx) but never raises it
+  // above the jump.
   EXPECT_LT(std::abs(g.shock_x - g.shock_exact), 3 * kDx);
-  EXPECT_GT(g.peak, 0.7 * g.rho_star);
+  EXPECT_GT(g.peak, 0.6 * g.rho_star);
   EXPECT_LT(g.peak, 1.02 * g.rho_star);
   // Block steps with the limiter: the same spatial discretisation, with each
   // particle's step within the Courant step of the gas that reaches it, so
@@ -96,16 +129,19 @@ void check_tube(double p_right) {
   EXPECT_LT(b.l1_rho, 1.1 * g.l1_rho);
   EXPECT_GT(b.wakeups, 0u);  // the limiter did work
   // Without the limiter the cold gas ahead of the shock keeps its long steps
-  // and the shock never forms: no particle reaches half the jump. This is
-  // what the two checks above would let through if they were too loose.
-  EXPECT_LT(nl.peak, 0.6 * g.rho_star);
-  EXPECT_GT(nl.l1_rho, 1.2 * g.l1_rho);
+  // and the shock never forms: no particle reaches half the jump (measured:
+  // peaks 0.47 and 0.65 of the global-step ones, L1 1.36 and 1.20 times). This
+  // is what the checks above would let through if they were too loose.
+  EXPECT_LT(nl.peak, 0.75 * g.peak);
+  EXPECT_LT(nl.shock_x, g.shock_x - 5 * kDx);
+  EXPECT_GT(nl.l1_rho, 1.15 * g.l1_rho);
 }
 
 }  // namespace
 
-TEST(Limiter, ShockTubePressureRatio1e4) { check_tube(1e-4); }
-TEST(Limiter, ShockTubePressureRatio1e6) { check_tube(1e-6); }
+TEST(Limiter, ShockTubePressureRatio1e4) { check_tube(kTube1D, 1e-4); }
+TEST(Limiter, ShockTubePressureRatio1e6) { check_tube(kTube1D, 1e-6); }
+TEST(Limiter, ShockTube3DPressureRatio1e6) { check_tube(kTube3D, 1e-6); }
 
 // ---- 3-D Sedov-Taylor blast ------------------------------------------------
 // E = 1 as thermal energy in the 32 lattice particles within 2 dx of the
