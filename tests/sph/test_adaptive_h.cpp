@@ -174,6 +174,9 @@ TEST(AdaptiveH, IsolatedParticleKeepsTheCap) {
   Hydro hydro(c);
   NeighbourGrid unused;
   hydro.compute_density(p, unused);
+  EXPECT_EQ(hydro.floors().h_max, 3u);  // counted, not silent
+  EXPECT_EQ(hydro.floors().h_min, 0u);
+  EXPECT_EQ(hydro.floors().omega_floor, 0u);
   for (std::size_t i = 0; i < p.size(); ++i) {
     EXPECT_DOUBLE_EQ(p.smoothing_length[i], 0.05);
     EXPECT_DOUBLE_EQ(p.grad_h[i], 1.0);
