@@ -161,6 +161,17 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
                             const std::string& out_dir) {
   namespace fs = std::filesystem;
   const Scene base = load_scene(scene_path, opt.overrides);
+  // The h rungs must compare one stream at several resolutions: the paper's
+  // injector layout scales the stream's width and mass flux with h, the nozzle
+  // does not. The paper layout is laddered only when asked for by name.
+  const bool paper_asked = std::any_of(opt.overrides.begin(), opt.overrides.end(), [](const std::string& o) {
+    return o.rfind("injection.layout=", 0) == 0;
+  });
+  if (base.injection && base.injector_layout == InjectorLayout::kPaper && !paper_asked)
+    throw InputError(base.source + ": [injection] layout: the tradeoff ladder needs \"nozzle\" (the paper "
+                     "layout ties the stream's width and mass flux to h, so its h rungs compare different "
+                     "streams); use a nozzle scene such as data/scenes/default.toml, or --set "
+                     "'injection.layout=\"paper\"' to ladder the paper layout anyway");
   const double end = opt.end_time > 0 ? opt.end_time : base.end_time;
   const auto ladder = make_ladder(opt.ladder, base.h, base.courant);
   toml::table observe_table;

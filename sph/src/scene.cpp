@@ -196,6 +196,14 @@ std::vector<double> Scene::output_times() const {
   return t;
 }
 
+double Scene::nozzle_distance() const {
+  return nozzle_radius / std::sin(0.5 * injector_aperture_deg * M_PI / 180.0);
+}
+
+double Scene::injector_distance() const {
+  return injector_layout == InjectorLayout::kNozzle ? nozzle_distance() : injector_distance_h * h;
+}
+
 Scene parse_scene(const std::string& text, const std::string& source,
                   const std::vector<std::string>& overrides) {
   toml::table root;
@@ -271,9 +279,23 @@ Scene parse_scene(const std::string& text, const std::string& source,
     r.fail("injection", "enabled", "L1 injection needs [physics] frame = \"binary\"");
   s.injection_velocity_kms = r.number("injection", "velocity_kms", 130.0, R{0, 1e5, true, false});
   s.injection_temperature_K = r.number("injection", "temperature_K", 1e4, R{0, 1e10, true, false});
-  s.injector_count = r.integer("injection", "injectors", 7, 1, 1000);
+  s.injector_layout = r.choice("injection", "layout", "paper", {"paper", "nozzle"}) == "nozzle"
+                          ? InjectorLayout::kNozzle : InjectorLayout::kPaper;
   s.injector_aperture_deg = r.number("injection", "aperture_deg", 57.0, R{0, 180, true, true});
-  s.injector_distance_h = r.number("injection", "distance_h", 1.0, R{0, 100, true, false});
+  // Each layout's own keys; one given for the other layout is a mistake, not a no-op.
+  const bool nozzle = s.injector_layout == InjectorLayout::kNozzle;
+  for (const char* k : {"injectors", "distance_h"})
+    if (nozzle && r.has("injection", k))
+      r.fail("injection", k, "applies to layout = \"paper\" only (the nozzle is sized by nozzle_radius)");
+  for (const char* k : {"nozzle_radius", "density"})
+    if (!nozzle && r.has("injection", k)) r.fail("injection", k, "applies to layout = \"nozzle\" only");
+  if (nozzle) {
+    s.nozzle_radius = r.number("injection", "nozzle_radius", 0.0074635, R{0, 0.1, true, false});
+    s.injection_density = r.number("injection", "density", 1.0, R{0, 1e12, true, false});
+  } else {
+    s.injector_count = r.integer("injection", "injectors", 7, 1, 1000);
+    s.injector_distance_h = r.number("injection", "distance_h", 1.0, R{0, 100, true, false});
+  }
 
   // [viscosity]
   s.physical_viscosity = r.boolean("viscosity", "enabled", false);
@@ -344,7 +366,12 @@ Scene parse_scene(const std::string& text, const std::string& source,
   // (e.g. q = 0.05, where L1 lies at 0.81 d12, with the paper's 0.6).
   if (s.injection && s.frame == Frame::kBinary) {
     const double x_l1 = Binary{s.q()}.l1();
-    if (x_l1 - s.injector_distance_h * s.h >= s.outer_radius)
+    if (s.injector_layout == InjectorLayout::kNozzle && s.nozzle_distance() >= 0.5 * x_l1)
+      r.fail("injection", "nozzle_radius",
+             "the nozzle's cap (" + fmt(s.nozzle_distance()) + " d12 from L1 for aperture_deg " +
+                 fmt(s.injector_aperture_deg) + ") must lie within half the distance from L1 to the primary (" +
+                 fmt(x_l1) + " d12)");
+    if (x_l1 - s.injector_distance() >= s.outer_radius)
       r.fail("boundaries", "outer_radius",
              "must exceed the injectors' distance from the primary (L1 at " + fmt(x_l1) +
                  " d12 for q = " + fmt(s.q()) + "), got " + fmt(s.outer_radius));

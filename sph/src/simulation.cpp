@@ -42,12 +42,12 @@ SimulationState Simulation::state() const {
 
 void Simulation::init_frame() {
   coriolis_ = scene_.frame == Frame::kBinary;
-  particle_mass_ = scene_.particle_mass > 0 ? scene_.particle_mass : std::pow(scene_.h, scene_.dimensions);
   u_injection_ = units_.internal_energy_from_temperature(scene_.injection_temperature_K);
   if (scene_.injection) {
     const double v_inj = scene_.injection_velocity_kms * cgs::km / units_.velocity_cms();
     injectors_ = make_injectors(scene_, binary_, v_inj);
   }
+  particle_mass_ = injected_particle_mass(scene_, injectors_.size());
 }
 
 void Simulation::init() {
@@ -279,7 +279,9 @@ void Simulation::apply_boundaries() {
   // A new particle is made at an injector whenever no particle lies within h
   // of it (Sect. 3). Only particles near L1 can matter: collect them first.
   const Vec3 l1(binary_.l1(), 0, 0);
-  const double reach = scene_.injector_distance_h * scene_.h + 1.01 * scene_.h;
+  double reach = 0;
+  for (const Injector& inj : injectors_) reach = std::max(reach, (inj.position - l1).norm());
+  reach += 1.01 * scene_.h;
   std::vector<std::size_t> near;
   parallel_filter(p_.size(), [&](std::size_t i) {
     return (Vec3(p_.x[i], p_.y[i], p_.z[i]) - l1).squaredNorm() < reach * reach;

@@ -71,3 +71,71 @@ TEST(Ballistic, L1StreamFollowsIndependentRK4) {
     EXPECT_LT(worst, 1e-5) << "q = " << q;
   }
 }
+
+// The frame against published numbers, not against this code's own RK4: a
+// particle let go at L1 (the library's Eq. 2 acceleration and its implicit
+// Coriolis kick) must swing past the primary at the closest approach r_min of
+// Lubow & Shu (1975, ApJ 198, 383) and carry the specific angular momentum of
+// a ring at the circularisation radius r_circ = j^2 / (G M1) of the published
+// fits. q = M2/M1 (donor over accretor) throughout, the convention of the fits.
+// - r_min / d12 = 0.0488 q^-0.464 (0.05 < q < 1): Lubow & Shu's fit as it is
+//   quoted in the literature (e.g. Warner 1995, Cataclysmic Variable Stars);
+//   the coefficient reproduces their equal-mass value 0.0488.
+// - r_circ / d12 = 0.0859 q^-0.426 (0.05 < q < 1; Hessman & Hopp 1990).
+// - r_circ / d12 = 0.0883 - 0.04858 lg q + 0.11489 lg^2 q + 0.020475 lg^3 q
+//   (Verbunt & Rappaport 1988, ApJ 332, 193).
+// The coefficients were not checked against the original papers here, nor
+// their quoted accuracies; the tolerances are therefore those of the fits'
+// form: a two-parameter power law (or a cubic in lg q) laid over a curve
+// spanning a factor 4 in r across 0.05 < q < 1 leaves residuals of a few per
+// cent, so r_min within 4% and r_circ within 3%. A Coriolis term off by a factor
+// 2, a centrifugal term about the wrong centre or M1 and M2 swapped move r_min
+// by far more (q = 0.1 -> 10 changes it 3x). A Coriolis term of the wrong sign
+// mirrors the stream (y -> -y) and leaves both radii unchanged, so the sense
+// is pinned separately: -2 Omega x v bends a stream falling towards -x to +y
+// (the way the secondary moves), and its gas must orbit the primary prograde
+// (j_z > 0), as the discs fed from L1 do.
+namespace {
+struct Pericentre {
+  Vec3 r, v_rot;
+};
+Pericentre stream_pericentre(double q) {
+  Binary b{q};
+  // Let go from rest just inside the saddle; 1e-3 of the orbital speed is far
+  // below the sound speed Lubow & Shu's zero-temperature limit neglects.
+  Simulation sim(ballistic_scene(q, 2e-4), one_particle(Vec3(b.l1() - 1e-4, 0, 0), Vec3(-1e-3, 0, 0)));
+  const auto& p = sim.particles();
+  Pericentre best{Vec3(1e9, 0, 0), Vec3::Zero()};
+  while (sim.time() < 5.0) {
+    sim.step(5.0);
+    const Vec3 r(p.x[0], p.y[0], p.z[0]);
+    if (r.norm() < best.r.norm()) best = {r, Vec3(p.vx[0], p.vy[0], p.vz[0])};
+    else if (r.norm() > 1.05 * best.r.norm()) break;  // past the pericentre, going out
+  }
+  return best;
+}
+}  // namespace
+
+TEST(Ballistic, L1StreamMatchesPublishedClosestApproachAndCircularisationRadius) {
+  for (double q : {0.05, 0.1, 0.2, 0.5, 1.0}) {
+    const Binary b{q};
+    const Pericentre pc = stream_pericentre(q);
+    const double r_min = pc.r.norm();
+    // Specific angular momentum about the primary in the inertial frame (the
+    // primary moves too: subtract its velocity Omega x (0 - r_cm)).
+    const Vec3 v_in = b.inertial_velocity(pc.r, pc.v_rot) - b.inertial_velocity(Vec3::Zero(), Vec3::Zero());
+    const double jz = pc.r.x() * v_in.y() - pc.r.y() * v_in.x();
+    const double r_circ = jz * jz / b.m1();
+    const double lq = std::log10(q);
+    const double r_min_ls = 0.0488 * std::pow(q, -0.464);
+    const double r_circ_hh = 0.0859 * std::pow(q, -0.426);
+    const double r_circ_vr = 0.0883 - 0.04858 * lq + 0.11489 * lq * lq + 0.020475 * lq * lq * lq;
+    std::printf("q = %.2f: r_min %.5f (Lubow & Shu fit %.5f), r_circ %.5f (Hessman & Hopp %.5f, "
+                "Verbunt & Rappaport %.5f)\n", q, r_min, r_min_ls, r_circ, r_circ_hh, r_circ_vr);
+    EXPECT_NEAR(r_min / r_min_ls, 1.0, 0.04) << "q = " << q;
+    EXPECT_NEAR(r_circ / r_circ_hh, 1.0, 0.03) << "q = " << q;
+    EXPECT_NEAR(r_circ / r_circ_vr, 1.0, 0.03) << "q = " << q;
+    EXPECT_GT(pc.r.y(), 0.0) << "q = " << q << ": the stream must swing ahead, to +y";
+    EXPECT_GT(jz, 0.0) << "q = " << q << ": the stream's gas must orbit the primary prograde";
+  }
+}

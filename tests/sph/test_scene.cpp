@@ -81,6 +81,14 @@ TEST(Scene, BadValuesAreRefusedNamingFileAndKey) {
       {"[sph]\nh = 0.1\nh = 0.2\n", "bad.toml:"},  // TOML syntax error (duplicate key)
       {"[injection]\ninjectors = 1.5\n", "[injection] injectors: expected an integer"},
       {"[binary]\nq = 0.05\n", "[boundaries] outer_radius: must exceed the injectors' distance"},
+      {"[injection]\nlayout = \"jet\"\n", "[injection] layout: expected one of \"paper\", \"nozzle\""},
+      {"[injection]\nlayout = \"nozzle\"\ninjectors = 7\n", "[injection] injectors: applies to layout = \"paper\" only"},
+      {"[injection]\nlayout = \"nozzle\"\ndistance_h = 2\n", "[injection] distance_h: applies to layout = \"paper\""},
+      {"[injection]\nnozzle_radius = 0.01\n", "[injection] nozzle_radius: applies to layout = \"nozzle\" only"},
+      {"[injection]\ndensity = 2\n", "[injection] density: applies to layout = \"nozzle\" only"},
+      {"[injection]\nlayout = \"nozzle\"\nnozzle_radius = 0\n", "[injection] nozzle_radius: expected a number in (0, 0.1]"},
+      {"[injection]\nlayout = \"nozzle\"\ndensity = -1\n", "[injection] density: expected a number in (0, "},
+      {"[injection]\nlayout = \"nozzle\"\naperture_deg = 1\n", "[injection] nozzle_radius: the nozzle's cap"},
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);

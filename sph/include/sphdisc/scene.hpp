@@ -24,6 +24,12 @@ enum class InitialSetup { kNone, kSod, kShearWave, kRing, kLattice };
 
 enum class ViscosityLaw { kShakuraSunyaev, kConstant };
 
+// Where the L1 injectors sit (docs/physics.md, Boundaries): the paper's few
+// injectors on a cap distance_h x h inside L1 (stream width and mass flux
+// scale with h), or a nozzle of fixed size in d12 filled on a lattice of
+// spacing ~h (width and mass flux independent of h).
+enum class InjectorLayout { kPaper, kNozzle };
+
 struct Scene {
   std::string source;  // file name, for messages and /Parameters
 
@@ -41,9 +47,20 @@ struct Scene {
   bool injection = true;
   double injection_velocity_kms = 130.0;
   double injection_temperature_K = 1e4;
-  int injector_count = 7;
+  InjectorLayout injector_layout = InjectorLayout::kPaper;
+  int injector_count = 7;                // paper layout
   double injector_aperture_deg = 57.0;
-  double injector_distance_h = 1.0;  // from L1 towards the primary, units of h
+  double injector_distance_h = 1.0;      // paper layout: from L1 towards the primary, units of h
+  // Nozzle layout: the cap's radius across the stream (d12) and the density of
+  // the injected gas (rho0). The default radius is sqrt(7/pi) x 0.005: the
+  // cross-section 7 h^2 that the paper's 7 injectors feed at h = 0.005.
+  double nozzle_radius = 0.0074635;
+  double injection_density = 1.0;
+  // The nozzle's cap lies on the sphere about L1 whose intersection with the
+  // injection cone has exactly this radius.
+  double nozzle_distance() const;
+  // Distance of the injectors' cap from L1 (d12), for either layout.
+  double injector_distance() const;
 
   // [sph]
   KernelKind kernel = KernelKind::kM4CubicSpline;
