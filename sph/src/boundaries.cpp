@@ -8,9 +8,14 @@ namespace sphdisc {
 
 namespace {
 
+// Offset from L1 and unit direction of each injector.
+struct Placement {
+  Vec3 offset, dir;
+};
+
 // The paper's layout: one injector on the axis, then rings of 6, 12, ... at
 // polar angles up to aperture/2, on the cap distance_h x h about L1.
-std::vector<Vec3> paper_offsets(const Scene& s) {
+std::vector<Placement> paper_placements(const Scene& s) {
   const Vec3 axis(-1, 0, 0);  // towards the primary
   const double radius = s.injector_distance_h * s.h;
   const double theta_max = 0.5 * s.injector_aperture_deg * M_PI / 180.0;
@@ -34,8 +39,9 @@ std::vector<Vec3> paper_offsets(const Scene& s) {
       }
     }
   }
-  for (Vec3& d : dirs) d *= radius;
-  return dirs;
+  std::vector<Placement> out;
+  for (const Vec3& d : dirs) out.push_back({radius * d, d});
+  return out;
 }
 
 // The nozzle: a lattice across the stream (a line in 2-D, hexagonal in 3-D,
@@ -43,13 +49,15 @@ std::vector<Vec3> paper_offsets(const Scene& s) {
 // points within nozzle_radius of the axis, each lifted onto the sphere of
 // radius nozzle_distance about L1 (lateral offsets kept: chords between
 // injectors are never shorter than the lattice spacing).
-std::vector<Vec3> nozzle_offsets(const Scene& s) {
+std::vector<Placement> nozzle_placements(const Scene& s) {
   const double R = s.nozzle_radius, D = s.nozzle_distance();
   const double a = kNozzleSpacing * s.h;
   const int n = static_cast<int>(std::floor(R / a)) + 1;
-  std::vector<Vec3> out;
+  std::vector<Placement> out;
   auto add = [&](double y, double z) {
-    if (y * y + z * z <= R * R) out.emplace_back(-std::sqrt(D * D - y * y - z * z), y, z);
+    if (y * y + z * z > R * R) return;
+    const Vec3 d(-std::sqrt(D * D - y * y - z * z), y, z);
+    out.push_back({d, d.normalized()});
   };
   if (s.dimensions == 2) {
     for (int i = -n; i <= n; ++i) add(i * a, 0.0);
@@ -68,10 +76,10 @@ std::vector<Injector> make_injectors(const Scene& s, const Binary& b, double v_i
   if (s.dimensions != 2 && s.dimensions != 3)
     throw InputError(s.source + ": [sph] dimensions: L1 injection needs 2 or 3 dimensions");
   const Vec3 l1(b.l1(), 0, 0);
-  const std::vector<Vec3> offsets =
-      s.injector_layout == InjectorLayout::kNozzle ? nozzle_offsets(s) : paper_offsets(s);
+  const std::vector<Placement> at =
+      s.injector_layout == InjectorLayout::kNozzle ? nozzle_placements(s) : paper_placements(s);
   std::vector<Injector> out;
-  for (const Vec3& d : offsets) out.push_back({l1 + d, v_inj * d.normalized()});
+  for (const Placement& p : at) out.push_back({l1 + p.offset, v_inj * p.dir});
   return out;
 }
 

@@ -25,7 +25,10 @@ SteppingRun run(const std::string& stepping) {
   const std::string dir = (std::filesystem::temp_directory_path() / ("sphdisc-steps-" + stepping)).string();
   std::filesystem::remove_all(dir);
   const Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
+                             // A nozzle of 7 injectors at h = 0.01 (the default's is one): the
+                             // ~1000 particles the bounds below were set for.
                              {"time.end=6", "time.snapshot_interval=0", "time.checkpoint_wall_s=0",
+                              "injection.nozzle_radius=0.015",
                               "time.stepping=\"" + stepping + "\""});
   RunOptions ro;
   ro.progress = false;

@@ -34,11 +34,13 @@ fs::path scratch(const std::string& name) {
 }
 
 // The default scene to t = 4 (the stream hits the accretion radius; about
-// 400 particles, 1900 steps): a couple of seconds.
+// 400 particles, 1900 steps): a couple of seconds. Its nozzle widened to 7
+// injectors at h = 0.01 (the default's is one), for those 400 particles.
 void run_with_threads(const fs::path& out, int threads, const std::vector<std::string>& extra = {}) {
   std::vector<std::string> args = {SPHDISC_BINARY, "simulate", std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
                                    "--out", out.string(), "--quiet", "--set", "time.end=4", "--set",
-                                   "time.snapshot_interval=1", "--checkpoint-wall", "0"};
+                                   "time.snapshot_interval=1", "--checkpoint-wall", "0",
+                                   "--set", "injection.nozzle_radius=0.015"};
   for (const auto& e : extra) {
     args.push_back("--set");
     args.push_back(e);

@@ -50,7 +50,11 @@ class Stability : public ::testing::TestWithParam<std::size_t> {};
 
 TEST_P(Stability, RunsCleanlyOrStopsNamingTheLimit) {
   const StabilityCase& c = cases().at(GetParam());
-  const StabilityOutcome r = run_stability_case(kScene, {}, c, bounds());
+  // The stream the matrix was measured with (docs/stability.md): a nozzle of
+  // radius 0.015 is 7 injectors at h0 = 0.01, as the paper layout had. With the
+  // default scene's own nozzle (one injector at h0) the gamma = 5/3 case meets
+  // its documented energy-limit collapse before t = 3, at t = 2.84.
+  const StabilityOutcome r = run_stability_case(kScene, {"injection.nozzle_radius=0.015"}, c, bounds());
   std::printf("%s: %s t=%g steps=%zu N=%zu (max %zu) dt_min=%.3g E_resid=%.3g wall=%.2fs %s\n", c.name.c_str(),
               r.status.c_str(), r.time_reached, r.steps, r.particles_final, r.particles_max, r.dt_min,
               r.energy_residual, r.wall_s, r.message.c_str());
