@@ -52,6 +52,20 @@ TEST(Tradeoff, LadderShapes) {
   EXPECT_NE(std::find(fixed.begin(), fixed.end(), "sph.smoothing=\"fixed\""), fixed.end());
 }
 
+TEST(Tradeoff, RefusesThePaperLayoutUnlessAskedFor) {
+  // Its h rungs would compare streams of different width and mass flux.
+  const std::string paper = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/lanzafame2003-inviscid.toml";
+  const fs::path out = fs::temp_directory_path() / ("sphdisc_tradeoff_paper_" + std::to_string(getpid()));
+  try {
+    run_tradeoff(paper, TradeoffOptions{}, out.string());
+    ADD_FAILURE() << "a paper-layout scene was laddered";
+  } catch (const sphdisc::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("[injection] layout: the tradeoff ladder needs \"nozzle\""),
+              std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));  // refused before anything was written
+}
+
 TEST(Tradeoff, Measures) {
   EXPECT_DOUBLE_EQ(correlation({1, 2, 3}, {2, 4, 6}), 1.0);
   EXPECT_DOUBLE_EQ(correlation({1, 2, 3}, {3, 2, 1}), -1.0);
