@@ -78,23 +78,22 @@ TEST(Ballistic, L1StreamFollowsIndependentRK4) {
 // Lubow & Shu (1975, ApJ 198, 383) and carry the specific angular momentum of
 // a ring at the circularisation radius r_circ = j^2 / (G M1) of the published
 // fits. q = M2/M1 (donor over accretor) throughout, the convention of the fits.
-// - r_min / d12 = 0.0488 q^-0.464 (0.05 < q < 1): Lubow & Shu's fit as it is
-//   quoted in the literature (e.g. Warner 1995, Cataclysmic Variable Stars);
-//   the coefficient reproduces their equal-mass value 0.0488.
+// - r_min / d12 = 0.0488 q^-0.464 (0.05 < q < 1): the fit to Lubow & Shu's
+//   stream as it is widely quoted (not checked against their table here).
 // - r_circ / d12 = 0.0859 q^-0.426 (0.05 < q < 1; Hessman & Hopp 1990).
 // - r_circ / d12 = 0.0883 - 0.04858 lg q + 0.11489 lg^2 q + 0.020475 lg^3 q
 //   (Verbunt & Rappaport 1988, ApJ 332, 193).
-// The coefficients were not checked against the original papers here, nor
-// their quoted accuracies; the tolerances are therefore those of the fits'
-// form: a two-parameter power law (or a cubic in lg q) laid over a curve
-// spanning a factor 4 in r across 0.05 < q < 1 leaves residuals of a few per
-// cent, so r_min within 4% and r_circ within 3%. A Coriolis term off by a factor
-// 2, a centrifugal term about the wrong centre or M1 and M2 swapped move r_min
-// by far more (q = 0.1 -> 10 changes it 3x). A Coriolis term of the wrong sign
-// mirrors the stream (y -> -y) and leaves both radii unchanged, so the sense
-// is pinned separately: -2 Omega x v bends a stream falling towards -x to +y
-// (the way the secondary moves), and its gas must orbit the primary prograde
-// (j_z > 0), as the discs fed from L1 do.
+// Neither the coefficients nor the fits' quoted accuracies were checked
+// against the original papers here, so the tolerances are those of the fits'
+// form: two to four coefficients laid over a curve spanning a factor 4 in r
+// across 0.05 < q < 1 leave residuals of a few per cent; r_min within 4%,
+// r_circ within 3%. A Coriolis term of half or twice its size moves r_min to
+// 0.23x or 4.1x the fit (q = 0.5, measured with an outside integrator); M1 and
+// M2 swapped would read the fit at 1/q (a factor 1.9 at q = 0.5, 8.5 at 0.1).
+// A Coriolis term of the wrong sign mirrors the stream (y -> -y) and keeps
+// both radii, so the sense is pinned separately: -2 Omega x v bends a stream
+// falling towards -x to +y (the way the secondary moves), and its gas must
+// orbit the primary prograde (j_z > 0), as the discs fed from L1 do.
 namespace {
 struct Pericentre {
   Vec3 r, v_rot;
