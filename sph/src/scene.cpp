@@ -7,6 +7,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "sphdisc/boundaries.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/roche.hpp"
 #include "sphdisc/units.hpp"
@@ -371,6 +372,16 @@ Scene parse_scene(const std::string& text, const std::string& source,
              "the nozzle's cap (" + fmt(s.nozzle_distance()) + " d12 from L1 for aperture_deg " +
                  fmt(s.injector_aperture_deg) + ") must lie within half the distance from L1 to the primary (" +
                  fmt(x_l1) + " d12)");
+    if (s.injector_layout == InjectorLayout::kNozzle) {
+      // Lattice cells in the nozzle (boundaries.cpp): a typo in h or the radius
+      // must not become a billion injectors.
+      const double a = kNozzleSpacing * s.h;
+      const double cells = s.dimensions == 2 ? 2 * s.nozzle_radius / a
+                                             : M_PI * s.nozzle_radius * s.nozzle_radius / (0.5 * std::sqrt(3.0) * a * a);
+      if (cells > 1e6)
+        r.fail("injection", "nozzle_radius",
+               "the nozzle would hold ~" + fmt(cells) + " injectors at [sph] h = " + fmt(s.h) + " (at most 1e6)");
+    }
     if (x_l1 - s.injector_distance() >= s.outer_radius)
       r.fail("boundaries", "outer_radius",
              "must exceed the injectors' distance from the primary (L1 at " + fmt(x_l1) +

@@ -89,6 +89,7 @@ TEST(Scene, BadValuesAreRefusedNamingFileAndKey) {
       {"[injection]\nlayout = \"nozzle\"\nnozzle_radius = 0\n", "[injection] nozzle_radius: expected a number in (0, 0.1]"},
       {"[injection]\nlayout = \"nozzle\"\ndensity = -1\n", "[injection] density: expected a number in (0, "},
       {"[injection]\nlayout = \"nozzle\"\naperture_deg = 1\n", "[injection] nozzle_radius: the nozzle's cap"},
+      {"[injection]\nlayout = \"nozzle\"\nnozzle_radius = 0.1\n[sph]\nh = 1e-5\n", "injectors at [sph] h = 1e-05 (at most 1e6)"},
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);
