@@ -83,17 +83,10 @@ int run(const Options& o) {
   if (o.has("--window")) c.fbp_window = ob::parse_fbp_window(o.window);
   if (o.has("--cutoff")) c.fbp_cutoff = o.cutoff;
   if (o.has("--products")) {
-    c.products = ob::ObserveProducts{false, false, false, false, false, false, false};
-    for (const auto& p : split(o.products)) {
-      if (p == "line_profiles") c.products.line_profiles = true;
-      else if (p == "trailed_spectra") c.products.trailed_spectra = true;
-      else if (p == "doppler_map") c.products.doppler_map = true;
-      else if (p == "doppler_map_fbp") c.products.doppler_map_fbp = true;
-      else if (p == "overlays") c.products.overlays = true;
-      else if (p == "disc") c.products.disc = true;
-      else if (p == "png") c.products.png = true;
-      else throw sphdisc::InputError("--products: '" + p + "' is not one of line_profiles, "
-                                     "trailed_spectra, doppler_map, doppler_map_fbp, overlays, png, disc");
+    try {
+      c.products = ob::parse_products(split(o.products));
+    } catch (const sphdisc::InputError& e) {
+      throw sphdisc::InputError(std::string("--products: ") + e.what());
     }
   }
   ob::validate(c, "option");

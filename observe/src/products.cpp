@@ -73,6 +73,23 @@ std::string emissivity_text(const ObserveConfig& c) {
 
 }  // namespace
 
+ObserveProducts parse_products(const std::vector<std::string>& names) {
+  ObserveProducts p{false, false, false, false, false, false, false};
+  // In the order of kProductNames.
+  bool* flag[] = {&p.line_profiles, &p.trailed_spectra, &p.doppler_map, &p.doppler_map_fbp,
+                  &p.overlays,      &p.png,             &p.disc};
+  for (const auto& name : names) {
+    const auto it = std::find(kProductNames.begin(), kProductNames.end(), name);
+    if (it == kProductNames.end()) {
+      std::string all;
+      for (const auto& k : kProductNames) all += (all.empty() ? "" : ", ") + k;
+      throw InputError("'" + name + "' is not one of " + all);
+    }
+    *flag[it - kProductNames.begin()] = true;
+  }
+  return p;
+}
+
 std::vector<double> orbit_phases(int n) {
   std::vector<double> p(n);
   for (int k = 0; k < n; ++k) p[k] = static_cast<double>(k) / n;
@@ -122,21 +139,16 @@ ObserveConfig observe_config_from_toml(const toml::table& scene, const std::stri
   if (const toml::node* p = s.get("products")) {
     const toml::array* a = p->as_array();
     if (!a) s.fail("products", "expected an array of product names");
-    ObserveProducts none{false, false, false, false, false, false, false};
-    c.products = none;
+    std::vector<std::string> names;
     for (const auto& e : *a) {
       const auto name = e.value<std::string>();
       if (!name) s.fail("products", "expected an array of product names");
-      if (*name == "line_profiles") c.products.line_profiles = true;
-      else if (*name == "trailed_spectra") c.products.trailed_spectra = true;
-      else if (*name == "doppler_map") c.products.doppler_map = true;
-      else if (*name == "doppler_map_fbp") c.products.doppler_map_fbp = true;
-      else if (*name == "overlays") c.products.overlays = true;
-      else if (*name == "disc") c.products.disc = true;
-      else if (*name == "png") c.products.png = true;
-      else
-        s.fail("products", "'" + *name + "' is not one of line_profiles, trailed_spectra, "
-                           "doppler_map, doppler_map_fbp, overlays, png, disc");
+      names.push_back(*name);
+    }
+    try {
+      c.products = parse_products(names);
+    } catch (const InputError& x) {
+      s.fail("products", x.what());
     }
   }
   // [observe.emission]

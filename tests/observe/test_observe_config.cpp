@@ -101,6 +101,31 @@ TEST(ObserveConfig, ErrorsNameFileAndKey) {
   EXPECT_EQ(error_of("[observe]\nfbp_window = \"box\"\n").rfind("scene.toml: [observe] fbp_window:", 0), 0u);
 }
 
+// Each name turns on its own product and no other (a shifted table would
+// give a file nobody asked for); an unknown name lists the valid ones.
+TEST(ObserveConfig, ProductNamesMapOntoTheirFlags) {
+  auto flags = [](const ObserveProducts& p) {
+    return std::vector<bool>{p.line_profiles, p.trailed_spectra, p.doppler_map, p.doppler_map_fbp,
+                             p.overlays,      p.png,             p.disc};
+  };
+  ASSERT_EQ(kProductNames.size(), 7u);
+  for (std::size_t k = 0; k < kProductNames.size(); ++k) {
+    SCOPED_TRACE(kProductNames[k]);
+    std::vector<bool> want(7, false);
+    want[k] = true;
+    EXPECT_EQ(flags(parse_products({kProductNames[k], kProductNames[k]})), want);
+  }
+  EXPECT_EQ(flags(parse_products({})), std::vector<bool>(7, false));
+  EXPECT_EQ(flags(parse_products(kProductNames)), std::vector<bool>(7, true));
+  try {
+    parse_products({"png", "spectra"});
+    FAIL() << "no error for 'spectra'";
+  } catch (const sphdisc::InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "'spectra' is not one of line_profiles, trailed_spectra, "
+                                     "doppler_map, doppler_map_fbp, overlays, png, disc");
+  }
+}
+
 TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
   const auto s = obstest::constructed_disc(1.0, 2000, 1e4);
   ObserveConfig c;

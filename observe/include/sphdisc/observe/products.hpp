@@ -26,6 +26,10 @@ struct ObserveProducts {
 // Names used in TOML and on the command line.
 inline const std::vector<std::string> kProductNames = {
     "line_profiles", "trailed_spectra", "doppler_map", "doppler_map_fbp", "overlays", "png", "disc"};
+// The products named (each one of kProductNames; repeats allowed), the others
+// off. An unknown name throws InputError "'NAME' is not one of ...", for the
+// caller to prefix with the key or option.
+ObserveProducts parse_products(const std::vector<std::string>& names);
 
 struct ObserveConfig {
   Observer observer;                  // inclination (deg), gamma (km/s)
