@@ -1,7 +1,6 @@
 # Every tests/<area>/test_*.cpp becomes one GoogleTest executable.
 find_package(GTest REQUIRED)
-find_package(ZLIB REQUIRED)  # test_png_figures decodes the PNGs
-find_package(PNG REQUIRED)   # test_export reads the PNG splash renders
+find_package(PNG REQUIRED)  # tests/common/png.hpp reads the figures
 include(GoogleTest)
 file(GLOB_RECURSE TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(src ${TEST_SOURCES})
@@ -9,7 +8,7 @@ foreach(src ${TEST_SOURCES})
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
   target_link_libraries(${name} PRIVATE sphdisc_sph sphdisc_observe GTest::gtest_main
-    ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus PkgConfig::CFITSIO ZLIB::ZLIB PNG::PNG)
+    ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus PkgConfig::CFITSIO PNG::PNG)
   target_compile_definitions(${name} PRIVATE
     SPHDISC_SOURCE_DIR="${SPHDISC_SOURCE_DIR}"
     SPHDISC_BINARY="$<TARGET_FILE:sphdisc>")

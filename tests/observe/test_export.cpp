@@ -3,7 +3,6 @@
 // Debian's splash renders it, non-interactively, into a column-density map
 // whose peaks and total mass are those of the particles.
 #include <gtest/gtest.h>
-#include <png.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,10 +10,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <sstream>
-#include <tuple>
 
+#include "common/png.hpp"
 #include "snapshot_fixture.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 
@@ -87,19 +85,8 @@ PixelMap read_pixel_map(const fs::path& p) {
 }
 
 // Distinct colours of a PNG that are not grey: the axes, labels and an empty
-// frame are grey; only a rendered map adds colours.
-std::size_t coloured_shades(const fs::path& p) {
-  png_image img{};
-  img.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&img, p.c_str())) return 0;
-  img.format = PNG_FORMAT_RGB;
-  std::vector<unsigned char> px(PNG_IMAGE_SIZE(img));
-  if (!png_image_finish_read(&img, nullptr, px.data(), 0, nullptr)) return 0;
-  std::set<std::tuple<int, int, int>> shades;
-  for (std::size_t i = 0; i + 2 < px.size(); i += 3)
-    if (px[i] != px[i + 1] || px[i + 1] != px[i + 2]) shades.insert({px[i], px[i + 1], px[i + 2]});
-  return shades.size();
-}
+// frame are grey; only a rendered map adds colours (0 when it does not decode).
+std::size_t coloured_shades(const fs::path& p) { return ::test::read_png(p).colours(true).size(); }
 
 struct Blob {
   double x, y, z, m, h;
@@ -191,7 +178,7 @@ TEST(Export, SplashRendersTheColumnDensityOfTheParticles) {
   if (!have_splash()) GTEST_SKIP() << "splash is not installed (apt-get install splash)";
   const fs::path dir = work_dir() / "blobs";
   fs::create_directories(dir);
-  test::write_test_snapshot((dir / "blobs.h5").string(), blob_snapshot());
+  sphdisc::test::write_test_snapshot((dir / "blobs.h5").string(), blob_snapshot());
   Result r = run_sphdisc("export " + (dir / "blobs.h5").string() + " --format gadget --out " +
                      (dir / "blobs.gadget").string());
   ASSERT_EQ(r.rc, 0) << r.out;
@@ -238,7 +225,7 @@ TEST(Export, SplashRendersTheColumnDensityOfTheParticles) {
 TEST(Export, BadInputIsOneClearLine) {
   const fs::path dir = work_dir() / "bad";
   fs::create_directories(dir);
-  test::write_test_snapshot((dir / "ok.h5").string(), blob_snapshot());
+  sphdisc::test::write_test_snapshot((dir / "ok.h5").string(), blob_snapshot());
   std::ofstream(dir / "text.h5") << "not a snapshot\n";
   const std::string out = (dir / "out.gadget").string();
   struct Case {

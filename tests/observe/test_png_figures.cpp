@@ -5,16 +5,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <cmath>
-#include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <string>
 #include <vector>
 
+#include "common/png.hpp"
 #include "observe_builders.hpp"
 #include "sphdisc/observe/quicklook.hpp"
 
@@ -35,105 +33,19 @@ int run(const std::string& args) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-struct Png {
-  std::string error;  // empty when the file decoded
-  int width = 0, height = 0;
-  std::set<std::uint32_t> colours;
-  double non_white = 0;  // fraction of pixels that are not the white background
-};
-
-std::uint32_t be32(const unsigned char* p) {
-  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | p[3];
-}
-
-// A small PNG reader (8-bit RGB or RGBA, not interlaced: what cairo writes):
-// checks the signature and every chunk's CRC, inflates IDAT, undoes the
-// scanline filters (PNG spec, Sect. 9).
-Png read_png(const fs::path& path) {
-  Png r;
-  std::ifstream f(path, std::ios::binary);
-  std::vector<unsigned char> b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (b.size() < 8 || !std::equal(sig, sig + 8, b.begin())) return r.error = "no PNG signature", r;
-  std::vector<unsigned char> idat;
-  int depth = 0, type = 0, interlace = 0;
-  bool end = false;
-  for (std::size_t p = 8; p + 12 <= b.size() && !end;) {
-    const std::uint32_t len = be32(&b[p]);
-    if (p + 12 + len > b.size()) return r.error = "truncated chunk", r;
-    const std::string kind(reinterpret_cast<const char*>(&b[p + 4]), 4);
-    const unsigned char* data = &b[p + 8];
-    if (crc32(crc32(0, &b[p + 4], 4), data, len) != be32(data + len)) return r.error = "bad CRC in " + kind, r;
-    if (kind == "IHDR") {
-      r.width = static_cast<int>(be32(data));
-      r.height = static_cast<int>(be32(data + 4));
-      depth = data[8];
-      type = data[9];
-      interlace = data[12];
-    } else if (kind == "IDAT") {
-      idat.insert(idat.end(), data, data + len);
-    } else if (kind == "IEND") {
-      end = true;
-    }
-    p += 12 + len;
-  }
-  if (!end) return r.error = "no IEND", r;
-  if (depth != 8 || (type != 2 && type != 6) || interlace != 0)
-    return r.error = "unexpected format (depth " + std::to_string(depth) + ", type " + std::to_string(type) + ")", r;
-  const int bpp = type == 6 ? 4 : 3;
-  const std::size_t stride = static_cast<std::size_t>(r.width) * bpp;
-  std::vector<unsigned char> raw((stride + 1) * r.height);
-  uLongf n = raw.size();
-  if (uncompress(raw.data(), &n, idat.data(), idat.size()) != Z_OK || n != raw.size())
-    return r.error = "IDAT does not inflate to height x (1 + width x bpp) bytes", r;
-  std::vector<unsigned char> prev(stride, 0), cur(stride);
-  std::size_t white = 0;
-  for (int y = 0; y < r.height; ++y) {
-    const unsigned char* in = &raw[y * (stride + 1)];
-    const int filter = in[0];
-    for (std::size_t i = 0; i < stride; ++i) {
-      const int a = i >= static_cast<std::size_t>(bpp) ? cur[i - bpp] : 0, up = prev[i],
-                c = i >= static_cast<std::size_t>(bpp) ? prev[i - bpp] : 0;
-      int pred = 0;
-      switch (filter) {
-        case 0: pred = 0; break;
-        case 1: pred = a; break;
-        case 2: pred = up; break;
-        case 3: pred = (a + up) / 2; break;
-        case 4: {
-          const int p0 = a + up - c, pa = std::abs(p0 - a), pb = std::abs(p0 - up), pc = std::abs(p0 - c);
-          pred = pa <= pb && pa <= pc ? a : pb <= pc ? up : c;
-          break;
-        }
-        default: return r.error = "bad filter type", r;
-      }
-      cur[i] = static_cast<unsigned char>(in[1 + i] + pred);
-    }
-    for (int x = 0; x < r.width; ++x) {
-      const unsigned char* px = &cur[static_cast<std::size_t>(x) * bpp];
-      const std::uint32_t rgb = (std::uint32_t(px[0]) << 16) | (std::uint32_t(px[1]) << 8) | px[2];
-      r.colours.insert(rgb);
-      white += rgb == 0xffffff;
-    }
-    prev = cur;
-  }
-  r.non_white = 1.0 - static_cast<double>(white) / (static_cast<double>(r.width) * r.height);
-  return r;
-}
-
 // A figure: decodes, has the stated size, and holds a picture: many colours
 // (images, anti-aliased text), and between `min_ink` and 99% of its pixels
 // not background.
 void expect_figure(const fs::path& p, int width, int height, double min_ink) {
   SCOPED_TRACE(p.string());
   ASSERT_TRUE(fs::exists(p));
-  const Png png = read_png(p);
+  const test::Png png = test::read_png(p);
   ASSERT_EQ(png.error, "");
   EXPECT_EQ(png.width, width);
   if (height > 0) EXPECT_EQ(png.height, height);
-  EXPECT_GT(png.colours.size(), 50u);
-  EXPECT_GT(png.non_white, min_ink);
-  EXPECT_LT(png.non_white, 0.99);
+  EXPECT_GT(png.colours().size(), 50u);
+  EXPECT_GT(png.non_white(), min_ink);
+  EXPECT_LT(png.non_white(), 0.99);
 }
 
 class PngFigures : public ::testing::Test {
@@ -157,9 +69,9 @@ TEST_F(PngFigures, ObserveWritesEveryFigure) {
   expect_figure(o / "trailed_spectra.png", 760, 760, 0.3);  // an image over most of the page
   expect_figure(o / "doppler_map.png", 760, 640, 0.3);
   expect_figure(o / "doppler_map_fbp.png", 760, 640, 0.3);
-  expect_figure(o / "column_density.png", 760, 720, 0.3);
+  expect_figure(o / "column_density.png", 760, 660, 0.3);
   expect_figure(o / "disc.png", 760, -1, 0.01);  // height follows the disc's thickness
-  EXPECT_GT(read_png(o / "disc.png").height, 760);
+  EXPECT_GT(test::read_png(o / "disc.png").height, 760);
 }
 
 TEST_F(PngFigures, TomogramAndCompareWriteFigures) {
