@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -101,14 +102,18 @@ TEST_F(PngFigures, TradeoffReplotOfTheDocsTable) {
 }
 
 TEST_F(PngFigures, UnwritablePathIsOneErrorAndNoFile) {
-  // A figure into a folder that is a file: an error naming it, no crash, nothing left.
+  // A figure into a folder that is a file: one error line naming that file
+  // (the output claim refuses it before PLplot opens anything), no crash,
+  // nothing left.
   std::ofstream(work_dir() / "not_a_dir") << "x";
   const fs::path bad = work_dir() / "not_a_dir" / "t.png";
   EXPECT_NE(run("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " + bad.string()), 0);
   std::ifstream log(work_dir() / "log.txt");
   const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("t.png"), std::string::npos) << text;
+  EXPECT_NE(text.find((work_dir() / "not_a_dir").string()), std::string::npos) << text;
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
   EXPECT_EQ(text.find("PLPLOT"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(bad)) << text;
 }
 
 // The column of the 3-D M4 kernel: at R = 0 it is 2 sigma_3 int_0^2 w(u) du
