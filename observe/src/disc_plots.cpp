@@ -33,16 +33,18 @@ std::string time_and_count(const Snapshot& snap) {
   return b;
 }
 
+// The primary in `star`: red over particles, cyan over the column-density
+// image (red is lost in its orange and yellow).
 void draw_lobe_and_stars(Figure& f, const std::vector<OverlayCurve>& overlays, plot::Colour lobe,
-                         bool with_legend) {
+                         plot::Colour star, bool with_legend) {
   std::vector<plot::LegendEntry> legend;
   for (const auto& o : overlays) {
     if (o.name == "roche_lobe_secondary") {
       f.line(o.x, o.y, lobe, 1.5, true);
       legend.push_back({"secondary's Roche lobe", lobe, plot::LegendEntry::kDashed});
     } else if (o.name == "primary") {
-      f.symbols(o.x, o.y, {214, 39, 40}, "+", 2.0);
-      legend.push_back({"primary", {214, 39, 40}, plot::LegendEntry::kSymbol, "+"});
+      f.symbols(o.x, o.y, star, "+", 2.0);
+      legend.push_back({"primary", star, plot::LegendEntry::kSymbol, "+"});
     }
   }
   if (with_legend) f.legend(legend, "tr");
@@ -121,7 +123,9 @@ void write_disc_png(const std::string& path, const Snapshot& snap,
   const double zr = std::max(0.25 * R, std::ceil(1.2 * plot::quantile(az, 0.999) * 100.0) / 100.0);
   const int W = 760;
   const double xy_h = 0.76 * W, xz_h = 0.76 * W * zr / R;
-  const int H = static_cast<int>(std::lround(xy_h + xz_h + 240));
+  // 70 px for the title, 80 between the panels and 110 below (tick labels and
+  // the x label: about five character heights).
+  const int H = static_cast<int>(std::lround(xy_h + xz_h + 260));
   Figure f(path, W, H);
   f.page_title("Particles at " + time_and_count(snap));
   const double top = 1.0 - 70.0 / H, gap = 80.0 / H;
@@ -129,7 +133,7 @@ void write_disc_png(const std::string& path, const Snapshot& snap,
   const plot::Colour ink{20, 20, 60};
   f.panel(Box{0.14, 0.90, y_xy0, top}, -R, R, -R, R, true);
   f.dots(snap.x, snap.y, ink);
-  draw_lobe_and_stars(f, overlays, {31, 119, 180}, true);
+  draw_lobe_and_stars(f, overlays, {31, 119, 180}, {214, 39, 40}, true);
   f.axes("x (d#d12#u)", "y (d#d12#u)");
   f.panel(Box{0.14, 0.90, y_xz0, y_xz1}, -R, R, -zr, zr, true);
   f.dots(snap.x, snap.z, ink);
@@ -150,11 +154,14 @@ void write_column_density_png(const std::string& path, const Snapshot& snap,
   }
   const double hi = positive.empty() ? 1.0 : std::ceil(plot::quantile(positive, 0.995) * 10) / 10;
   const double lo = hi - 4.0;  // four decades
-  Figure f(path, 760, 720);
+  // The square panel (0.66 of the width) with 90 px below it for the axis
+  // and 70 above for the title: no empty band.
+  const int W = 760, H = 660;
+  Figure f(path, W, H);
   f.page_title("Column density at " + time_and_count(snap));
-  f.panel(Box{0.14, 0.80, 0.09, 0.90}, -R, R, -R, R, true);
+  f.panel(Box{0.14, 0.80, 90.0 / H, (90.0 + 0.66 * W) / H}, -R, R, -R, R, true);
   f.image(sigma, n, n, lo, hi, plot::ColourMap::kSequential);
-  draw_lobe_and_stars(f, overlays, plot::kWhite, false);
+  draw_lobe_and_stars(f, overlays, plot::kWhite, {0, 230, 255}, false);
   f.axes("x (d#d12#u)", "y (d#d12#u)");
   f.colour_bar("log#d10#u #gS (g cm#u-2#d)", lo, hi, plot::ColourMap::kSequential, true,
                !positive.empty() && plot::quantile(positive, 1.0) > hi);

@@ -48,6 +48,28 @@ const std::vector<ControlPoint>& control_points(ColourMap m) {
   return m == ColourMap::kSequential ? seq : div;
 }
 
+// Glyphs a PLplot string draws: UTF-8 characters, less the escapes (#u, #d
+// and ## take none, #g takes the Greek letter that follows).
+std::size_t glyph_count(const std::string& s) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c == '#' && i + 1 < s.size()) {
+      const char e = s[i + 1];
+      ++i;
+      if (e == '#' || e == 'g') ++n;
+      continue;
+    }
+    if ((c & 0xC0) != 0x80) ++n;  // not a UTF-8 continuation byte
+  }
+  return n;
+}
+
+// Width of a line of text in mm, at character height ht_mm. PLplot's public
+// API cannot measure what the cairo driver draws; DejaVu Sans averages about
+// 0.65 of the character height a glyph (digits 0.83): 0.75 errs on the wide side.
+double text_width_mm(const std::string& s, double ht_mm) { return 0.75 * ht_mm * glyph_count(s); }
+
 }  // namespace
 
 Colour series_colour(std::size_t k) {
@@ -77,6 +99,11 @@ Figure::Figure(const std::string& path, int width, int height)
   pls_->init();
   palette_ = {kWhite};  // index 0 is the background
   pls_->adv(0);
+  {
+    PLFLT x0, x1, y0, y1;
+    pls_->gspa(x0, x1, y0, y1);  // known once the page is begun
+    page_mm_ = {x1 - x0, y1 - y0};
+  }
   pls_->schr(0, 1.0);
   // Plain tick labels up to six digits (no "(x10^3)" beside the axis).
   pls_->sxax(6, 0);
@@ -128,9 +155,22 @@ void Figure::axes(const std::string& x_label, const std::string& y_label, const 
     pls_->col0(colour_index(kBlack));
   }
   pls_->box(xo.c_str(), 0, 0, yo.c_str(), 0, 0);
-  if (!x_label.empty()) pls_->mtex("b", 3.0, 0.5, 0.5, x_label.c_str());
-  if (!y_label.empty()) pls_->mtex("l", 4.2, 0.5, 0.5, y_label.c_str());
-  if (!title.empty()) pls_->mtex("t", 1.2, 0.5, 0.5, title.c_str());
+  // Labels along the panel, in smaller type where they would be longer than
+  // it; the x label clear of the superscripts in the tick labels' line.
+  PLFLT vx0, vx1, vy0, vy1, def, ht;
+  pls_->gvpd(vx0, vx1, vy0, vy1);
+  pls_->gchr(def, ht);
+  auto along = [&](const char* side, double disp, double length_mm, const std::string& s) {
+    if (s.empty()) return;
+    const double k = std::min(1.0, 0.98 * length_mm / text_width_mm(s, def));
+    pls_->schr(0, k);
+    pls_->mtex(side, disp / k, 0.5, 0.5, s.c_str());  // displacement in the smaller type's heights
+    pls_->schr(0, 1.0);
+  };
+  const double page_w = page_mm_.first, page_h = page_mm_.second;
+  along("b", 3.3, (vx1 - vx0) * page_w, x_label);
+  along("l", 4.2, (vy1 - vy0) * page_h, y_label);
+  along("t", 1.2, (vx1 - vx0) * page_w, title);
 }
 
 void Figure::image(const std::vector<double>& z, int nx, int ny, double lo, double hi, ColourMap map) {
@@ -185,13 +225,28 @@ void Figure::colour_bar(const std::string& label, double lo, double hi, ColourMa
   // The label, clear of the tick labels: PLplot's own colour-bar label sits
   // too close to them for the superscripts of units. Displacement in
   // character heights from the panel's right edge: the bar's offset and width
-  // (0.065 of the panel width), then about five characters of tick label.
-  PLFLT vx0, vx1, vy0, vy1, px0, px1, py0, py1, def, ht;
+  // (0.065 of the panel width), then the widest tick label, estimated from
+  // the range (integer digits, a sign, and the decimals of a step of about
+  // range / 5).
+  PLFLT vx0, vx1, vy0, vy1, def, ht;
   pls_->gvpd(vx0, vx1, vy0, vy1);
-  pls_->gspa(px0, px1, py0, py1);
   pls_->gchr(def, ht);
-  const double bar_mm = 0.065 * (vx1 - vx0) * (px1 - px0);
-  pls_->mtex("r", bar_mm / ht + 5.8, 0.5, 0.5, label.c_str());
+  const double bar_mm = 0.065 * (vx1 - vx0) * page_mm_.first;
+  const double top = std::max(std::abs(lo), std::abs(hi));
+  const int digits = top >= 1 ? static_cast<int>(std::floor(std::log10(top))) + 1 : 1;
+  int decimals = 0;
+  if (hi > lo) {
+    // The step rounded up to 1, 2 or 5 times a power of ten.
+    const double raw = (hi - lo) / 5, mag = std::pow(10.0, std::floor(std::log10(raw)));
+    const double m = raw / mag, step = (m <= 1 ? 1 : m <= 2 ? 2 : m <= 5 ? 5 : 10) * mag;
+    decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
+  }
+  const int chars = digits + (decimals ? decimals + 1 : 0) + (lo < 0 ? 1 : 0);
+  const double disp = bar_mm / ht + 1.4 + 0.8 * chars + 1.0;
+  const double k = std::min(1.0, 0.98 * (vy1 - vy0) * page_mm_.second / text_width_mm(label, def));
+  pls_->schr(0, k);
+  pls_->mtex("r", disp / k, 0.5, 0.5, label.c_str());
+  pls_->schr(0, 1.0);
 }
 
 void Figure::line(const std::vector<double>& x, const std::vector<double>& y, Colour c, double width,
@@ -278,6 +333,12 @@ void Figure::page_title(const std::string& s, double scale) {
   pls_->vpor(0, 1, 0, 1);
   pls_->wind(0, 1, 0, 1);
   pls_->col0(colour_index(kBlack));
+  // Smaller type for a title that would not fit in 94% of the page's width.
+  PLFLT def, ht, px0, px1, py0, py1;
+  pls_->gchr(def, ht);
+  pls_->gspa(px0, px1, py0, py1);
+  const double w = text_width_mm(s, def);
+  if (w > 0) scale = std::min(scale, 0.94 * (px1 - px0) / w);
   pls_->schr(0, scale);
   pls_->mtex("t", -1.8, 0.5, 0.5, s.c_str());
   pls_->schr(0, 1.0);

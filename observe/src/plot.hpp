@@ -60,7 +60,8 @@ class Figure {
   void panel(Box area, double x0, double x1, double y0, double y1, bool equal_scale = false,
              bool log_x = false, bool log_y = false);
   // Frame, ticks, tick labels and axis labels of the current panel (PLplot
-  // escapes: #u superscript, #d subscript). Empty labels are left out.
+  // escapes: #u superscript, #d subscript). Empty labels are left out; a
+  // label longer than its side is drawn in smaller type.
   void axes(const std::string& x_label, const std::string& y_label, const std::string& title = "",
             bool grid = false);
   // Values z[iy * nx + ix] on a uniform nx x ny grid covering the panel's world
@@ -89,7 +90,8 @@ class Figure {
   // legends over images.
   void legend(const std::vector<LegendEntry>& entries, const std::string& where, bool dark = false);
 
-  // A line of text centred at the top of the page.
+  // A line of text centred at the top of the page, in smaller type when it
+  // would be wider than 94% of the page.
   void page_title(const std::string& s, double scale = 1.1);
 
   // Renders and renames the file onto its final name.
@@ -101,6 +103,7 @@ class Figure {
   AtomicOutput out_;
   std::unique_ptr<plstream> pls_;
   std::vector<Colour> palette_;
+  std::pair<double, double> page_mm_{1, 1};  // the page's width and height in mm
   double x0_ = 0, x1_ = 1, y0_ = 0, y1_ = 1;
   bool log_x_ = false, log_y_ = false, ended_ = false;
 };

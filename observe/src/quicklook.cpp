@@ -69,12 +69,14 @@ void write_map_png(const std::string& path, const DopplerMap& map,
   const double vm = map.grid.v_max_kms;
   Scale sc = colour_scale(map.image, text.residual);
   const double unit = plot::decade_scale(sc.hi);
-  // A square panel of 0.66 x 760 px, room right of it for the colour bar.
+  // A square panel of 0.64 x 760 px, room right of it for the colour bar and
+  // below it for the tick labels and the axis label (about five character
+  // heights, 90 px).
   const int W = 760, H = 640;
   Figure f(path, W, H);
   f.page_title(text.title.empty() ? "Doppler map" : text.title);
-  const double side = 0.66 * W / H, y0 = 70.0 / H;
-  f.panel(Box{0.13, 0.79, y0, y0 + side}, -vm, vm, -vm, vm, true);
+  const double side = 0.64 * W / H, y0 = 90.0 / H;
+  f.panel(Box{0.13, 0.77, y0, y0 + side}, -vm, vm, -vm, vm, true);
   f.image(scaled(map.image, unit), n, n, sc.lo / unit, sc.hi / unit,
           text.residual ? ColourMap::kDiverging : ColourMap::kSequential);
   plot::doppler_overlays(f, overlays);
@@ -122,7 +124,7 @@ void write_trailed_png(const std::string& path, const TrailedSpectra& s, const P
   const double unit = plot::decade_scale(sc.hi);
   Figure f(path, 760, 760);
   f.page_title(text.title.empty() ? "Trailed spectra" : text.title);
-  f.panel(Box{0.14, 0.80, 0.09, 0.90}, s.velocity.lower_edge(0), s.velocity.lower_edge(nv), p0, p1);
+  f.panel(Box{0.14, 0.80, 0.12, 0.91}, s.velocity.lower_edge(0), s.velocity.lower_edge(nv), p0, p1);
   f.image(scaled(img, unit), nv, rows, sc.lo / unit, sc.hi / unit,
           text.residual ? ColourMap::kDiverging : ColourMap::kSequential);
   f.axes(std::string("radial velocity ") + kVelocityUnit, "orbital phase (cycles)");
@@ -144,7 +146,7 @@ void write_profiles_png(const std::string& path, const TrailedSpectra& s, const 
   const double unit = plot::decade_scale(top);
   Figure f(path, 860, 580);
   f.page_title(text.title.empty() ? "Line profiles" : text.title);
-  f.panel(Box{0.12, 0.96, 0.12, 0.90}, s.velocity.lower_edge(0), s.velocity.lower_edge(nv),
+  f.panel(Box{0.12, 0.96, 0.13, 0.90}, s.velocity.lower_edge(0), s.velocity.lower_edge(nv),
           bottom / unit, 1.08 * top / unit);
   f.axes(std::string("radial velocity ") + kVelocityUnit, flux_label(text, false, unit), "", true);
   std::vector<double> v(nv);

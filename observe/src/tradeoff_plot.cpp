@@ -32,9 +32,8 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   std::snprintf(title, sizeof title, "Speed against accuracy: %zu runs to t = %g, %d thread%s",
                 r.rows.size(), r.end_time, r.threads, r.threads == 1 ? "" : "s");
   f.page_title(title);
-  f.panel(plot::Box{0.12, 0.96, 0.12, 0.90}, tx0, tx1, ey0, ey1, false, true, true);
-  f.axes("simulation wall time (s)",
-         "error = max(line L1, 1 - map corr., |Δr/r|, |ΔṀ/Ṁ|)", "", true);
+  f.panel(plot::Box{0.12, 0.96, 0.13, 0.90}, tx0, tx1, ey0, ey1, false, true, true);
+  f.axes("simulation wall time (s)", "error: max(L1, 1 - corr., |Δr/r|, |ΔṀ/Ṁ|)", "", true);
   // Pareto front, in order of wall time.
   std::vector<const TradeoffRow*> front;
   for (const auto& w : r.rows)
