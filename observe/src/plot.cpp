@@ -226,8 +226,7 @@ void Figure::colour_bar(const std::string& label, double lo, double hi, ColourMa
   // too close to them for the superscripts of units. Displacement in
   // character heights from the panel's right edge: the bar's offset and width
   // (0.065 of the panel width), then the widest tick label, estimated from
-  // the range (integer digits, a sign, and the decimals of a step of about
-  // range / 5).
+  // the range (integer digits, a sign, and the decimals of PLplot's step).
   PLFLT vx0, vx1, vy0, vy1, def, ht;
   pls_->gvpd(vx0, vx1, vy0, vy1);
   pls_->gchr(def, ht);
@@ -236,10 +235,12 @@ void Figure::colour_bar(const std::string& label, double lo, double hi, ColourMa
   const int digits = top >= 1 ? static_cast<int>(std::floor(std::log10(top))) + 1 : 1;
   int decimals = 0;
   if (hi > lo) {
-    // The step rounded up to 1, 2 or 5 times a power of ten.
-    const double raw = (hi - lo) / 5, mag = std::pow(10.0, std::floor(std::log10(raw)));
-    const double m = raw / mag, step = (m <= 1 ? 1 : m <= 2 ? 2 : m <= 5 ? 5 : 10) * mag;
-    decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
+    // PLplot's own choice of step (pldtik): 2, 1, 0.5 or 0.2 times the
+    // range's decade for a mantissa above 6, 3, 1.5 or below.
+    const double t = std::log10(hi - lo);
+    int np = static_cast<int>(std::floor(t));
+    if (t - np <= std::log10(3.0)) --np;
+    decimals = std::max(0, -np);
   }
   const int chars = digits + (decimals ? decimals + 1 : 0) + (lo < 0 ? 1 : 0);
   const double disp = bar_mm / ht + 1.4 + 0.8 * chars + 1.0;
@@ -306,23 +307,15 @@ void Figure::legend(const std::vector<LegendEntry>& e, const std::string& where,
     text[i] = e[i].text.c_str();
     sym[i] = e[i].symbol.empty() ? "●" : e[i].symbol.c_str();
   }
+  // Inside the panel, one entry a row: a row of entries above the panel
+  // outgrows the page with labels such as "Keplerian disc along the stream".
   PLINT position = PL_POSITION_VIEWPORT | PL_POSITION_INSIDE;
-  PLINT nrow = 0, ncol = 0;
-  double dx = 0.02, dy = 0.02;
-  if (where == "above") {
-    position = PL_POSITION_VIEWPORT | PL_POSITION_OUTSIDE | PL_POSITION_TOP;
-    ncol = std::min<PLINT>(n, 3);
-    nrow = (n + ncol - 1) / ncol;
-    dx = 0;
-    dy = 0.01;
-  } else {
-    position |= where[0] == 't' ? PL_POSITION_TOP : PL_POSITION_BOTTOM;
-    position |= where[1] == 'l' ? PL_POSITION_LEFT : PL_POSITION_RIGHT;
-  }
+  position |= where[0] == 't' ? PL_POSITION_TOP : PL_POSITION_BOTTOM;
+  position |= where[1] == 'l' ? PL_POSITION_LEFT : PL_POSITION_RIGHT;
   const int bg = colour_index(dark ? Colour{40, 40, 40} : kWhite);
   PLFLT w = 0, h = 0;
-  pls_->legend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX | (nrow ? PL_LEGEND_ROW_MAJOR : 0),
-               position, dx, dy, 0.06, bg, colour_index(kGrey), 1, nrow, ncol, n, opt.data(), 0.8,
+  pls_->legend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02,
+               0.02, 0.06, bg, colour_index(kGrey), 1, 0, 0, n, opt.data(), 0.8,
                0.8, 1.6, 0.0, text_col.data(), text.data(), nullptr, nullptr, nullptr, nullptr,
                line_col.data(), line_style.data(), line_w.data(), sym_col.data(), sym_scale.data(),
                sym_num.data(), sym.data());

@@ -85,9 +85,8 @@ class Figure {
   // character heights; position 0..1 along the side; justification 0..1.
   void side_text(const char* side, double displacement, double position, double justification,
                  const std::string& s, double scale = 1.0);
-  // A legend in a box in the panel's corner ("tl", "tr", "bl", "br"), or
-  // above the panel ("above": one row). dark: a dark box with white text, for
-  // legends over images.
+  // A legend in a box in the panel's corner ("tl", "tr", "bl", "br"). dark:
+  // a dark box with white text, for legends over images.
   void legend(const std::vector<LegendEntry>& entries, const std::string& where, bool dark = false);
 
   // A line of text centred at the top of the page, in smaller type when it

@@ -34,9 +34,23 @@ int run(const std::string& args) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+// Pixels not white in the outermost `w` rows and columns: text clipped by
+// the page's edge (a title too wide, an axis label below the page) leaves
+// its cut strokes there; nothing is drawn that close on purpose.
+std::size_t ink_on_border(const test::Png& png, int w) {
+  std::size_t n = 0;
+  for (int y = 0; y < png.height; ++y)
+    for (int x = 0; x < png.width; ++x) {
+      if (x >= w && x < png.width - w && y >= w && y < png.height - w) continue;
+      const unsigned char* p = &png.rgb[(static_cast<std::size_t>(y) * png.width + x) * 3];
+      n += !(p[0] == 255 && p[1] == 255 && p[2] == 255);
+    }
+  return n;
+}
+
 // A figure: decodes, has the stated size, and holds a picture: many colours
 // (images, anti-aliased text), and between `min_ink` and 99% of its pixels
-// not background.
+// not background; nothing reaches the page's edge.
 void expect_figure(const fs::path& p, int width, int height, double min_ink) {
   SCOPED_TRACE(p.string());
   ASSERT_TRUE(fs::exists(p));
@@ -47,6 +61,7 @@ void expect_figure(const fs::path& p, int width, int height, double min_ink) {
   EXPECT_GT(png.colours().size(), 50u);
   EXPECT_GT(png.non_white(), min_ink);
   EXPECT_LT(png.non_white(), 0.99);
+  EXPECT_EQ(ink_on_border(png, 3), 0u);
 }
 
 class PngFigures : public ::testing::Test {
