@@ -239,7 +239,7 @@ TEST(Export, BadInputIsOneClearLine) {
   std::ofstream(dir / "text.h5") << "not a snapshot\n";
   observe::Snapshot no_density = blob_snapshot();
   no_density.density.clear();
-  test::write_test_snapshot((dir / "no_density.h5").string(), no_density);
+  sphdisc::test::write_test_snapshot((dir / "no_density.h5").string(), no_density);
   const std::string out = (dir / "new" / "out.gadget").string();
   struct Case {
     std::string args, expect;
