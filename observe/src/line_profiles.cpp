@@ -7,6 +7,7 @@
 #include <map>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/roche.hpp"
 #include "sphdisc/units.hpp"
 
 namespace sphdisc::observe {
@@ -90,9 +91,11 @@ Emitters make_emitters(const Snapshot& s, const EmissionModel& m) {
 #pragma omp parallel for reduction(+ : total)
   for (std::size_t i = 0; i < n; ++i) {
     // Inertial velocity about the centre of mass: v_rot + Omega x (r - r_cm).
-    e.vx[i] = (s.vx[i] - om * s.y[i]) * v0;
-    e.vy[i] = (s.vy[i] + om * (s.x[i] - x_cm)) * v0;
-    e.vz[i] = s.vz[i] * v0;
+    const Vec3 v = inertial_velocity(Vec3(s.x[i], s.y[i], s.z[i]), Vec3(s.vx[i], s.vy[i], s.vz[i]),
+                                     om, x_cm);
+    e.vx[i] = v.x() * v0;
+    e.vy[i] = v.y() * v0;
+    e.vz[i] = v.z() * v0;
     const double T = s.temperature_K(i);
     // Thermal Doppler width of the emitter, sqrt(k T / m), in km/s.
     const double th2 = cgs::k_B * T / m_emitter * 1e-10;

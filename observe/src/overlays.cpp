@@ -5,33 +5,6 @@
 #include "sphdisc/roche.hpp"
 
 namespace sphdisc::observe {
-namespace {
-
-// Distance from the secondary along direction (cos a, sin a) in the orbital
-// plane to the critical equipotential Phi_eff = Phi_eff(L1). The lobe is
-// star-shaped about the secondary, so a march then bisection finds it.
-double lobe_radius(const Binary& b, double a, double phi_crit) {
-  const Vec3 c(1, 0, 0), d(std::cos(a), std::sin(a), 0);
-  const double rmax = 1.0 - b.l1();  // the cusp at L1 is the farthest point
-  const int steps = 2000;
-  double r_in = 1e-6;
-  for (int s = 1; s <= steps; ++s) {
-    const double r = rmax * s / steps;
-    if (b.effective_potential(c + r * d) >= phi_crit) {
-      double lo = r_in, hi = r;
-      for (int it = 0; it < 60; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (b.effective_potential(c + mid * d) >= phi_crit ? hi : lo) = mid;
-      }
-      return 0.5 * (lo + hi);
-    }
-    r_in = r;
-  }
-  return rmax;
-}
-
-}  // namespace
-
 std::vector<OverlayCurve> make_overlays(double q, double v0_kms, double inclination_deg,
                                         const OverlayOptions& opt) {
   const Binary b{q};
@@ -51,7 +24,9 @@ std::vector<OverlayCurve> make_overlays(double q, double v0_kms, double inclinat
   const double phi_crit = b.effective_potential(Vec3(b.l1(), 0, 0));
   for (int k = 0; k < opt.lobe_points; ++k) {
     const double a = 2 * M_PI * k / (opt.lobe_points - 1);
-    const double r = lobe_radius(b, a, phi_crit);
+    // From the secondary to the critical equipotential; the cusp at L1 is the farthest point.
+    const double r = b.lobe_ray(Vec3(1, 0, 0), Vec3(std::cos(a), std::sin(a), 0), phi_crit,
+                                1.0 - b.l1(), 2000);
     const Vec3 p(1 + r * std::cos(a), r * std::sin(a), 0);
     add_point(lobe, p, b.inertial_velocity(p, Vec3::Zero()));
   }

@@ -40,7 +40,7 @@ ParticleMeasures measure_particles(const Snapshot& s, const StructureOptions& o)
     const Vec3 r(s.x[i], s.y[i], s.z[i]);
     // Inertial velocity about the primary: the primary sits at the origin of the
     // rotating frame, so v' = v_rot + Omega e_z x r (design.md "Frame").
-    const Vec3 v(s.vx[i] - omega * s.y[i], s.vy[i] + omega * s.x[i], s.vz[i]);
+    const Vec3 v = inertial_velocity(r, Vec3(s.vx[i], s.vy[i], s.vz[i]), omega, 0.0);
     const double rxy = std::hypot(s.x[i], s.y[i]);
     const double rr = r.norm();
     pm.r_xy[i] = rxy;

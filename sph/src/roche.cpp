@@ -43,18 +43,17 @@ double Binary::l1() const {
   return 0.5 * (lo + hi);
 }
 
-namespace {
-// Radius along direction dir from centre c where Phi_eff first reaches phi_crit.
-double lobe_ray(const Binary& b, const Vec3& c, const Vec3& dir, double phi_crit, double rmax) {
-  double step = rmax / 400.0;
-  double r_lo = 1e-6, r = r_lo;
+double Binary::lobe_ray(const Vec3& c, const Vec3& dir, double phi_crit, double rmax,
+                        int steps) const {
+  const double step = rmax / steps;
+  double r = 1e-6;
   while (r < rmax) {
     const double rn = r + step;
-    if (b.effective_potential(c + rn * dir) >= phi_crit) {
+    if (effective_potential(c + rn * dir) >= phi_crit) {
       double lo = r, hi = rn;
       for (int it = 0; it < 60; ++it) {
         const double mid = 0.5 * (lo + hi);
-        (b.effective_potential(c + mid * dir) >= phi_crit ? hi : lo) = mid;
+        (effective_potential(c + mid * dir) >= phi_crit ? hi : lo) = mid;
       }
       return 0.5 * (lo + hi);
     }
@@ -62,6 +61,8 @@ double lobe_ray(const Binary& b, const Vec3& c, const Vec3& dir, double phi_crit
   }
   return rmax;
 }
+
+namespace {
 
 // Gauss-Legendre nodes/weights on [-1, 1] (Newton iteration on P_n).
 void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
@@ -100,7 +101,7 @@ double lobe_volume_radius(const Binary& b, const Vec3& centre, double towards_ot
     for (int k = 0; k < nphi; ++k) {
       const double ph = 2 * M_PI * (k + 0.5) / nphi;
       const Vec3 dir(towards_other * mu[i], st * std::cos(ph), st * std::sin(ph));
-      const double r = lobe_ray(b, centre, dir, phi_crit, rmax);
+      const double r = b.lobe_ray(centre, dir, phi_crit, rmax);
       vol += wmu[i] * (2 * M_PI / nphi) * r * r * r / 3.0;
     }
   }
@@ -118,11 +119,6 @@ double Binary::roche_lobe_radius_secondary() const {
 bool Binary::inside_primary_lobe(const Vec3& r) const {
   const double phi_crit = effective_potential(Vec3(l1(), 0, 0));
   return r.x() < l1() && effective_potential(r) < phi_crit && r.norm() < l1() * 1.5;
-}
-
-Vec3 Binary::inertial_velocity(const Vec3& r, const Vec3& v_rot) const {
-  // Omega = e_z: Omega x (r - r_cm) = (-(y), x - x_cm, 0).
-  return v_rot + Vec3(-r.y(), r.x() - x_cm(), 0.0);
 }
 
 double eggleton_radius(double q_star) {

@@ -9,6 +9,14 @@ namespace sphdisc {
 
 using Vec3 = Eigen::Vector3d;
 
+// Inertial velocity of a point at r moving with v_rot in a frame that rotates
+// with angular velocity omega e_z about the axis through (x0, 0, 0):
+// v_in = v_rot + Omega x (r - x0 e_x). x0 = x_cm gives velocities about the
+// centre of mass (what an observer sees), x0 = 0 about the primary.
+inline Vec3 inertial_velocity(const Vec3& r, const Vec3& v_rot, double omega, double x0) {
+  return Vec3(v_rot.x() - omega * r.y(), v_rot.y() + omega * (r.x() - x0), v_rot.z());
+}
+
 struct Binary {
   double q = 1.0;  // M2 / M1
 
@@ -32,6 +40,12 @@ struct Binary {
   // critical equipotential surface.
   double roche_lobe_radius_primary() const;
   double roche_lobe_radius_secondary() const;
+  // Distance from `centre` along the unit vector `dir` to where Phi_eff first
+  // reaches phi_crit (a lobe's critical equipotential; the lobe is star-shaped
+  // about its star): a march in `steps` equal steps up to rmax, then bisection
+  // to round-off. rmax where it is not reached.
+  double lobe_ray(const Vec3& centre, const Vec3& dir, double phi_crit, double rmax,
+                  int steps = 400) const;
   // True where r lies inside the primary's Roche lobe.
   bool inside_primary_lobe(const Vec3& r) const;
 
@@ -40,7 +54,9 @@ struct Binary {
   double k2() const { return 1.0 - x_cm(); }
 
   // Inertial velocity relative to the centre of mass: v_rot + Omega x (r - r_cm).
-  Vec3 inertial_velocity(const Vec3& r, const Vec3& v_rot) const;
+  Vec3 inertial_velocity(const Vec3& r, const Vec3& v_rot) const {
+    return sphdisc::inertial_velocity(r, v_rot, 1.0, x_cm());
+  }
 };
 
 // Eggleton (1983): volume radius of the lobe of a star of mass ratio
