@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/observe/structure.hpp"
 
@@ -95,12 +96,12 @@ int run(const Options& o) {
     const std::string dir_b = (fs::path(o.out) / "compare").string();
     write_structure_csvs(dir_b, b.snapshot, b.particles, b.result, b.history ? &*b.history : nullptr,
                          b.accretion, !o.no_particle_files);
-    write_file_atomic((fs::path(o.out) / "comparison.csv").string(),
+    sphdisc::write_file_atomically((fs::path(o.out) / "comparison.csv").string(),
                       comparison_csv(a.result, a.accretion, b.result, b.accretion));
     text += "\n" + comparison_text(a.result, a.accretion, b.result, b.accretion);
     text += "\nB's own measurements are in " + dir_b + "\n";
   }
-  write_file_atomic((fs::path(o.out) / "summary.txt").string(), text);
+  sphdisc::write_file_atomically((fs::path(o.out) / "summary.txt").string(), text);
   std::fputs(text.c_str(), stdout);
   return 0;
 }

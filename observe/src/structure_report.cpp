@@ -1,5 +1,4 @@
 // CSV files and text summary of the disc-structure measurements (issue 3 item 4).
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -9,6 +8,7 @@
 #include <numbers>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/structure.hpp"
 #include "sphdisc/units.hpp"
 
@@ -36,33 +36,6 @@ std::string pct(double f) {
 }
 
 }  // namespace
-
-void write_file_atomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path p(path);
-  std::string tmp_name = ".";
-  tmp_name += p.filename().string();
-  tmp_name += ".tmp.";
-  tmp_name += std::to_string(::getpid());
-  const fs::path tmp = p.parent_path() / tmp_name;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot be written (cannot create " + tmp.string() + ")");
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(path + ": cannot be written (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, p, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path + ": cannot be written (rename failed: " + ec.message() + ")");
-  }
-}
 
 std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSummary& a) {
   std::vector<SummaryRow> v;
@@ -146,7 +119,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
              pm.inside_lobe[i], s.x[i], s.y[i], s.z[i], pm.r_xy[i], pm.phi[i] * kDeg,
              pm.latitude[i] * kDeg, pm.v_r[i], pm.v_phi[i], pm.sound_speed[i], pm.mach_r[i],
              pm.mach_t[i], pm.j[i], pm.energy[i], pm.eccentricity[i], pm.temperature_K[i], s.mass[i]);
-    write_file_atomic(path("particles.csv"), t);
+    write_file_atomically(path("particles.csv"), t);
   }
   {
     std::string t = "class,count,mass,mass_g\n";
@@ -154,13 +127,13 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
     append(t, "stream,%zu,%.10g,%.10g\n", r.n_stream, r.mass_stream, r.mass_stream * r.unit_mass_g);
     append(t, "halo,%zu,%.10g,%.10g\n", r.n_halo, r.mass_halo, r.mass_halo * r.unit_mass_g);
     append(t, "all,%zu,%.10g,%.10g\n", r.n_total, r.mass_total, r.mass_total * r.unit_mass_g);
-    write_file_atomic(path("classes.csv"), t);
+    write_file_atomically(path("classes.csv"), t);
   }
   {
     std::string t = "selection,abs_mach_r_lo,abs_mach_r_hi,count_all,count_disc\n";
     for (const auto& sel : r.selections)
       append(t, "%s,%g,%g,%zu,%zu\n", sel.name.c_str(), sel.lo, sel.hi, sel.count_all, sel.count_disc);
-    write_file_atomic(path("radial_mach_counts.csv"), t);
+    write_file_atomically(path("radial_mach_counts.csv"), t);
   }
   if (per_particle_files) {
     const auto sels = radial_mach_selections();
@@ -170,7 +143,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
       append(p, "%s,%s,%.9g,%.9g,%.9g,%.6g\n",
              sels[radial_mach_selection_index(std::abs(pm.mach_r[i]))].name.c_str(),
              to_string(pm.cls[i]), s.x[i], s.y[i], s.z[i], pm.mach_r[i]);
-    write_file_atomic(path("radial_mach_selections.csv"), p);
+    write_file_atomically(path("radial_mach_selections.csv"), p);
   }
   {
     std::string t = "r_lo,r_hi,count,mass,surface_density,r_mean,J_mean,J_std,temperature_mean_K,"
@@ -180,7 +153,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
            num(b.surface_density) + "," + num(b.r_mean) + "," + num(b.j_mean) + "," + num(b.j_std) + "," +
            num(b.temperature_mean) + "," + num(b.temperature_std) + "," + num(b.temperature_min) + "," +
            num(b.temperature_max) + "," + num(b.mach_t_mean) + "\n";
-    write_file_atomic(path("profile.csv"), t);
+    write_file_atomically(path("profile.csv"), t);
   }
   {
     std::string t = "quantity,n,slope,slope_stderr,intercept\n";
@@ -188,7 +161,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
          num(r.j_fit.slope_stderr) + "," + num(r.j_fit.intercept) + "\n";
     t += "log10_T_vs_log10_r_xy," + std::to_string(r.temperature_fit.n) + "," + num(r.temperature_fit.slope) +
          "," + num(r.temperature_fit.slope_stderr) + "," + num(r.temperature_fit.intercept) + "\n";
-    write_file_atomic(path("fits.csv"), t);
+    write_file_atomically(path("fits.csv"), t);
   }
   {
     std::string t = "shell,r_lo,r_hi,phi_lo_deg,phi_hi_deg,count,M_t_mean,M_t_std,M_t_min,M_t_max\n";
@@ -196,26 +169,26 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
       t += std::to_string(b.shell) + "," + num(b.r_lo) + "," + num(b.r_hi) + "," + num(b.phi_lo_deg) + "," +
            num(b.phi_hi_deg) + "," + std::to_string(b.count) + "," + num(b.mach_t_mean) + "," +
            num(b.mach_t_std) + "," + num(b.mach_t_min) + "," + num(b.mach_t_max) + "\n";
-    write_file_atomic(path("azimuthal_mach_t.csv"), t);
+    write_file_atomically(path("azimuthal_mach_t.csv"), t);
     std::string u = "shell,r_lo,r_hi,count,M_t_mean,M_t_min,M_t_max\n";
     for (std::size_t k = 0; k < r.shells.size(); ++k) {
       const auto& sh = r.shells[k];
       u += std::to_string(k) + "," + num(sh.r_lo) + "," + num(sh.r_hi) + "," + std::to_string(sh.count) + "," +
            num(sh.mach_t_mean) + "," + num(sh.mach_t_min) + "," + num(sh.mach_t_max) + "\n";
     }
-    write_file_atomic(path("shells.csv"), u);
+    write_file_atomically(path("shells.csv"), u);
   }
   if (history) {
     std::string t = "time,accreted,accretion_rate,accretion_rate_g_s\n";
     for (std::size_t i = 0; i < history->time.size(); ++i)
       t += num(history->time[i]) + "," + num(history->accreted[i]) + "," + num(history->accretion_rate[i]) +
            "," + num(history->accretion_rate_g_s[i]) + "\n";
-    write_file_atomic(path("accretion.csv"), t);
+    write_file_atomically(path("accretion.csv"), t);
   }
   {
     std::string t = "key,value,label\n";
     for (const auto& row : summary_rows(r, a)) t += row.key + "," + num(row.value) + ",\"" + row.label + "\"\n";
-    write_file_atomic(path("summary.csv"), t);
+    write_file_atomically(path("summary.csv"), t);
   }
 }
 

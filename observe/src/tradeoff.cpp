@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/line_profiles.hpp"
 #include "sphdisc/observe/products.hpp"
 #include "sphdisc/observe/snapshot.hpp"
@@ -39,25 +40,9 @@ double rel_err(double a, double ref) {
 
 // The injected count of the last row of a diagnostics CSV (column "injected").
 std::size_t last_injected(const std::string& path) {
-  std::ifstream in(path);
-  std::string line, last;
-  std::getline(in, line);
-  std::vector<std::string> head;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) head.push_back(c);
-  }
-  const auto it = std::find(head.begin(), head.end(), "injected");
-  if (it == head.end()) throw InputError(path + ": column injected: missing");
-  const std::size_t col = static_cast<std::size_t>(it - head.begin());
-  while (std::getline(in, line))
-    if (!line.empty()) last = line;
-  std::stringstream ss(last);
-  std::string c;
-  for (std::size_t k = 0; std::getline(ss, c, ','); ++k)
-    if (k == col) return static_cast<std::size_t>(std::stod(c));
-  return 0;
+  const CsvTable t = read_csv(path, "the diagnostics CSV");
+  const std::size_t col = t.require("injected");
+  return t.rows.empty() ? 0 : static_cast<std::size_t>(t.number(t.rows.size() - 1, col));
 }
 
 struct Observed {
@@ -246,7 +231,7 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
   }
   mark_pareto(res.rows);
   const std::string csv = (fs::path(out_dir) / "tradeoff.csv").string();
-  write_file_atomic(csv, tradeoff_csv(res));
+  write_file_atomically(csv, tradeoff_csv(res));
   res.files.push_back(csv);
   const std::string png = (fs::path(out_dir) / "tradeoff.png").string();
   write_tradeoff_png(png, res);
@@ -272,47 +257,29 @@ std::string tradeoff_csv(const TradeoffResult& r) {
 }
 
 TradeoffResult read_tradeoff_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open (expected a tradeoff.csv written by sphdisc tradeoff)");
+  const CsvTable t = read_csv(path, "a tradeoff.csv written by sphdisc tradeoff");
   TradeoffResult r;
-  std::string line;
-  std::vector<std::string> head;
-  std::size_t n = 0;
-  auto fail = [&](const std::string& what) { throw InputError(path + ": line " + std::to_string(n) + ": " + what); };
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      const auto sc = line.find("scene "), en = line.find(", end "), th = line.find(", threads ");
-      if (sc != std::string::npos && en != std::string::npos && th != std::string::npos) {
-        r.scene = line.substr(sc + 6, en - sc - 6);
-        r.end_time = std::atof(line.c_str() + en + 6);
-        r.threads = std::atoi(line.c_str() + th + 10);
-      }
-      continue;
+  for (const auto& line : t.comments) {
+    const auto sc = line.find("scene "), en = line.find(", end "), th = line.find(", threads ");
+    if (sc != std::string::npos && en != std::string::npos && th != std::string::npos) {
+      r.scene = line.substr(sc + 6, en - sc - 6);
+      r.end_time = std::atof(line.c_str() + en + 6);
+      r.threads = std::atoi(line.c_str() + th + 10);
     }
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (head.empty()) {
-      head = cells;
-      for (const char* want : {"name", "h", "courant", "kernel", "stepping", "wall_s", "error", "pareto"})
-        if (std::find(head.begin(), head.end(), want) == head.end()) fail(std::string("no column ") + want);
-      continue;
-    }
-    if (cells.size() != head.size())
-      fail("expected " + std::to_string(head.size()) + " cells, got " + std::to_string(cells.size()));
-    auto cell = [&](const std::string& name) -> const std::string& {
-      return cells[std::find(head.begin(), head.end(), name) - head.begin()];
+  }
+  for (const char* want : {"name", "h", "courant", "kernel", "stepping", "wall_s", "error", "pareto"})
+    t.require(want);
+  for (std::size_t row = 0; row < t.rows.size(); ++row) {
+    const auto& cells = t.rows[row];
+    auto fail = [&](const std::string& what) {
+      throw InputError(path + ": line " + std::to_string(t.line[row]) + ": " + what);
     };
+    if (cells.size() != t.header.size())
+      fail("expected " + std::to_string(t.header.size()) + " cells, got " + std::to_string(cells.size()));
+    auto cell = [&](const std::string& name) -> const std::string& { return cells[t.column(name)]; };
     auto num = [&](const std::string& name, double def) {
-      if (std::find(head.begin(), head.end(), name) == head.end()) return def;
-      const std::string& v = cell(name);
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0') fail("column " + name + ": expected a number, got \"" + v + "\"");
-      return x;
+      const std::size_t c = t.column(name);
+      return c == CsvTable::npos ? def : t.number(row, c);
     };
     TradeoffRow w;
     w.entry.name = cell("name");

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 
 namespace sphdisc::detail {
 
@@ -28,38 +29,6 @@ inline hid_t create_memory_h5(const std::string& label) {
   const hid_t f = H5Fcreate(label.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   H5Pclose(fapl);
   return f;
-}
-
-// Writes `n` bytes to `path` atomically: temporary name in the same directory,
-// write, fsync, rename. IoError naming `path` (and why) on any failure.
-inline void write_bytes_atomically(const std::string& path, const char* data, std::size_t n) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw IoError(path + ": cannot write (" + std::strerror(errno) + "; directory missing or unwritable?)");
-  std::size_t done = 0;
-  int err = 0;
-  while (done < n) {
-    const ssize_t w = ::write(fd, data + done, n - done);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) {
-      err = w < 0 ? errno : ENOSPC;
-      break;
-    }
-    done += static_cast<std::size_t>(w);
-  }
-  if (!err && ::fsync(fd) != 0) err = errno;
-  if (::close(fd) != 0 && !err) err = errno;
-  std::error_code ec;
-  if (err) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path + ": write failed (" + std::strerror(err) + "; disk full?)");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path + ": cannot move the finished file into place: " + ec.message());
-  }
 }
 
 // Flushes the in-memory file `f`, closes it and writes its image to `path`.

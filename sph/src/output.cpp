@@ -22,19 +22,6 @@
 namespace sphdisc {
 namespace {
 
-std::string temp_name(const std::string& path) {
-  return path + ".tmp." + std::to_string(::getpid());
-}
-
-void commit_temp(const std::string& tmp, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path + ": cannot move the finished file into place: " + ec.message());
-  }
-}
-
 struct H5File {
   hid_t id;
   explicit H5File(hid_t i) : id(i) {}
@@ -138,22 +125,6 @@ std::string hms(double s) {
 }
 
 }  // namespace
-
-void write_file_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = temp_name(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot write (directory missing or unwritable?)");
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw IoError(path + ": write failed (disk full?)");
-    }
-  }
-  commit_temp(tmp, path);
-}
 
 void write_snapshot(const std::string& path, const Simulation& sim) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);

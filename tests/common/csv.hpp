@@ -1,26 +1,19 @@
 #pragma once
-// A CSV file as rows of cells, for the tests that read the apps' tables.
-// Lines starting with '#' (comments) and empty lines are skipped.
+// A CSV file as rows of cells (the header first), for the tests that read the
+// apps' tables: the library's reader (sphdisc/files.hpp), so the tests read
+// the files by the same rules as the code does.
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
+
+#include "sphdisc/files.hpp"
 
 namespace test {
 
 inline std::vector<std::vector<std::string>> read_csv(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    rows.push_back(cells);
-  }
+  const sphdisc::CsvTable t = sphdisc::read_csv(p.string());
+  std::vector<std::vector<std::string>> rows{t.header};
+  rows.insert(rows.end(), t.rows.begin(), t.rows.end());
   return rows;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sphdisc/checkpoint.hpp"
+#include "sphdisc/files.hpp"  // write_file_atomically
 #include "sphdisc/simulation.hpp"
 
 namespace sphdisc {
@@ -53,9 +54,5 @@ struct RunSummary {
 // exceeds MemAvailable (InputError). A health failure (health.hpp) writes
 // diagnostic_<step>.h5 beside the checkpoints, keeps them and throws HealthError.
 RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOptions& opt = {});
-
-// Writes `text` to `path` atomically (temporary name in the same directory,
-// then rename). Throws IoError naming the file on failure.
-void write_file_atomically(const std::string& path, const std::string& text);
 
 }  // namespace sphdisc

@@ -205,8 +205,4 @@ std::string comparison_text(const StructureResult& a, const AccretionSummary& aa
 std::string comparison_csv(const StructureResult& a, const AccretionSummary& aa,
                            const StructureResult& b, const AccretionSummary& ab);
 
-// Writes text to path atomically: a temporary file in the same directory, then
-// rename. Throws IoError naming the file.
-void write_file_atomic(const std::string& path, const std::string& text);
-
 }  // namespace sphdisc::observe
