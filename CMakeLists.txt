@@ -39,6 +39,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
 find_package(PNG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Version and git revision, recorded in every snapshot and FITS header.
 execute_process(COMMAND git rev-parse --short=12 HEAD

@@ -3,9 +3,8 @@
 file(GLOB OBSERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(sphdisc_observe STATIC ${OBSERVE_SOURCES})
 target_include_directories(sphdisc_observe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_include_directories(sphdisc_observe PRIVATE ${HDF5_INCLUDE_DIRS})
 # observe uses only the pure geometry of sph (units, Roche, errors); it reads
 # snapshots from files, never the simulation's memory.
 target_link_libraries(sphdisc_observe PUBLIC sphdisc_sph tomlplusplus::tomlplusplus
-  PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 PkgConfig::CFITSIO PNG::PNG OpenMP::OpenMP_CXX)
+  PRIVATE sphdisc_internal nlohmann_json::nlohmann_json PkgConfig::FFTW3 PkgConfig::CFITSIO PNG::PNG OpenMP::OpenMP_CXX)
 target_compile_options(sphdisc_observe PRIVATE -Wall -Wextra)

@@ -1,53 +1,36 @@
 #include "sphdisc/observe/snapshot.hpp"
 
-#include <hdf5.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/internal/h5.hpp"
 #include "sphdisc/snapshot_layout.hpp"
 #include "sphdisc/units.hpp"
 
 namespace sphdisc::observe {
 namespace {
 
-// Closes an HDF5 handle on scope exit.
-struct H5Handle {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  H5Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  ~H5Handle() {
-    if (id >= 0 && close) close(id);
-  }
-  H5Handle(const H5Handle&) = delete;
-  H5Handle& operator=(const H5Handle&) = delete;
-};
+using h5::Handle;
 
 [[noreturn]] void fail(const std::string& file, const std::string& where, const std::string& what) {
   throw InputError(file + ": " + where + ": " + what);
 }
 
-bool has_attr(hid_t obj, const char* name) { return H5Aexists(obj, name) > 0; }
-
 double read_scalar_attr(const std::string& file, hid_t obj, const std::string& group,
                         const char* name, bool required, double fallback) {
-  if (!has_attr(obj, name)) {
+  if (!h5::has_attribute(obj, name)) {
     if (required) fail(file, group + " attribute " + name, "missing (expected a number)");
     return fallback;
   }
-  H5Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  H5Handle type(H5Aget_type(a.id), H5Tclose);
-  const H5T_class_t cls = H5Tget_class(type.id);
-  if (cls != H5T_FLOAT && cls != H5T_INTEGER)
+  const Handle a = h5::open_attribute(obj, name);
+  if (!h5::is_numeric(h5::attribute_class(a.id())))
     fail(file, group + " attribute " + name, "is not numeric");
-  H5Handle space(H5Aget_space(a.id), H5Sclose);
-  const hssize_t n = H5Sget_simple_extent_npoints(space.id);
-  if (n < 1) fail(file, group + " attribute " + name, "is empty");
-  std::vector<double> v(static_cast<std::size_t>(n));
-  if (H5Aread(a.id, H5T_NATIVE_DOUBLE, v.data()) < 0)
-    fail(file, group + " attribute " + name, "cannot be read as a number");
+  std::vector<double> v;
+  const herr_t s = h5::read_attribute(a.id(), v);
+  if (v.empty()) fail(file, group + " attribute " + name, "is empty");
+  if (s < 0) fail(file, group + " attribute " + name, "cannot be read as a number");
   if (!std::isfinite(v[0])) fail(file, group + " attribute " + name, "is not finite");
   return v[0];
 }
@@ -57,70 +40,30 @@ std::vector<double> read_dataset(const std::string& file, hid_t gas, const char*
                                  std::size_t cols, std::size_t& n_rows, bool required,
                                  bool& present) {
   const std::string where = std::string(layout::kGas) + "/" + name;
-  present = H5Lexists(gas, name, H5P_DEFAULT) > 0;
+  present = h5::exists(gas, name);
   if (!present) {
     if (required) fail(file, where, "missing dataset");
     return {};
   }
-  H5Handle d(H5Dopen2(gas, name, H5P_DEFAULT), H5Dclose);
-  if (d.id < 0) fail(file, where, "is not a dataset");
-  H5Handle space(H5Dget_space(d.id), H5Sclose);
-  const int rank = H5Sget_simple_extent_ndims(space.id);
-  hsize_t dims[2] = {0, 0};
-  H5Sget_simple_extent_dims(space.id, dims, nullptr);
-  const bool ok_shape = cols == 1 ? (rank == 1 || (rank == 2 && dims[1] == 1))
-                                  : (rank == 2 && dims[1] == cols);
+  const Handle d = h5::open_dataset(gas, name);
+  if (!d) fail(file, where, "is not a dataset");
+  const h5::Shape sh = h5::dataset_shape(d.id());
+  const hsize_t* dims = sh.dims;
+  const bool ok_shape = cols == 1 ? (sh.rank == 1 || (sh.rank == 2 && dims[1] == 1))
+                                  : (sh.rank == 2 && dims[1] == cols);
   if (!ok_shape)
     fail(file, where, cols == 1 ? "expected a 1-D dataset of length N"
                                 : "expected an N x " + std::to_string(cols) + " dataset");
-  H5Handle type(H5Dget_type(d.id), H5Tclose);
-  const H5T_class_t cls = H5Tget_class(type.id);
-  if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(file, where, "is not numeric");
+  if (!h5::is_numeric(h5::dataset_class(d.id()))) fail(file, where, "is not numeric");
   if (n_rows == static_cast<std::size_t>(-1)) n_rows = dims[0];
   if (dims[0] != n_rows)
     fail(file, where, "has " + std::to_string(dims[0]) + " rows, expected " +
                           std::to_string(n_rows) + " (NumPart_ThisFile[0])");
   std::vector<double> v(dims[0] * cols);
-  if (!v.empty() && H5Dread(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    fail(file, where, "cannot be read (truncated or corrupt file?)");
+  if (h5::read_dataset(d.id(), v) < 0) fail(file, where, "cannot be read (truncated or corrupt file?)");
   for (double x : v)
     if (!std::isfinite(x)) fail(file, where, "contains NaN or Inf");
   return v;
-}
-
-// Every attribute of /Parameters as text: strings as they are, numbers printed.
-// Attributes of other types are skipped (they are informative, never required).
-herr_t read_parameter(hid_t obj, const char* name, const H5A_info_t*, void* data) {
-  auto& out = *static_cast<std::map<std::string, std::string>*>(data);
-  H5Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  if (a.id < 0) return 0;
-  H5Handle type(H5Aget_type(a.id), H5Tclose);
-  H5Handle space(H5Aget_space(a.id), H5Sclose);
-  if (H5Sget_simple_extent_npoints(space.id) != 1) return 0;
-  const H5T_class_t cls = H5Tget_class(type.id);
-  if (cls == H5T_STRING && !H5Tis_variable_str(type.id)) {
-    const std::size_t n = H5Tget_size(type.id);
-    H5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mem.id, n + 1);
-    std::vector<char> buf(n + 1, '\0');
-    if (H5Aread(a.id, mem.id, buf.data()) >= 0) out[name] = std::string(buf.data());
-  } else if (cls == H5T_STRING) {
-    char* p = nullptr;
-    H5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mem.id, H5T_VARIABLE);
-    if (H5Aread(a.id, mem.id, &p) >= 0 && p) {
-      out[name] = p;
-      H5free_memory(p);
-    }
-  } else if (cls == H5T_FLOAT || cls == H5T_INTEGER) {
-    double v = 0;
-    if (H5Aread(a.id, H5T_NATIVE_DOUBLE, &v) >= 0) {
-      char b[32];
-      std::snprintf(b, sizeof b, "%.17g", v);
-      out[name] = b;
-    }
-  }
-  return 0;
 }
 
 }  // namespace
@@ -131,40 +74,40 @@ double Snapshot::temperature_K(std::size_t i) const {
 }
 
 Snapshot read_snapshot(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // our messages, not HDF5's stack dumps
+  h5::quiet();  // our messages, not HDF5's stack dumps
   if (!std::filesystem::exists(path)) fail(path, "file", "does not exist");
-  if (H5Fis_hdf5(path.c_str()) <= 0) fail(path, "file", "is not an HDF5 file");
-  H5Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (f.id < 0) fail(path, "file", "cannot be opened as HDF5 (truncated or corrupt?)");
+  if (!h5::is_hdf5(path)) fail(path, "file", "is not an HDF5 file");
+  const Handle f = h5::open_file(path);
+  if (!f) fail(path, "file", "cannot be opened as HDF5 (truncated or corrupt?)");
 
   Snapshot s;
   s.source = path;
   for (const char* g : {layout::kHeader, layout::kUnits, layout::kGas})
-    if (H5Lexists(f.id, g + 1, H5P_DEFAULT) <= 0) fail(path, g, "missing group");
+    if (!h5::exists(f.id(), g)) fail(path, g, "missing group");
 
-  H5Handle header(H5Gopen2(f.id, layout::kHeader, H5P_DEFAULT), H5Gclose);
+  const Handle header = h5::open_group(f.id(), layout::kHeader);
   const std::string hdr = layout::kHeader;
-  s.time = read_scalar_attr(path, header.id, hdr, layout::kTime, true, 0);
-  s.q = read_scalar_attr(path, header.id, hdr, layout::kMassRatio, true, 0);
+  s.time = read_scalar_attr(path, header.id(), hdr, layout::kTime, true, 0);
+  s.q = read_scalar_attr(path, header.id(), hdr, layout::kMassRatio, true, 0);
   if (!(s.q > 0)) fail(path, hdr + " attribute MassRatio", "must be > 0");
-  s.gamma = read_scalar_attr(path, header.id, hdr, layout::kGamma, true, 0);
+  s.gamma = read_scalar_attr(path, header.id(), hdr, layout::kGamma, true, 0);
   if (!(s.gamma > 1)) fail(path, hdr + " attribute Gamma", "must be > 1");
   s.mean_molecular_weight =
-      read_scalar_attr(path, header.id, hdr, layout::kMeanMolecularWeight, false, 1.0);
-  s.frame_omega = read_scalar_attr(path, header.id, hdr, layout::kFrameOmega, false, 1.0);
-  s.dimensions = static_cast<int>(read_scalar_attr(path, header.id, hdr, layout::kDimensions, false, 3));
-  const double npart = read_scalar_attr(path, header.id, hdr, layout::kNumPartThisFile, true, 0);
+      read_scalar_attr(path, header.id(), hdr, layout::kMeanMolecularWeight, false, 1.0);
+  s.frame_omega = read_scalar_attr(path, header.id(), hdr, layout::kFrameOmega, false, 1.0);
+  s.dimensions = static_cast<int>(read_scalar_attr(path, header.id(), hdr, layout::kDimensions, false, 3));
+  const double npart = read_scalar_attr(path, header.id(), hdr, layout::kNumPartThisFile, true, 0);
   if (npart < 0) fail(path, hdr + " attribute NumPart_ThisFile", "must be >= 0");
 
-  H5Handle units(H5Gopen2(f.id, layout::kUnits, H5P_DEFAULT), H5Gclose);
+  const Handle units = h5::open_group(f.id(), layout::kUnits);
   const std::string un = layout::kUnits;
-  s.unit_length_cm = read_scalar_attr(path, units.id, un, layout::kUnitLength, true, 0);
-  s.unit_mass_g = read_scalar_attr(path, units.id, un, layout::kUnitMass, true, 0);
-  s.unit_velocity_cms = read_scalar_attr(path, units.id, un, layout::kUnitVelocity, true, 0);
+  s.unit_length_cm = read_scalar_attr(path, units.id(), un, layout::kUnitLength, true, 0);
+  s.unit_mass_g = read_scalar_attr(path, units.id(), un, layout::kUnitMass, true, 0);
+  s.unit_velocity_cms = read_scalar_attr(path, units.id(), un, layout::kUnitVelocity, true, 0);
   if (!(s.unit_length_cm > 0 && s.unit_mass_g > 0 && s.unit_velocity_cms > 0))
     fail(path, un, "unit attributes must be > 0");
 
-  H5Handle gas(H5Gopen2(f.id, layout::kGas, H5P_DEFAULT), H5Gclose);
+  const Handle gas = h5::open_group(f.id(), layout::kGas);
   std::size_t n = static_cast<std::size_t>(npart);
   bool present = false;
   auto split3 = [&](const std::vector<double>& v, std::vector<double>& a, std::vector<double>& b,
@@ -174,25 +117,23 @@ Snapshot read_snapshot(const std::string& path) {
       a[i] = v[3 * i]; b[i] = v[3 * i + 1]; c[i] = v[3 * i + 2];
     }
   };
-  split3(read_dataset(path, gas.id, layout::kCoordinates, 3, n, true, present), s.x, s.y, s.z);
-  split3(read_dataset(path, gas.id, layout::kVelocities, 3, n, true, present), s.vx, s.vy, s.vz);
-  s.mass = read_dataset(path, gas.id, layout::kMasses, 1, n, true, present);
-  s.internal_energy = read_dataset(path, gas.id, layout::kInternalEnergy, 1, n, true, present);
+  split3(read_dataset(path, gas.id(), layout::kCoordinates, 3, n, true, present), s.x, s.y, s.z);
+  split3(read_dataset(path, gas.id(), layout::kVelocities, 3, n, true, present), s.vx, s.vy, s.vz);
+  s.mass = read_dataset(path, gas.id(), layout::kMasses, 1, n, true, present);
+  s.internal_energy = read_dataset(path, gas.id(), layout::kInternalEnergy, 1, n, true, present);
   for (std::size_t i = 0; i < n; ++i) {
     if (!(s.mass[i] > 0)) fail(path, std::string(layout::kGas) + "/Masses", "must be > 0 (row " + std::to_string(i) + ")");
     if (!(s.internal_energy[i] > 0))
       fail(path, std::string(layout::kGas) + "/InternalEnergy", "must be > 0 (row " + std::to_string(i) + ")");
   }
-  s.density = read_dataset(path, gas.id, layout::kDensity, 1, n, false, present);
-  s.smoothing_length = read_dataset(path, gas.id, layout::kSmoothingLength, 1, n, false, present);
-  const auto ids = read_dataset(path, gas.id, layout::kParticleIDs, 1, n, false, present);
+  s.density = read_dataset(path, gas.id(), layout::kDensity, 1, n, false, present);
+  s.smoothing_length = read_dataset(path, gas.id(), layout::kSmoothingLength, 1, n, false, present);
+  const auto ids = read_dataset(path, gas.id(), layout::kParticleIDs, 1, n, false, present);
   s.ids.assign(ids.begin(), ids.end());
-  if (H5Lexists(f.id, layout::kParameters + 1, H5P_DEFAULT) > 0) {
-    H5Handle params(H5Gopen2(f.id, layout::kParameters, H5P_DEFAULT), H5Gclose);
-    if (params.id >= 0) {
-      hsize_t idx = 0;
-      H5Aiterate2(params.id, H5_INDEX_NAME, H5_ITER_NATIVE, &idx, read_parameter, &s.parameters);
-    }
+  // Every attribute of /Parameters as text (informative, never required).
+  if (h5::exists(f.id(), layout::kParameters)) {
+    const Handle params = h5::open_group(f.id(), layout::kParameters);
+    if (params) s.parameters = h5::attributes_text(params.id());
   }
   return s;
 }
