@@ -1,14 +1,14 @@
 // `sphdisc compare` on files (see compare_files.hpp).
 #include "sphdisc/observe/compare_files.hpp"
 
-#include <fitsio.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
+#include "fits_file.hpp"
+#include "json_file.hpp"
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/observe/line_profiles.hpp"
 #include "sphdisc/observe/quicklook.hpp"
@@ -18,43 +18,23 @@ namespace sphdisc::observe {
 namespace fs = std::filesystem;
 
 FileKind detect_file_kind(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": file not found or unreadable");
-  char sig[8] = {0};
-  in.read(sig, 8);
-  if (in.gcount() == 8 && std::string(sig, 8) == std::string("\x89HDF\r\n\x1a\n", 8))
-    return FileKind::kSnapshot;
-  if (in.gcount() == 8 && std::string(sig, 8) == "SIMPLE  ") {
-    fitsfile* f = nullptr;
-    int st = 0;
-    if (fits_open_file(&f, path.c_str(), READONLY, &st))
-      throw InputError(path + ": starts like FITS but cannot be opened as FITS");
-    char v[FLEN_VALUE] = {0};
-    int s2 = 0;
-    fits_read_key(f, TSTRING, "CTYPE1", v, nullptr, &s2);
-    int s3 = 0;
-    fits_close_file(f, &s3);
-    return !s2 && std::string(v).rfind("VX", 0) == 0 ? FileKind::kMap : FileKind::kSpectra;
+  switch (sniff_file_kind(path)) {
+    case sphdisc::FileKind::kHdf5:
+      return FileKind::kSnapshot;
+    case sphdisc::FileKind::kFits: {
+      const FitsFile f = FitsFile::try_open(path, FitsFile::Syntax::kExtended);
+      if (!f) throw InputError(path + ": starts like FITS but cannot be opened as FITS");
+      std::string ctype1;
+      return f.read_key("CTYPE1", ctype1) && ctype1.rfind("VX", 0) == 0 ? FileKind::kMap
+                                                                         : FileKind::kSpectra;
+    }
+    case sphdisc::FileKind::kText:
+      break;
   }
   return FileKind::kSpectra;  // an ASCII list set
 }
 
 namespace {
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
-std::string str(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += (static_cast<unsigned char>(c) < 0x20) ? ' ' : c;
-  }
-  return o + "\"";
-}
-
 // Model spectra of a snapshot at the observed phases, averaged over each exposure.
 TrailedSpectra snapshot_spectra(const std::string& path, const TomogramData& obs,
                                 const CompareFilesOptions& o) {
@@ -105,7 +85,9 @@ CompareFilesResult compare_files(const std::string& model, const std::string& ob
   meta.snapshot = fs::path(model).filename().string();
   const std::string res_fits = (fs::path(out_dir) / "residual.fits").string();
   const std::string res_png = (fs::path(out_dir) / "residual.png").string();
-  std::string j = "{\n  \"model\": " + str(model) + ",\n  \"observed\": " + str(observed) + ",\n";
+  Json j;
+  j["model"] = model;
+  j["observed"] = observed;
   if (ok == FileKind::kMap) {
     r.kind = "maps";
     const DopplerMap om = read_doppler_map_fits(observed);
@@ -124,12 +106,14 @@ CompareFilesResult compare_files(const std::string& model, const std::string& ob
     write_doppler_map_fits(res_fits, c.residual, meta, "residual",
                            "observed - scale * model, both normalised to unit flux");
     write_map_png(res_png, c.residual, {});
-    j += "  \"kind\": \"maps\",\n  \"correlation\": " + num(c.correlation) +
-         ",\n  \"chi2\": " + num(c.chi2) + ",\n  \"chi2_reduced\": " + num(c.chi2_reduced) +
-         ",\n  \"n\": " + std::to_string(c.n) + ",\n  \"fitted\": {\"scale\": " + num(c.scale) +
-         "},\n  \"sigma\": " + num(c.sigma) + ",\n  \"sigma_note\": " +
-         str(o.map_sigma > 0 ? "given" : "rms of the normalised observed map (no per-pixel errors)") +
-         ",\n";
+    j["kind"] = "maps";
+    j["correlation"] = json_number(c.correlation);
+    j["chi2"] = json_number(c.chi2);
+    j["chi2_reduced"] = json_number(c.chi2_reduced);
+    j["n"] = c.n;
+    j["fitted"] = {{"scale", json_number(c.scale)}};
+    j["sigma"] = json_number(c.sigma);
+    j["sigma_note"] = o.map_sigma > 0 ? "given" : "rms of the normalised observed map (no per-pixel errors)";
     r.files = {res_fits, res_png};
   } else {
     r.kind = "spectra";
@@ -153,22 +137,23 @@ CompareFilesResult compare_files(const std::string& model, const std::string& ob
     const std::string mpng = (fs::path(out_dir) / "model_at_data.png").string();
     write_trailed_spectra_fits(mfits, c.model_at_data, meta);
     write_trailed_png(mpng, c.model_at_data);
-    j += "  \"kind\": \"spectra\",\n  \"correlation\": " + num(c.correlation) +
-         ",\n  \"chi2\": " + num(c.chi2) + ",\n  \"chi2_reduced\": " + num(c.chi2_reduced) +
-         ",\n  \"n\": " + std::to_string(c.n) + ",\n  \"fitted\": {\"scale\": " + num(c.scale) +
-         ", \"shift_kms\": " + num(c.shift_kms) + ", \"gamma_kms\": " + num(c.gamma_kms) +
-         "},\n  \"instrumental_fwhm_kms\": " + num(o.spectra.instrumental_fwhm_kms) +
-         ",\n  \"gamma_fitted\": " + (o.spectra.fit_gamma ? "true" : "false") +
-         ",\n  \"sigma_note\": " + str(od.sigma_note) + ",\n";
+    j["kind"] = "spectra";
+    j["correlation"] = json_number(c.correlation);
+    j["chi2"] = json_number(c.chi2);
+    j["chi2_reduced"] = json_number(c.chi2_reduced);
+    j["n"] = c.n;
+    j["fitted"] = {{"scale", json_number(c.scale)},
+                   {"shift_kms", json_number(c.shift_kms)},
+                   {"gamma_kms", json_number(c.gamma_kms)}};
+    j["instrumental_fwhm_kms"] = json_number(o.spectra.instrumental_fwhm_kms);
+    j["gamma_fitted"] = o.spectra.fit_gamma;
+    j["sigma_note"] = od.sigma_note;
     r.files = {res_fits, res_png, mfits, mpng};
   }
   const std::string json = (fs::path(out_dir) / "compare.json").string();
-  j += "  \"files\": [";
-  for (std::size_t i = 0; i < r.files.size(); ++i) j += (i ? ", " : "") + str(r.files[i]);
-  j += "]\n}\n";
-  write_text_atomically(json, j);
+  j["files"] = r.files;
+  r.json = write_json_file(json, j);
   r.files.push_back(json);
-  r.json = j;
   return r;
 }
 

@@ -5,15 +5,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 
+#include "fits_file.hpp"
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/version.hpp"
 
 namespace sphdisc::observe {
-namespace {
 
 std::string fits_message(int status) {
   char text[FLEN_STATUS] = {0};
@@ -21,20 +20,135 @@ std::string fits_message(int status) {
   return text;
 }
 
+FitsFile FitsFile::try_open(const std::string& path, Syntax syntax, int* status) {
+  FitsFile r;
+  r.path_ = path;
+  int st = 0;
+  if (syntax == Syntax::kDiskFile) fits_open_diskfile(&r.f_, path.c_str(), READONLY, &st);
+  else fits_open_file(&r.f_, path.c_str(), READONLY, &st);
+  if (st) r.f_ = nullptr;  // cfitsio has freed what it allocated
+  if (status) *status = st;
+  return r;
+}
+
+FitsFile FitsFile::open(const std::string& path, Syntax syntax, const std::string& open_what) {
+  int st = 0;
+  FitsFile r = try_open(path, syntax, &st);
+  if (!r)
+    throw InputError(path + ": " + (open_what.empty() ? "file: cannot be opened as FITS" : open_what) +
+                     " (" + fits_message(st) + ")");
+  return r;
+}
+
+FitsFile FitsFile::create(const std::string& path, const std::string& label) {
+  FitsFile r;
+  r.path_ = path;
+  int st = 0;
+  fits_create_diskfile(&r.f_, path.c_str(), &st);
+  if (st) {
+    r.f_ = nullptr;
+    throw IoError(label + ": cannot be written (create: " + fits_message(st) + ")");
+  }
+  return r;
+}
+
+FitsFile& FitsFile::operator=(FitsFile&& o) noexcept {
+  if (this != &o) {
+    close();
+    f_ = std::exchange(o.f_, nullptr);
+    path_ = std::move(o.path_);
+  }
+  return *this;
+}
+
+FitsFile::~FitsFile() { close(); }
+
+int FitsFile::close() {
+  int st = 0;
+  if (f_) fits_close_file(f_, &st);
+  f_ = nullptr;
+  return st;
+}
+
+FitsFile::Key FitsFile::read_key(const char* key, double& value) const {
+  int st = 0;
+  double v = value;
+  fits_read_key(f_, TDOUBLE, key, &v, nullptr, &st);
+  if (st == KEY_NO_EXIST) return Key::kMissing;
+  if (st) return Key::kBad;
+  value = v;
+  return Key::kOk;
+}
+
+bool FitsFile::read_key(const char* key, std::string& value) const {
+  char v[FLEN_VALUE] = {0};
+  int st = 0;
+  fits_read_key_str(f_, key, v, nullptr, &st);
+  if (st) return false;
+  value = v;
+  while (!value.empty() && value.back() == ' ') value.pop_back();
+  return true;
+}
+
+int FitsFile::num_hdus() const {
+  int n = 0, st = 0;
+  fits_get_num_hdus(f_, &n, &st);
+  return st ? 0 : n;
+}
+
+int FitsFile::move_to(int h) const {
+  int type = 0, st = 0;
+  fits_movabs_hdu(f_, h, &type, &st);
+  return st ? -1 : type;
+}
+
+std::vector<std::pair<int, int>> FitsFile::image_hdus(int* unreadable, int* status) const {
+  std::vector<std::pair<int, int>> out;
+  if (unreadable) *unreadable = 0;
+  if (status) *status = 0;
+  const int n = num_hdus();
+  for (int h = 1; h <= n; ++h) {
+    int type = 0, naxis = 0, st = 0;
+    fits_movabs_hdu(f_, h, &type, &st);
+    if (!st && type == IMAGE_HDU) fits_get_img_dim(f_, &naxis, &st);
+    if (st) {
+      if (unreadable) *unreadable = h;
+      if (status) *status = st;
+      break;
+    }
+    if (type == IMAGE_HDU && naxis > 0) out.push_back({h, naxis});
+  }
+  return out;
+}
+
+bool FitsFile::move_to_table(const char* name) const {
+  int st = 0;
+  fits_movnam_hdu(f_, BINARY_TBL, const_cast<char*>(name), 0, &st);
+  return st == 0;
+}
+
+void FitsFile::verify_checksums() const {
+  const int n = num_hdus();
+  for (int h = 1; h <= n; ++h) {
+    int data_ok = 0, hdu_ok = 0, st = 0;
+    if (move_to(h) < 0) break;
+    if (fits_verify_chksum(f_, &data_ok, &hdu_ok, &st)) break;
+    if (data_ok < 0 || hdu_ok < 0)
+      throw InputError(path_ + ": HDU " + std::to_string(h) + ": " +
+                       (data_ok < 0 ? "DATASUM" : "CHECKSUM") +
+                       " does not match the data (file corrupted after writing)");
+  }
+  move_to(1);
+}
+
+namespace {
+
 // A FITS file being written to a temporary name; every cfitsio call goes
 // through ok(), which turns a failure into an IoError naming the final file.
 class FitsWriter {
  public:
-  explicit FitsWriter(const std::string& path) : out_(path) {
-    fits_create_diskfile(&f_, out_.temp_path().c_str(), &status_);
-    ok("create");
-  }
-  ~FitsWriter() {
-    if (f_) {
-      int s = 0;
-      fits_close_file(f_, &s);
-    }
-  }
+  explicit FitsWriter(const std::string& path)
+      : out_(path), file_(FitsFile::create(out_.temp_path(), path)), f_(file_.get()) {}
   fitsfile* f() { return f_; }
   void ok(const char* what) {
     if (status_) throw IoError(out_.final_path() + ": cannot be written (" + what + ": " +
@@ -89,14 +203,15 @@ class FitsWriter {
     ok("CHECKSUM");
   }
   void finish() {
-    fits_close_file(f_, &status_);
+    status_ = file_.close();
     f_ = nullptr;
     ok("close");
     out_.commit();
   }
 
  private:
-  AtomicOutput out_;
+  AtomicFile out_;
+  FitsFile file_;
   fitsfile* f_ = nullptr;
   int status_ = 0;
 };
@@ -120,60 +235,33 @@ bool phases_regular(const std::vector<double>& p) {
 // Reader side: cfitsio failures become InputError "FILE: WHERE: what".
 struct FitsReader {
   std::string path;
+  FitsFile file;
   fitsfile* f = nullptr;
   int status = 0;
   explicit FitsReader(const std::string& p) : path(p) {
     if (!std::filesystem::exists(p)) throw InputError(p + ": file: does not exist");
-    fits_open_diskfile(&f, p.c_str(), READONLY, &status);
-    if (status) fail("file", "cannot be opened as FITS (" + fits_message(status) + ")");
-    verify_checksums();
-  }
-  // Every HDU that carries CHECKSUM/DATASUM must match them (a file changed on
-  // disk after it was written); HDUs without them (observed data) pass.
-  void verify_checksums() {
-    int n = 0, s = 0;
-    fits_get_num_hdus(f, &n, &s);
-    for (int h = 1; h <= n && !s; ++h) {
-      int type = 0, data_ok = 0, hdu_ok = 0;
-      if (fits_movabs_hdu(f, h, &type, &s)) break;
-      if (fits_verify_chksum(f, &data_ok, &hdu_ok, &s)) break;
-      if (data_ok < 0 || hdu_ok < 0)
-        fail("HDU " + std::to_string(h), std::string(data_ok < 0 ? "DATASUM" : "CHECKSUM") +
-                                             " does not match the data (file corrupted after writing)");
-    }
-    s = 0;
-    fits_movabs_hdu(f, 1, nullptr, &s);
-  }
-  ~FitsReader() {
-    int s = 0;
-    if (f) fits_close_file(f, &s);
+    file = FitsFile::open(p);
+    f = file.get();
+    file.verify_checksums();
   }
   [[noreturn]] void fail(const std::string& where, const std::string& what) {
     throw InputError(path + ": " + where + ": " + what);
   }
-  bool has_key(const char* k) {
-    char card[FLEN_CARD];
-    int s = 0;
-    fits_read_card(f, k, card, &s);
-    return s == 0;
-  }
   double num(const char* k, const std::string& hdu, bool required, double fallback) {
     double v = fallback;
-    int s = 0;
-    fits_read_key(f, TDOUBLE, k, &v, nullptr, &s);
-    if (s == KEY_NO_EXIST) {
+    const FitsFile::Key got = file.read_key(k, v);
+    if (got == FitsFile::Key::kMissing) {
       if (required) fail(hdu + " keyword " + k, "missing");
       return fallback;
     }
-    if (s) fail(hdu + " keyword " + k, "is not a number");
+    if (got == FitsFile::Key::kBad) fail(hdu + " keyword " + k, "is not a number");
     if (!std::isfinite(v)) fail(hdu + " keyword " + k, "is not finite");
     return v;
   }
   std::string str(const char* k) {
-    char v[FLEN_VALUE] = {0};
-    int s = 0;
-    fits_read_key_str(f, k, v, nullptr, &s);
-    return s ? std::string() : std::string(v);
+    std::string v;
+    file.read_key(k, v);
+    return v;
   }
 };
 
@@ -340,70 +428,52 @@ void write_overlays_fits(const std::string& path, const std::vector<OverlayCurve
 }
 
 void write_line_profiles_csv(const std::string& path, const TrailedSpectra& s) {
-  AtomicOutput out(path);
-  {
-    std::ofstream f(out.temp_path());
-    f << "velocity_kms";
-    for (double p : s.phases) {
-      char b[32];
-      std::snprintf(b, sizeof b, ",phase_%.6g", p);
-      f << b;
-    }
-    f << "\n";
-    for (int j = 0; j < s.velocity.n; ++j) {
-      char b[40];
-      std::snprintf(b, sizeof b, "%.9g", s.velocity.centre(j));
-      f << b;
-      for (std::size_t k = 0; k < s.phases.size(); ++k) {
-        std::snprintf(b, sizeof b, ",%.9g", s.at(k, j));
-        f << b;
-      }
-      f << "\n";
-    }
-    f.close();
-    if (!f) throw IoError(path + ": cannot be written");
+  std::string t = "velocity_kms";
+  char b[40];
+  for (double p : s.phases) {
+    std::snprintf(b, sizeof b, ",phase_%.6g", p);
+    t += b;
   }
-  out.commit();
+  t += "\n";
+  for (int j = 0; j < s.velocity.n; ++j) {
+    std::snprintf(b, sizeof b, "%.9g", s.velocity.centre(j));
+    t += b;
+    for (std::size_t k = 0; k < s.phases.size(); ++k) {
+      std::snprintf(b, sizeof b, ",%.9g", s.at(k, j));
+      t += b;
+    }
+    t += "\n";
+  }
+  write_file_atomically(path, t);
 }
 
 void write_overlays_csv(const std::string& path, const std::vector<OverlayCurve>& curves) {
-  AtomicOutput out(path);
-  {
-    std::ofstream f(out.temp_path());
-    f << "curve,vx_kms,vy_kms,x,y\n";
-    for (const auto& c : curves)
-      for (std::size_t i = 0; i < c.vx.size(); ++i) {
-        char b[160];
-        std::snprintf(b, sizeof b, "%s,%.9g,%.9g,%.9g,%.9g\n", c.name.c_str(), c.vx[i], c.vy[i],
-                      c.x[i], c.y[i]);
-        f << b;
-      }
-    f.close();
-    if (!f) throw IoError(path + ": cannot be written");
-  }
-  out.commit();
+  std::string t = "curve,vx_kms,vy_kms,x,y\n";
+  for (const auto& c : curves)
+    for (std::size_t i = 0; i < c.vx.size(); ++i) {
+      char b[160];
+      std::snprintf(b, sizeof b, ",%.9g,%.9g,%.9g,%.9g\n", c.vx[i], c.vy[i], c.x[i], c.y[i]);
+      t += c.name + b;
+    }
+  write_file_atomically(path, t);
 }
 
 TrailedSpectra read_trailed_spectra_fits(const std::string& path, FitsMetadata* meta) {
   FitsReader r(path);
-  // The first HDU holding a 2-D image.
-  int nhdu = 0;
-  fits_get_num_hdus(r.f, &nhdu, &r.status);
-  if (r.status) r.fail("file", "cannot be read (" + fits_message(r.status) + ")");
+  // The first HDU holding a non-empty image: the 2-D velocity x phase one.
+  int unreadable = 0;
   int hdu = 0;
-  for (int h = 1; h <= nhdu && !hdu; ++h) {
-    int type = 0, naxis = 0;
-    fits_movabs_hdu(r.f, h, &type, &r.status);
-    if (r.status) r.fail("HDU " + std::to_string(h), "cannot be read (truncated or corrupt file?)");
-    if (type != IMAGE_HDU) continue;
-    fits_get_img_dim(r.f, &naxis, &r.status);
-    if (naxis == 2) hdu = h;
-    else if (naxis != 0)
+  for (const auto& [h, naxis] : r.file.image_hdus(&unreadable)) {
+    if (naxis != 2)
       r.fail("HDU " + std::to_string(h), "image has " + std::to_string(naxis) +
                                               " axes, expected 2 (velocity x phase)");
+    hdu = h;
+    break;
   }
+  if (!hdu && unreadable)
+    r.fail("HDU " + std::to_string(unreadable), "cannot be read (truncated or corrupt file?)");
   if (!hdu) r.fail("file", "no 2-D image (velocity x phase) in any HDU");
-  fits_movabs_hdu(r.f, hdu, nullptr, &r.status);
+  r.file.move_to(hdu);
   const std::string where = "HDU " + std::to_string(hdu);
   long naxes[2] = {0, 0};
   fits_get_img_size(r.f, 2, naxes, &r.status);
@@ -450,8 +520,7 @@ TrailedSpectra read_trailed_spectra_fits(const std::string& path, FitsMetadata* 
 
   // Phases: the PHASES table when present, else the axis-2 WCS.
   int s2 = 0;
-  fits_movnam_hdu(r.f, BINARY_TBL, const_cast<char*>("PHASES"), 0, &s2);
-  if (s2 == 0) {
+  if (r.file.move_to_table("PHASES")) {
     int col = 0;
     long rows = 0;
     fits_get_colnum(r.f, CASEINSEN, const_cast<char*>("PHASE"), &col, &s2);

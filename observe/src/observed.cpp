@@ -14,7 +14,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "fits_file.hpp"
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 
 namespace sphdisc::observe {
 namespace fs = std::filesystem;
@@ -227,13 +229,6 @@ ObservedSpectra process(std::vector<RawSpectrum> raws, bool wavelength_axis, dou
   return out;
 }
 
-bool is_fits(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char buf[9] = {0};
-  in.read(buf, 8);
-  return in.gcount() == 8 && std::string(buf, 8) == "SIMPLE  ";
-}
-
 // Splits a line into whitespace-separated fields, dropping a '#' comment.
 std::vector<std::string> fields(const std::string& line) {
   std::string l = line.substr(0, line.find('#'));
@@ -280,52 +275,25 @@ RawSpectrum read_ascii_spectrum(const fs::path& file, const std::string& name,
   return s;
 }
 
-// cfitsio helpers
-struct Fits {
-  fitsfile* f = nullptr;
-  std::string path;
-  ~Fits() {
-    int st = 0;
-    if (f) fits_close_file(f, &st);
-  }
-  [[noreturn]] void fail(const std::string& what, int status) const {
-    char msg[FLEN_STATUS] = {0};
-    fits_get_errstatus(status, msg);
-    throw InputError(path + ": " + what + " (" + msg + ")");
-  }
-  bool key_double(const char* k, double& v) const {
-    int st = 0;
-    fits_read_key(f, TDOUBLE, k, &v, nullptr, &st);
-    return st == 0;
-  }
-  bool key_string(const char* k, std::string& v) const {
-    int st = 0;
-    char buf[FLEN_VALUE] = {0};
-    fits_read_key(f, TSTRING, k, buf, nullptr, &st);
-    if (st) return false;
-    v = buf;
-    while (!v.empty() && v.back() == ' ') v.pop_back();
-    return true;
-  }
-};
-
 std::string upper(std::string s) {
   for (auto& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   return s;
 }
 
 // Linear WCS axis `n` (1-based) of length len: value of pixel j (0-based).
-std::vector<double> linear_axis(const Fits& F, int n, long len, const std::string& hdu) {
+std::vector<double> linear_axis(const FitsFile& F, int n, long len, const std::string& hdu) {
   const std::string sn = std::to_string(n);
   double crval = 0, cdelt = 0, crpix = 1;
-  if (!F.key_double(("CRVAL" + sn).c_str(), crval))
-    throw InputError(F.path + " " + hdu + ": CRVAL" + sn + " missing (expected a linear axis " + sn + ")");
-  if (!F.key_double(("CDELT" + sn).c_str(), cdelt) &&
-      !F.key_double(("CD" + sn + "_" + sn).c_str(), cdelt))
-    throw InputError(F.path + " " + hdu + ": CDELT" + sn + " (or CD" + sn + "_" + sn +
+  const auto key = [&F](const std::string& k, double& v) {
+    return F.read_key(k.c_str(), v) == FitsFile::Key::kOk;
+  };
+  if (!key("CRVAL" + sn, crval))
+    throw InputError(F.path() + " " + hdu + ": CRVAL" + sn + " missing (expected a linear axis " + sn + ")");
+  if (!key("CDELT" + sn, cdelt) && !key("CD" + sn + "_" + sn, cdelt))
+    throw InputError(F.path() + " " + hdu + ": CDELT" + sn + " (or CD" + sn + "_" + sn +
                      ") missing (expected a linear axis " + sn + ")");
-  F.key_double(("CRPIX" + sn).c_str(), crpix);
-  if (cdelt == 0) throw InputError(F.path + " " + hdu + ": CDELT" + sn + " is 0");
+  key("CRPIX" + sn, crpix);
+  if (cdelt == 0) throw InputError(F.path() + " " + hdu + ": CDELT" + sn + " is 0");
   std::vector<double> x(len);
   for (long j = 0; j < len; ++j) x[j] = crval + (j + 1 - crpix) * cdelt;
   return x;
@@ -423,33 +391,31 @@ ObservedSpectra read_observed_ascii(const std::string& list_path, const Observed
 }
 
 ObservedSpectra read_observed_fits(const std::string& path, const ObservedOptions& o) {
-  Fits F;
-  F.path = path;
+  const FitsFile F = FitsFile::open(path, FitsFile::Syntax::kExtended, "cannot open as FITS");
+  auto fail = [&path](const std::string& what, int status) {
+    throw InputError(path + ": " + what + " (" + fits_message(status) + ")");
+  };
   int st = 0;
-  if (fits_open_file(&F.f, path.c_str(), READONLY, &st)) F.fail("cannot open as FITS", st);
   // The first 2D image HDU holds the spectra.
-  int nhdu = 0;
-  fits_get_num_hdus(F.f, &nhdu, &st);
-  int image_hdu = 0;
-  long naxes[2] = {0, 0};
-  for (int h = 1; h <= nhdu && !image_hdu; ++h) {
-    int type = 0;
-    st = 0;
-    if (fits_movabs_hdu(F.f, h, &type, &st)) F.fail("cannot read HDU " + std::to_string(h), st);
-    int naxis = 0;
-    if (type == IMAGE_HDU && !fits_get_img_dim(F.f, &naxis, &st) && naxis == 2) {
-      fits_get_img_size(F.f, 2, naxes, &st);
+  int image_hdu = 0, unreadable = 0;
+  for (const auto& [h, naxis] : F.image_hdus(&unreadable, &st))
+    if (naxis == 2) {
       image_hdu = h;
+      break;
     }
-  }
+  if (!image_hdu && unreadable) fail("cannot read HDU " + std::to_string(unreadable), st);
+  st = 0;
   if (!image_hdu)
     throw InputError(path + ": no 2D image HDU (expected spectra as an image, axis 1 wavelength "
                      "or velocity, axis 2 phase)");
+  long naxes[2] = {0, 0};
+  F.move_to(image_hdu);
+  fits_get_img_size(F.get(), 2, naxes, &st);
   const std::string hdu = "HDU " + std::to_string(image_hdu);
   std::string ctype1, cunit1, ctype2;
-  F.key_string("CTYPE1", ctype1);
-  F.key_string("CUNIT1", cunit1);
-  F.key_string("CTYPE2", ctype2);
+  F.read_key("CTYPE1", ctype1);
+  F.read_key("CUNIT1", cunit1);
+  F.read_key("CTYPE2", ctype2);
   ctype1 = upper(ctype1);
   const std::string head = ctype1.substr(0, 4);
   bool wavelength_axis;
@@ -476,7 +442,9 @@ ObservedSpectra read_observed_fits(const std::string& path, const ObservedOption
   for (auto& v : x) v *= xscale;
   double lambda0 = o.rest_wavelength_A;
   double restwav = 0;
-  if (!(lambda0 > 0) && (F.key_double("RESTWAV", restwav) || F.key_double("RESTWAVE", restwav)) &&
+  if (!(lambda0 > 0) &&
+      (F.read_key("RESTWAV", restwav) == FitsFile::Key::kOk ||
+       F.read_key("RESTWAVE", restwav) == FitsFile::Key::kOk) &&
       restwav > 0)
     lambda0 = restwav < 1e-3 ? restwav * 1e10 : restwav;  // the WCS standard's unit is metres
   if (wavelength_axis && !(lambda0 > 0))
@@ -486,33 +454,32 @@ ObservedSpectra read_observed_fits(const std::string& path, const ObservedOption
   long fpix[2] = {1, 1};
   int anynul = 0;
   double nulval = std::nan("");
-  if (fits_read_pix(F.f, TDOUBLE, fpix, flux.size(), &nulval, flux.data(), &anynul, &st))
-    F.fail(hdu + ": cannot read the image", st);
+  if (fits_read_pix(F.get(), TDOUBLE, fpix, flux.size(), &nulval, flux.data(), &anynul, &st))
+    fail(hdu + ": cannot read the image", st);
   // Phases: the PHASES table, else a linear PHASE axis 2.
   std::vector<double> phase, width(naxes[1], 0.0);
   st = 0;
-  if (!fits_movnam_hdu(F.f, BINARY_TBL, const_cast<char*>("PHASES"), 0, &st)) {
+  if (F.move_to_table("PHASES")) {
     long nrows = 0;
-    fits_get_num_rows(F.f, &nrows, &st);
+    fits_get_num_rows(F.get(), &nrows, &st);
     if (nrows != naxes[1])
       throw InputError(path + " PHASES: " + std::to_string(nrows) + " rows for " +
                        std::to_string(naxes[1]) + " spectra (expected one phase per image row)");
     int col = 0;
-    if (fits_get_colnum(F.f, CASEINSEN, const_cast<char*>("PHASE"), &col, &st))
-      F.fail("PHASES: column PHASE missing", st);
+    if (fits_get_colnum(F.get(), CASEINSEN, const_cast<char*>("PHASE"), &col, &st))
+      fail("PHASES: column PHASE missing", st);
     phase.resize(nrows);
-    if (fits_read_col(F.f, TDOUBLE, col, 1, 1, nrows, &nulval, phase.data(), &anynul, &st))
-      F.fail("PHASES: cannot read column PHASE", st);
+    if (fits_read_col(F.get(), TDOUBLE, col, 1, 1, nrows, &nulval, phase.data(), &anynul, &st))
+      fail("PHASES: cannot read column PHASE", st);
     for (const char* wname : {"PHASE_WIDTH", "WIDTH", "EXPWIDTH"}) {
       int wc = 0, s2 = 0;
-      if (!fits_get_colnum(F.f, CASEINSEN, const_cast<char*>(wname), &wc, &s2)) {
-        fits_read_col(F.f, TDOUBLE, wc, 1, 1, nrows, &nulval, width.data(), &anynul, &s2);
+      if (!fits_get_colnum(F.get(), CASEINSEN, const_cast<char*>(wname), &wc, &s2)) {
+        fits_read_col(F.get(), TDOUBLE, wc, 1, 1, nrows, &nulval, width.data(), &anynul, &s2);
         break;
       }
     }
   } else {
-    st = 0;
-    fits_movabs_hdu(F.f, image_hdu, nullptr, &st);
+    F.move_to(image_hdu);
     if (upper(ctype2).substr(0, 5) != "PHASE")
       throw InputError(path + ": no PHASES binary table and CTYPE2 is '" + ctype2 +
                        "' (expected a PHASES table with column PHASE, or a linear PHASE axis 2)");
@@ -538,7 +505,8 @@ ObservedSpectra read_observed_fits(const std::string& path, const ObservedOption
 
 ObservedSpectra read_observed(const std::string& path, const ObservedOptions& o) {
   if (!fs::exists(path)) throw InputError(path + ": file not found");
-  return is_fits(path) ? read_observed_fits(path, o) : read_observed_ascii(path, o);
+  return sniff_file_kind(path) == FileKind::kFits ? read_observed_fits(path, o)
+                                                  : read_observed_ascii(path, o);
 }
 
 ObservedSpectra bin_phases(const ObservedSpectra& in, int n_bins) {

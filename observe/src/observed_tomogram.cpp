@@ -1,16 +1,14 @@
 // Tomograms of any trailed spectra (see observed_tomogram.hpp).
 #include "sphdisc/observe/observed_tomogram.hpp"
 
-#include <fitsio.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
+#include "fits_file.hpp"
+#include "json_file.hpp"
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/atomic_output.hpp"
 #include "sphdisc/observe/overlays.hpp"
 #include "sphdisc/observe/quicklook.hpp"
 
@@ -29,40 +27,17 @@ std::string sibling_path(const std::string& out, const std::string& suffix) {
   return (p.parent_path() / (stem + suffix)).string();
 }
 
-void write_text_atomically(const std::string& path, const std::string& text) {
-  AtomicOutput out(path);
-  {
-    std::ofstream f(out.temp_path());
-    f << text;
-    f.flush();
-    if (!f) throw IoError(path + ": cannot write");
-  }
-  out.commit();
-}
-
 bool is_velocity_fits(const std::string& path) {
-  fitsfile* f = nullptr;
-  int st = 0;
-  if (fits_open_file(&f, path.c_str(), READONLY, &st)) return false;
-  int nhdu = 0;
-  fits_get_num_hdus(f, &nhdu, &st);
-  bool velocity = false;
-  for (int h = 1; h <= nhdu && !st; ++h) {
-    int type = 0, naxis = 0;
-    fits_movabs_hdu(f, h, &type, &st);
-    if (st || type != IMAGE_HDU) continue;
-    fits_get_img_dim(f, &naxis, &st);
+  const FitsFile f = FitsFile::try_open(path, FitsFile::Syntax::kExtended);
+  if (!f) return false;
+  for (const auto& [h, naxis] : f.image_hdus()) {
     if (naxis != 2) continue;
-    char v[FLEN_VALUE] = {0};
-    int s2 = 0;
-    fits_read_key(f, TSTRING, "CTYPE1", v, nullptr, &s2);
-    const std::string c = s2 ? "" : std::string(v).substr(0, 4);
-    velocity = c == "VELO" || c == "VRAD" || c == "VOPT";
-    break;
+    f.move_to(h);
+    std::string ctype1;
+    const std::string c = f.read_key("CTYPE1", ctype1) ? ctype1.substr(0, 4) : "";
+    return c == "VELO" || c == "VRAD" || c == "VOPT";
   }
-  int s3 = 0;
-  fits_close_file(f, &s3);
-  return velocity;
+  return false;
 }
 
 double reduced_chi2(const TrailedSpectra& model, const TrailedSpectra& data,
@@ -153,25 +128,6 @@ TomogramData load_tomogram_data(const std::string& path, const ObservedTomogramO
   return d;
 }
 
-namespace {
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\', o += c;
-    else if (c == '\n') o += "\\n";
-    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
-    else o += c;
-  }
-  return o + "\"";
-}
-}  // namespace
-
 TomogramOutcome run_observed_tomogram(const std::string& input, const std::string& out,
                                       const std::string& method, int pixels, double v_max_kms,
                                       FbpWindow window, double cutoff,
@@ -236,34 +192,32 @@ TomogramOutcome run_observed_tomogram(const std::string& input, const std::strin
   write_map_png(png, res.map, overlays);
   write_trailed_png(sibling_path(out, "_predicted.png"), res.predicted);
   write_trailed_png(sibling_path(out, "_data.png"), s);
-  std::string j = "{\n";
-  j += "  \"input\": " + json_string(input) + ",\n";
-  j += "  \"method\": " + json_string(method) + ",\n";
-  j += "  \"map_pixels\": " + std::to_string(n) + ",\n";
-  j += "  \"map_v_max_kms\": " + json_number(vmax) + ",\n";
-  j += "  \"spectra\": " + std::to_string(s.phases.size()) + ",\n";
-  j += "  \"velocity_bins\": " + std::to_string(s.velocity.n) + ",\n";
-  j += "  \"dv_kms\": " + json_number(s.velocity.dv_kms) + ",\n";
-  j += "  \"gamma_kms\": " + json_number(s.gamma_kms) + ",\n";
-  j += "  \"sigma_note\": " + json_string(d.sigma_note) + ",\n";
-  j += "  \"chi2_reduced\": " + json_number(res.chi2_reduced);
+  Json j;
+  j["input"] = input;
+  j["method"] = method;
+  j["map_pixels"] = n;
+  j["map_v_max_kms"] = json_number(vmax);
+  j["spectra"] = s.phases.size();
+  j["velocity_bins"] = s.velocity.n;
+  j["dv_kms"] = json_number(s.velocity.dv_kms);
+  j["gamma_kms"] = json_number(s.gamma_kms);
+  j["sigma_note"] = d.sigma_note;
+  j["chi2_reduced"] = json_number(res.chi2_reduced);
   if (method == "mem") {
     const auto& m = res.mem;
-    j += ",\n  \"mem\": {\n";
-    j += "    \"converged\": " + std::string(m.converged ? "true" : "false") + ",\n";
-    j += "    \"target_chi2_reduced\": " + json_number(o.mem.target_chi2_reduced) + ",\n";
-    j += "    \"chi2_reduced\": " + json_number(m.chi2_reduced) + ",\n";
-    j += "    \"default\": " + json_string(to_string(o.mem.default_map)) + ",\n";
-    j += "    \"entropy\": " + json_number(m.entropy) + ",\n";
-    j += "    \"alpha\": " + json_number(m.alpha) + ",\n";
-    j += "    \"test\": " + json_number(m.test) + ",\n";
-    j += "    \"alpha_steps\": " + std::to_string(m.alpha_steps) + ",\n";
-    j += "    \"bfgs_iterations\": " + std::to_string(m.bfgs_iterations) + ",\n";
-    j += "    \"report\": " + json_string(m.report) + "\n  }";
+    j["mem"] = {{"converged", m.converged},
+                {"target_chi2_reduced", json_number(o.mem.target_chi2_reduced)},
+                {"chi2_reduced", json_number(m.chi2_reduced)},
+                {"default", to_string(o.mem.default_map)},
+                {"entropy", json_number(m.entropy)},
+                {"alpha", json_number(m.alpha)},
+                {"test", json_number(m.test)},
+                {"alpha_steps", m.alpha_steps},
+                {"bfgs_iterations", m.bfgs_iterations},
+                {"report", m.report}};
   }
-  j += "\n}\n";
   const std::string json = sibling_path(out, ".json");
-  write_text_atomically(json, j);
+  write_json_file(json, j);
   res.files = {out, pred, data, png, sibling_path(out, "_predicted.png"),
                sibling_path(out, "_data.png"), json};
   return res;

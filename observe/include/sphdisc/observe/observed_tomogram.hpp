@@ -65,9 +65,6 @@ TomogramOutcome run_observed_tomogram(const std::string& input, const std::strin
 // "OUT.fits" -> "OUT<suffix>" (suffix like "_predicted.fits").
 std::string sibling_path(const std::string& out, const std::string& suffix);
 
-// Writes text atomically (temporary name in the same directory, then rename).
-void write_text_atomically(const std::string& path, const std::string& text);
-
 // Reduced chi^2 of model against data with per-spectrum or per-point sigma.
 double reduced_chi2(const TrailedSpectra& model, const TrailedSpectra& data,
                     const std::vector<double>& sigma);
