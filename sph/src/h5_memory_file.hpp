@@ -5,16 +5,11 @@
 // H5Fclose, leaves the file half-open in its ID table, and then crashes in its
 // atexit handler (H5F__close_cb): a segfault after our clear error message.
 // With the core driver (no backing store) HDF5 never touches the disk; the
-// finished image is written with plain write(2) to a temporary name, fsynced
-// and renamed, so every disk error is one IoError naming the file and a final
-// name never holds a partial file.
-#include <fcntl.h>
+// finished image is written by write_bytes_atomically (files.hpp: write(2) to a
+// temporary name, fsync, rename), so every disk error is one IoError naming the
+// file and a final name never holds a partial file.
 #include <hdf5.h>
-#include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
-#include <filesystem>
 #include <string>
 #include <vector>
 
