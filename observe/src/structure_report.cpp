@@ -1,5 +1,4 @@
 // CSV files and text summary of the disc-structure measurements.
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -9,6 +8,7 @@
 #include <numbers>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/structure.hpp"
 #include "sphdisc/output_claim.hpp"
 #include "sphdisc/units.hpp"
@@ -37,33 +37,6 @@ std::string pct(double f) {
 }
 
 }  // namespace
-
-void write_file_atomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path p(path);
-  std::string tmp_name = ".";
-  tmp_name += p.filename().string();
-  tmp_name += ".tmp.";
-  tmp_name += std::to_string(::getpid());
-  const fs::path tmp = p.parent_path() / tmp_name;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot be written (cannot create " + tmp.string() + ")");
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(path + ": cannot be written (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, p, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path + ": cannot be written (rename failed: " + ec.message() + ")");
-  }
-}
 
 std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSummary& a) {
   std::vector<SummaryRow> v;
@@ -138,7 +111,7 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
   auto path = [&](const char* name) { return (fs::path(dir) / name).string(); };
   // Each table names the run that wrote it in a leading "# " line (output_claim.hpp).
   auto write_csv = [&](const char* name, const std::string& text) {
-    write_file_atomic(path(name), csv_run_comment() + text);
+    write_file_atomically(path(name), csv_run_comment() + text);
   };
 
   if (per_particle_files) {  // Every particle, every quantity (Figs. 1, 4, 5, 9 are scatter plots).
