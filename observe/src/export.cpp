@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/snapshot_layout.hpp"
 
 namespace sphdisc::observe {
@@ -86,7 +86,7 @@ void write_gadget(const Snapshot& s, const std::string& path) {
                        ": missing (the GADGET format needs it for the " + b.label + " block)");
   const bool have_ids = s.id.size() == n;
 
-  AtomicOutput file(path);
+  AtomicFile file(path);
   {
     std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
     if (!out) throw IoError(path + ": cannot be written (directory unwritable?)");

@@ -85,7 +85,7 @@ Figure::Figure(const std::string& path, int width, int height)
 }
 
 Figure::~Figure() {
-  // Unsaved (an exception on the way): end the stream; AtomicOutput removes the file.
+  // Unsaved (an exception on the way): end the stream; AtomicFile removes the file.
   pls_.reset();
 }
 

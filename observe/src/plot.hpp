@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/overlays.hpp"
 
 class plstream;
@@ -98,7 +98,7 @@ class Figure {
  private:
   int colour_index(Colour c);
   std::unique_lock<std::mutex> lock_;  // PLplot keeps global state: one figure at a time
-  AtomicOutput out_;
+  AtomicFile out_;
   std::unique_ptr<plstream> pls_;
   std::vector<Colour> palette_;
   double x0_ = 0, x1_ = 1, y0_ = 0, y1_ = 1;

@@ -15,7 +15,7 @@ enum class ExportFormat { kGadget };
 // accepted names.
 ExportFormat parse_export_format(const std::string& name, const std::string& option = "--format");
 
-// Writes the gas of `s` to `path` atomically (atomic_output.hpp), creating a
+// Writes the gas of `s` to `path` atomically (sphdisc/files.hpp), creating a
 // missing parent folder. GADGET-2 format 1, native byte order, Fortran records:
 // header (256 bytes), POS, VEL (float32, N x 3), ID (uint32, or uint64 where an
 // id needs it), MASS, U, RHO, HSML (float32, N). HSML is the kernel's support
