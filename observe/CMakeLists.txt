@@ -6,6 +6,6 @@ target_include_directories(sphdisc_observe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 # observe uses only the pure geometry of sph (units, Roche, errors); it reads
 # snapshots from files, never the simulation's memory.
 target_link_libraries(sphdisc_observe PUBLIC sphdisc_sph tomlplusplus::tomlplusplus
-  PRIVATE sphdisc_internal nlohmann_json::nlohmann_json PkgConfig::FFTW3 PkgConfig::CFITSIO PkgConfig::PLPLOT
+  PRIVATE sphdisc_internal PkgConfig::FFTW3 PkgConfig::CFITSIO PkgConfig::PLPLOT
   OpenMP::OpenMP_CXX)
 target_compile_options(sphdisc_observe PRIVATE -Wall -Wextra)

@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "fits_file.hpp"
-#include "json_file.hpp"
+#include "sphdisc/internal/json_file.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
 #include "sphdisc/observe/fits_io.hpp"

@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "fits_file.hpp"
-#include "json_file.hpp"
+#include "sphdisc/internal/json_file.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/overlays.hpp"
 #include "sphdisc/observe/quicklook.hpp"

@@ -13,19 +13,19 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <thread>
 #include <vector>
 
 #include "sphdisc/error.hpp"
+#include "sphdisc/internal/json_file.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/version.hpp"
 
 namespace sphdisc {
 namespace fs = std::filesystem;
-using json = nlohmann::json;
+using json = Json;  // keys in the order written
 
 namespace {
 
@@ -212,8 +212,9 @@ struct OutputClaim::State {
     if (fd >= 0) ::close(fd);  // releases the lock
   }
   void write_record() {
-    // replace: a path or argument that is not UTF-8 must not make the record unwritable.
-    write_file_atomically(record_path, record.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+    // write_json_file replaces bytes that are not UTF-8: a path or argument
+    // that is not UTF-8 must not make the record unwritable.
+    write_json_file(record_path, record);
   }
 };
 

@@ -1,6 +1,8 @@
 #pragma once
-// The JSON summaries observe writes (compare.json, a tomogram's OUT.json), with
-// nlohmann-json: keys in the order written, text escaped by the library.
+// The JSON files sphdisc writes (a run's run.json record; compare.json and a
+// tomogram's OUT.json summaries), with nlohmann-json: keys in the order
+// written, text escaped by the library. Shared by sph and observe through
+// sphdisc_internal, as h5.hpp is.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,7 +11,7 @@
 
 #include "sphdisc/files.hpp"
 
-namespace sphdisc::observe {
+namespace sphdisc {
 
 using Json = nlohmann::ordered_json;
 
@@ -32,4 +34,4 @@ inline std::string write_json_file(const std::string& path, const Json& j) {
   return text;
 }
 
-}  // namespace sphdisc::observe
+}  // namespace sphdisc
