@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/snapshot_layout.hpp"
 
 namespace sphdisc::observe {
@@ -91,7 +91,7 @@ void write_gadget(const Snapshot& s, const std::string& path) {
   const std::size_t n = s.size();
   const bool have_ids = s.id.size() == n;
 
-  AtomicOutput file(path);
+  AtomicFile file(path);
   {
     std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
     if (!out) throw IoError(path + ": cannot be written (directory unwritable?)");

@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "sphdisc/observe/atomic_output.hpp"
+#include "sphdisc/files.hpp"
 #include "sphdisc/observe/overlays.hpp"
 
 class plstream;
@@ -99,7 +99,7 @@ class Figure {
  private:
   int colour_index(Colour c);
   std::unique_lock<std::mutex> lock_;  // PLplot keeps global state: one figure at a time
-  AtomicOutput out_;
+  AtomicFile out_;
   std::unique_ptr<plstream> pls_;
   std::vector<Colour> palette_;
   std::pair<double, double> page_mm_{1, 1};  // the page's width and height in mm
