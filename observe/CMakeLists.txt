@@ -4,8 +4,12 @@ file(GLOB OBSERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cp
 add_library(sphdisc_observe STATIC ${OBSERVE_SOURCES})
 target_include_directories(sphdisc_observe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(sphdisc_observe PRIVATE ${HDF5_INCLUDE_DIRS})
+# LBFGS++ (header-only, Debian liblbfgspp-dev): the bounded optimiser of `sphdisc fit`.
+find_path(LBFGSPP_INCLUDE_DIR LBFGSB.h REQUIRED)
+target_include_directories(sphdisc_observe PRIVATE ${LBFGSPP_INCLUDE_DIR})
 # observe uses only the pure geometry of sph (units, Roche, errors); it reads
 # snapshots from files, never the simulation's memory.
 target_link_libraries(sphdisc_observe PUBLIC sphdisc_sph tomlplusplus::tomlplusplus
-  PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 PkgConfig::CFITSIO PkgConfig::PLPLOT OpenMP::OpenMP_CXX)
+  PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 PkgConfig::CFITSIO PkgConfig::PLPLOT OpenMP::OpenMP_CXX
+  nlohmann_json::nlohmann_json)
 target_compile_options(sphdisc_observe PRIVATE -Wall -Wextra)

@@ -1,0 +1,113 @@
+#pragma once
+// `sphdisc fit MODEL... OBSERVED`: a simulated disc fitted to observed trailed spectra in data
+// space. The model's line profiles (line_profiles.hpp) are computed directly on the observed
+// velocity bins at the observed phases (each exposure averaged over sub-steps), averaged over the
+// snapshots given, and compared with the data through
+//   chi^2 = sum_i (o_i - s m_i(p))^2 / sigma_i^2 .
+// The parameters a user frees (systemic velocity, phase-zero offset, flux scale, inclination,
+// the emissivity-law exponents, the instrumental FWHM) are fitted within bounds by L-BFGS-B
+// (LBFGS++); the flux scale, which enters linearly, is solved exactly at every step. Errors come
+// from the curvature at the minimum, C = (J^T J)^-1 with J the Jacobian of the weighted residuals
+// (times chi^2/dof when sigma was estimated from the data), and, as a check, from a bootstrap
+// over spectra.
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "sphdisc/observe/line_profiles.hpp"
+#include "sphdisc/observe/observed_tomogram.hpp"
+#include "sphdisc/observe/snapshot.hpp"
+#include "sphdisc/observe/tomography.hpp"
+
+namespace sphdisc::observe {
+
+enum FitParameterId : int {
+  kFitGamma = 0,        // systemic velocity, km/s
+  kFitPhaseZero,        // model evaluated at phase_observed + phase0 (ephemeris error), cycles
+  kFitScale,            // flux scale: data units per (line fraction per km/s)
+  kFitInclination,      // degrees
+  kFitDensityExponent,  // EmissionModel::density_exponent
+  kFitTemperatureExponent,
+  kFitFwhm,             // instrumental FWHM, km/s
+  kFitParameterCount
+};
+// Names as the command line and fit.json spell them: gamma, phase0, scale, inclination,
+// density_exponent, temperature_exponent, fwhm.
+const std::array<std::string, kFitParameterCount>& fit_parameter_names();
+
+struct FreeParameter {
+  int id = 0;
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+};
+// "gamma=0:100,inclination=50:85,scale" (a name alone takes the default bounds: gamma
+// +-1000 km/s, phase0 +-0.5, scale [0, inf), inclination [1, 90], exponents +-5, fwhm
+// [0, 1000]). Throws InputError naming an unknown parameter, a repeated one or bad bounds.
+std::vector<FreeParameter> parse_free_parameters(const std::string& spec);
+
+struct FitOptions {
+  // Start values (and the fixed values of parameters left fixed), indexed by FitParameterId.
+  std::array<double, kFitParameterCount> start{0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0};
+  // The command-line option each start came from, for messages.
+  std::array<std::string, kFitParameterCount> start_option{
+      "--gamma", "--phase0", "--scale", "--inclination", "--density-exponent",
+      "--temperature-exponent", "--instrumental-fwhm"};
+  std::vector<FreeParameter> free;
+  EmissionModel emission;     // its exponents and FWHM are replaced by the parameters
+  int exposure_substeps = 5;  // each exposure averaged over this many phases
+  int bootstrap = 0;          // resamplings of the spectra (0: none)
+  std::uint64_t seed = 1;
+  bool sigma_estimated = true;  // scale the covariance by chi^2/dof
+  bool scan_gamma = true;       // coarse scan of a free gamma over its bounds before L-BFGS-B
+};
+
+// What is fitted: snapshots (averaged) against trailed spectra with their noise.
+struct FitProblem {
+  std::vector<Snapshot> snapshots;
+  TrailedSpectra observed;
+  std::vector<double> sigma;        // per spectrum or per data point, > 0
+  std::vector<double> phase_width;  // per spectrum (empty: instantaneous)
+};
+
+struct FitResult {
+  std::array<double, kFitParameterCount> value{}, error{}, bootstrap_error{};
+  std::array<bool, kFitParameterCount> is_free{};
+  std::vector<std::vector<double>> covariance;  // over the free parameters, in id order
+  double chi2 = 0, chi2_start = 0;
+  std::size_t n = 0, dof = 0;
+  int bootstrap_samples = 0;
+  int iterations = 0;
+  TrailedSpectra model_at_data, model_at_start, residual;
+};
+
+// The predicted spectra at parameters p on the observed axis and phases (scale applied).
+TrailedSpectra predict_fit_spectra(const FitProblem& problem, const FitOptions& options,
+                                   const std::array<double, kFitParameterCount>& p);
+
+// Throws InputError for fewer than 3 phases (a sinusoid in phase has three parameters: mean,
+// amplitude, phase), as many free parameters as data points, a start outside its bounds, or
+// sigma not one per spectrum / per point.
+FitResult fit_spectra(const FitProblem& problem, const FitOptions& options);
+
+struct FitFilesOptions {
+  FitOptions fit;
+  ObservedTomogramOptions observed;  // ingestion, as `tomogram` reads the data
+  int map_pixels = 100;              // Doppler maps of model and data (FBP, same grid)
+};
+
+struct FitFilesResult {
+  FitResult fit;
+  double map_correlation_start = 0, map_correlation_fit = 0;
+  std::vector<std::string> files;
+  std::string json;
+};
+
+// Reads the snapshots and the data, fits, and writes into out_dir: fit.json, model.fits,
+// residual.fits, data.fits (+ PNGs of each), map_model.fits / map_data.fits (+ PNGs): FBP maps of
+// the best-fit model spectra and of the data on one grid.
+FitFilesResult fit_files(const std::vector<std::string>& models, const std::string& observed,
+                         const FitFilesOptions& options, const std::string& out_dir);
+
+}  // namespace sphdisc::observe
