@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -117,6 +119,8 @@ TEST(Fit, RecoversKnownParametersWithinErrorsAndBootstrapAgrees) {
     // The bootstrap over 16 spectra estimates the same spread: with 20 resamplings its own
     // relative error is ~1/sqrt(2 x 19) = 16%, and resampling few spectra adds some more.
     const double ratio = r.bootstrap_error[k] / r.error[k];
+    std::printf("%-17s %10.5g +- %-9.3g (bootstrap %.3g), truth %g\n",
+                ob::fit_parameter_names()[k].c_str(), r.value[k], r.error[k], r.bootstrap_error[k], t[k]);
     EXPECT_GT(ratio, 0.5);
     EXPECT_LT(ratio, 2.0);
   }
@@ -150,6 +154,8 @@ TEST(Fit, StatedErrorsCoverTheTruthAsOftenAsGaussianStatisticsSay) {
   for (const auto& f : s.o.free) {
     SCOPED_TRACE(ob::fit_parameter_names()[f.id]);
     const double frac = inside[f.id] / draws, spread = std::sqrt(0.6827 * 0.3173 / draws);
+    std::printf("%-12s within 1 sigma in %2.0f of %d draws; mean squared pull %.2f\n",
+                ob::fit_parameter_names()[f.id].c_str(), inside[f.id], draws, pull2[f.id] / draws);
     EXPECT_NEAR(frac, 0.6827, 3 * spread);
     EXPECT_NEAR(pull2[f.id] / draws, 1.0, 3 * std::sqrt(2.0 / draws));
   }
