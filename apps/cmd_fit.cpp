@@ -74,7 +74,7 @@ const sphdisc::app::Register reg{
        sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_option("--free", o->free,
                       "parameters to fit, NAME[=LO:HI],...: gamma, phase0, scale, inclination, "
-                      "density_exponent, temperature_exponent, fwhm")
+                      "density_exponent, temperature_exponent, fwhm, secondary")
            ->required();
        auto& s = o->f.fit.start;
        sub.add_option("--phase0", s[ob::kFitPhaseZero], "phase-zero offset start, cycles (0)");
@@ -83,6 +83,8 @@ const sphdisc::app::Register reg{
        sub.add_option("--temperature-exponent", s[ob::kFitTemperatureExponent],
                       "emissivity T exponent (0)");
        sub.add_option("--instrumental-fwhm", s[ob::kFitFwhm], "instrumental FWHM start, km/s (0)");
+       sub.add_option("--secondary", s[ob::kFitSecondary],
+                      "line flux of the secondary's irradiated face relative to the disc's (0: none)");
        sub.add_option("--emitter", o->emitter, "emitting element for thermal widths (H)");
        sub.add_option("--exposure-substeps", o->f.fit.exposure_substeps,
                       "phases averaged per exposure (5)");

@@ -15,7 +15,9 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/compare.hpp"
 #include "sphdisc/observe/fits_io.hpp"
+#include "sphdisc/observe/overlays.hpp"
 #include "sphdisc/observe/quicklook.hpp"
+#include "sphdisc/units.hpp"
 
 namespace sphdisc::observe {
 namespace fs = std::filesystem;
@@ -24,7 +26,7 @@ using Params = std::array<double, kFitParameterCount>;
 const std::array<std::string, kFitParameterCount>& fit_parameter_names() {
   static const std::array<std::string, kFitParameterCount> n{
       "gamma", "phase0", "scale", "inclination", "density_exponent", "temperature_exponent",
-      "fwhm"};
+      "fwhm", "secondary"};
   return n;
 }
 
@@ -33,9 +35,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Default bounds, and the typical size of each parameter's error, which sets the optimiser's
 // variable scaling and the finite-difference steps (1e-3 of it: far below any error, far above
 // rounding, since the profiles are smooth in every parameter: exact erf bin integrals).
-constexpr Params kLo{-1000, -0.5, 0, 1, -5, -5, 0};
-constexpr Params kHi{1000, 0.5, kInf, 90, 5, 5, 1000};
-constexpr Params kTypical{10, 0.01, 1, 1, 0.1, 0.1, 10};
+constexpr Params kLo{-1000, -0.5, 0, 1, -5, -5, 0, 0};
+constexpr Params kHi{1000, 0.5, kInf, 90, 5, 5, 1000, 10};
+constexpr Params kTypical{10, 0.01, 1, 1, 0.1, 0.1, 10, 0.01};
 
 double parse_number(const std::string& s, const std::string& item) {
   std::size_t used = 0;
@@ -78,6 +80,20 @@ TrailedSpectra predict_unscaled(const FitProblem& pr, const FitOptions& o, const
     for (std::size_t k = 0; k < obs.phases.size(); ++k)
       for (int s = 0; s < sub; ++s)
         for (int j = 0; j < obs.velocity.n; ++j) out.at(k, j) += f * fine.at(k * sub + s, j);
+  }
+  // The secondary's irradiated face: absent (and not computed) at strength 0.
+  if (p[kFitSecondary] != 0) {
+    const Snapshot& s0 = pr.snapshots.front();
+    const SecondaryFace face = pr.secondary.weight.empty() ? irradiated_secondary(s0.q) : pr.secondary;
+    // Thermal width of the emitter at 10^4 K (a chromosphere), with the model's turbulence.
+    const double th = std::sqrt(cgs::k_B * 1e4 / (em.emitter_mass_amu * cgs::m_p)) * 1e-5;
+    const double sig = std::hypot(th, em.turbulence_kms);
+    const TrailedSpectra sec = secondary_profiles(face, s0.q, s0.velocity_unit_kms(), sig, ob, phases,
+                                                  obs.velocity, p[kFitFwhm]);
+    const double fs = p[kFitSecondary] / sub;
+    for (std::size_t k = 0; k < obs.phases.size(); ++k)
+      for (int s = 0; s < sub; ++s)
+        for (int j = 0; j < obs.velocity.n; ++j) out.at(k, j) += fs * sec.at(k * sub + s, j);
   }
   return out;
 }
@@ -245,6 +261,7 @@ FitProblem resample(const FitProblem& pr, const std::vector<std::size_t>& rows) 
   const std::size_t np = pr.observed.phases.size(), nv = pr.observed.velocity.n;
   FitProblem s;
   s.snapshots = pr.snapshots;
+  s.secondary = pr.secondary;
   std::vector<double> ph;
   for (auto k : rows) ph.push_back(pr.observed.phases[k]);
   s.observed = TrailedSpectra(pr.observed.velocity, ph, pr.observed.gamma_kms);
@@ -296,6 +313,63 @@ std::vector<FreeParameter> parse_free_parameters(const std::string& spec) {
   return out;
 }
 
+SecondaryFace irradiated_secondary(double q, int directions) {
+  const Binary b{q};
+  const double phi_crit = b.effective_potential(Vec3(b.l1(), 0, 0));
+  SecondaryFace f;
+  const Vec3 centre(1, 0, 0);
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  double total = 0;
+  for (int k = 0; k < directions; ++k) {
+    // Fibonacci directions: equal solid angle 4 pi / directions each.
+    const double z = 1 - (k + 0.5) * 2.0 / directions, rho = std::sqrt(1 - z * z);
+    const Vec3 d(rho * std::cos(golden * k), rho * std::sin(golden * k), z);
+    if (d.x() >= 0) continue;  // the far hemisphere is never lit
+    const Vec3 r = centre + secondary_lobe_radius(b, d, phi_crit) * d;
+    const Vec3 n = b.effective_potential_gradient(r).normalized();  // outward: Phi_eff rises
+    const double lit = n.dot(-r.normalized());
+    if (!(lit > 0)) continue;
+    // Surface element of a star-shaped surface: R^2 dOmega / cos(normal, radial).
+    const double R = (r - centre).norm(), cosnr = std::max(n.dot(d), 1e-3);
+    const double w = lit / r.squaredNorm() * R * R / cosnr;
+    f.r.push_back(r);
+    f.normal.push_back(n);
+    f.weight.push_back(w);
+    total += w;
+  }
+  for (auto& w : f.weight) w /= total;
+  return f;
+}
+
+TrailedSpectra secondary_profiles(const SecondaryFace& face, double q, double v0_kms,
+                                  double sigma_kms, const Observer& obs,
+                                  const std::vector<double>& phases, const VelocityAxis& axis,
+                                  double fwhm_kms) {
+  const Binary b{q};
+  Emitters em;
+  em.q = q;
+  em.v0_kms = v0_kms;
+  for (const auto& r : face.r) {
+    const Vec3 v = b.inertial_velocity(r, Vec3::Zero()) * v0_kms;
+    em.vx.push_back(v.x());
+    em.vy.push_back(v.y());
+    em.vz.push_back(v.z());
+    em.sigma_kms.push_back(sigma_kms);
+  }
+  em.weight.assign(face.r.size(), 0.0);
+  TrailedSpectra out(axis, phases, obs.gamma_kms);
+  const double si = obs.sin_i(), ci = obs.cos_i();
+  for (std::size_t k = 0; k < phases.size(); ++k) {
+    const double a = 2 * M_PI * phases[k];
+    const Vec3 n(si * std::cos(a), -si * std::sin(a), ci);  // towards the observer
+    for (std::size_t j = 0; j < face.r.size(); ++j)
+      em.weight[j] = face.weight[j] * std::max(0.0, face.normal[j].dot(n));
+    const TrailedSpectra one = line_profiles(em, obs, {phases[k]}, axis, fwhm_kms);
+    for (int j = 0; j < axis.n; ++j) out.at(k, j) = one.at(0, j);
+  }
+  return out;
+}
+
 TrailedSpectra predict_fit_spectra(const FitProblem& pr, const FitOptions& o, const Params& p) {
   TrailedSpectra m = predict_unscaled(pr, o, p);
   for (auto& v : m.flux) v *= p[kFitScale];
@@ -306,6 +380,13 @@ FitResult fit_spectra(const FitProblem& pr, const FitOptions& o) {
   const auto& names = fit_parameter_names();
   const std::size_t np = pr.observed.phases.size(), nv = pr.observed.velocity.n, N = np * nv;
   if (pr.snapshots.empty()) throw InputError("fit: no model snapshot");
+  bool secondary = o.start[kFitSecondary] != 0;
+  for (const auto& f : o.free) secondary |= f.id == kFitSecondary;
+  if (secondary && pr.secondary.weight.empty()) {  // the face once, not at every evaluation
+    FitProblem with = pr;
+    with.secondary = irradiated_secondary(pr.snapshots.front().q);
+    return fit_spectra(with, o);
+  }
   if (np < 3)
     throw InputError("fit: the observed set has " + std::to_string(np) +
                      " spectra; at least 3 phases are needed (an orbital S-wave has three "

@@ -5,13 +5,10 @@
 #include "sphdisc/roche.hpp"
 
 namespace sphdisc::observe {
-namespace {
 
-// Distance from the secondary along direction (cos a, sin a) in the orbital
-// plane to the critical equipotential Phi_eff = Phi_eff(L1). The lobe is
-// star-shaped about the secondary, so a march then bisection finds it.
-double lobe_radius(const Binary& b, double a, double phi_crit) {
-  const Vec3 c(1, 0, 0), d(std::cos(a), std::sin(a), 0);
+// The lobe is star-shaped about the secondary, so a march then bisection finds it.
+double secondary_lobe_radius(const Binary& b, const Vec3& direction, double phi_crit) {
+  const Vec3 c(1, 0, 0), d = direction.normalized();
   const double rmax = 1.0 - b.l1();  // the cusp at L1 is the farthest point
   const int steps = 2000;
   double r_in = 1e-6;
@@ -30,6 +27,10 @@ double lobe_radius(const Binary& b, double a, double phi_crit) {
   return rmax;
 }
 
+namespace {
+double lobe_radius(const Binary& b, double a, double phi_crit) {
+  return secondary_lobe_radius(b, Vec3(std::cos(a), std::sin(a), 0), phi_crit);
+}
 }  // namespace
 
 std::vector<OverlayCurve> make_overlays(double q, double v0_kms, double inclination_deg,

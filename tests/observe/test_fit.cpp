@@ -18,6 +18,7 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fit.hpp"
 #include "sphdisc/observe/fits_io.hpp"
+#include "sphdisc/roche.hpp"
 
 namespace {
 namespace ob = sphdisc::observe;
@@ -199,6 +200,56 @@ TEST(Fit, RefusesBadInputWithOneClearLine) {
   few.o.free = ob::parse_free_parameters("gamma=-100:100");
   EXPECT_NE(message_of([&] { ob::fit_spectra(few.pr, few.o); }).find("at least 3 phases"),
             std::string::npos);
+}
+
+// The secondary's irradiated face (Roche geometry, co-rotating): lit only on the side facing the
+// primary, so at i = 90 deg it is hidden at phase 0 (secondary in front) and seen at phase 0.5;
+// at quadrature (phase 0.25) its emission moves with the secondary, receding, at a mean speed
+// between those of L1 and of the star's centre about the centre of mass.
+TEST(Fit, SecondaryFaceIsLitTowardsThePrimaryAndMovesWithTheSecondary) {
+  const double q = 0.35, v0 = 445.5;
+  const sphdisc::Binary b{q};
+  const auto face = ob::irradiated_secondary(q);
+  ASSERT_GT(face.r.size(), 100u);
+  for (const auto& r : face.r) {
+    ASSERT_GT(r.x(), b.l1() - 1e-9);
+    ASSERT_LT(r.x(), 1.0);
+    // On the critical equipotential.
+    const double phi_crit = b.effective_potential(sphdisc::Vec3(b.l1(), 0, 0));
+    ASSERT_NEAR(b.effective_potential(r), phi_crit, 1e-6 * std::abs(phi_crit));
+  }
+  ob::Observer obs;
+  obs.inclination_deg = 90;
+  const auto axis = ob::VelocityAxis::symmetric(600, 240);
+  const auto sp = ob::secondary_profiles(face, q, v0, 10, obs, {0.0, 0.25, 0.5}, axis, 0);
+  double f[3] = {0, 0, 0}, m1 = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < axis.n; ++j) f[k] += sp.at(k, j) * axis.dv_kms;
+  for (int j = 0; j < axis.n; ++j) m1 += sp.at(1, j) * axis.dv_kms * axis.centre(j);
+  EXPECT_GT(f[2], 0.3);            // most of the lit face is seen at phase 0.5
+  EXPECT_LT(f[0], 0.02 * f[2]);    // and almost none at phase 0
+  const double vmean = m1 / f[1], x_cm = q / (1 + q);
+  EXPECT_GT(vmean, (b.l1() - x_cm) * v0);
+  EXPECT_LT(vmean, (1 - x_cm) * v0);
+}
+
+// Data with a lit secondary (0.2 of the disc's line flux) fitted with the strength free.
+TEST(Fit, RecoversTheSecondarysStrength) {
+  Synthetic s = synthetic();
+  Params t = truth();
+  t[ob::kFitSecondary] = 0.2;
+  s.clean = ob::predict_fit_spectra(s.pr, s.o, t).flux;
+  add_noise(s, 11);
+  for (int k : {ob::kFitPhaseZero, ob::kFitDensityExponent, ob::kFitFwhm}) s.o.start[k] = t[k];
+  s.o.free = ob::parse_free_parameters("gamma=-200:200,scale,inclination=40:85,secondary=0:2");
+  const auto r = ob::fit_spectra(s.pr, s.o);
+  for (const auto& f : s.o.free) {
+    SCOPED_TRACE(ob::fit_parameter_names()[f.id]);
+    ASSERT_TRUE(std::isfinite(r.error[f.id]) && r.error[f.id] > 0);
+    EXPECT_LT(std::abs(r.value[f.id] - t[f.id]), 3 * r.error[f.id]) << r.value[f.id] << " +- " << r.error[f.id];
+  }
+  std::printf("secondary %.4f +- %.4f (truth 0.2)\n", r.value[ob::kFitSecondary], r.error[ob::kFitSecondary]);
+  EXPECT_NEAR(r.chi2 / r.dof, 1.0, 4 * std::sqrt(2.0 / r.dof));
 }
 
 // Through the binary: snapshot and observed FITS files in, fit.json and products out; an unknown

@@ -31,10 +31,11 @@ enum FitParameterId : int {
   kFitDensityExponent,  // EmissionModel::density_exponent
   kFitTemperatureExponent,
   kFitFwhm,             // instrumental FWHM, km/s
+  kFitSecondary,        // line flux of the secondary's irradiated face / the disc's (0: absent)
   kFitParameterCount
 };
 // Names as the command line and fit.json spell them: gamma, phase0, scale, inclination,
-// density_exponent, temperature_exponent, fwhm.
+// density_exponent, temperature_exponent, fwhm, secondary.
 const std::array<std::string, kFitParameterCount>& fit_parameter_names();
 
 struct FreeParameter {
@@ -44,16 +45,16 @@ struct FreeParameter {
 };
 // "gamma=0:100,inclination=50:85,scale" (a name alone takes the default bounds: gamma
 // +-1000 km/s, phase0 +-0.5, scale [0, inf), inclination [1, 90], exponents +-5, fwhm
-// [0, 1000]). Throws InputError naming an unknown parameter, a repeated one or bad bounds.
+// [0, 1000], secondary [0, 10]). Throws InputError naming an unknown parameter, a repeated one or bad bounds.
 std::vector<FreeParameter> parse_free_parameters(const std::string& spec);
 
 struct FitOptions {
   // Start values (and the fixed values of parameters left fixed), indexed by FitParameterId.
-  std::array<double, kFitParameterCount> start{0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0};
+  std::array<double, kFitParameterCount> start{0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   // The command-line option each start came from, for messages.
   std::array<std::string, kFitParameterCount> start_option{
       "--gamma", "--phase0", "--scale", "--inclination", "--density-exponent",
-      "--temperature-exponent", "--instrumental-fwhm"};
+      "--temperature-exponent", "--instrumental-fwhm", "--secondary"};
   std::vector<FreeParameter> free;
   EmissionModel emission;     // its exponents and FWHM are replaced by the parameters
   int exposure_substeps = 5;  // each exposure averaged over this many phases
@@ -63,12 +64,30 @@ struct FitOptions {
   bool scan_gamma = true;       // coarse scan of a free gamma over its bounds before L-BFGS-B
 };
 
+// The irradiated face of the secondary as emitters: points on its Roche lobe (the critical
+// equipotential through L1) at equal solid angle about its centre, on the hemisphere lit by the
+// primary, co-rotating (at rest in the binary frame). Weight = lit fraction cos(normal, towards
+// the primary) / distance^2 to the primary, times the surface element; the weights sum to 1.
+// At each phase a point is seen with its projected area, normal . n(phase) > 0 (optically thick
+// surface, no limb darkening, no shadow of the disc).
+struct SecondaryFace {
+  std::vector<Vec3> r, normal;  // code units, co-rotating frame
+  std::vector<double> weight;
+};
+SecondaryFace irradiated_secondary(double q, int directions = 800);
+// The face's line profiles at the phases (sum of weight x visible fraction at each phase).
+TrailedSpectra secondary_profiles(const SecondaryFace& face, double q, double v0_kms,
+                                  double sigma_kms, const Observer& obs,
+                                  const std::vector<double>& phases, const VelocityAxis& axis,
+                                  double instrumental_fwhm_kms);
+
 // What is fitted: snapshots (averaged) against trailed spectra with their noise.
 struct FitProblem {
   std::vector<Snapshot> snapshots;
   TrailedSpectra observed;
   std::vector<double> sigma;        // per spectrum or per data point, > 0
   std::vector<double> phase_width;  // per spectrum (empty: instantaneous)
+  SecondaryFace secondary;          // filled from the first snapshot's q when used
 };
 
 struct FitResult {

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "sphdisc/roche.hpp"
+
 namespace sphdisc::observe {
 
 struct OverlayCurve {
@@ -19,6 +21,10 @@ struct OverlayOptions {
   double stream_r_min = 0.05;   // stop the stream this close to the primary (d12)
   int lobe_points = 361;
 };
+
+// Distance from the secondary's centre along `direction` (any 3-D vector) to the critical
+// equipotential Phi_eff = phi_crit (Phi_eff at L1 for the Roche lobe), units of d12.
+double secondary_lobe_radius(const Binary& b, const Vec3& direction, double phi_crit);
 
 // The stream is followed from L1 until its first pericentre or r_min; the lobe
 // is the section of the critical equipotential through L1 by the orbital plane.
