@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <string>
 
 #include "command.hpp"
 #include "mem_options.hpp"
@@ -47,12 +48,21 @@ int run(Options& o) {
   const auto r = ob::fit_files(models, observed, o.f, o.out);
   claim.finish();
   const auto& names = ob::fit_parameter_names();
+  auto boot = [](double e) {
+    if (!std::isfinite(e)) return std::string("none");
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", e);
+    return std::string(b);
+  };
   std::printf("chi2/N %.4f (chi2 %.6g, N %zu, dof %zu; start chi2 %.6g)\n", r.fit.chi2 / r.fit.n,
               r.fit.chi2, r.fit.n, r.fit.dof, r.fit.chi2_start);
   for (int k = 0; k < ob::kFitParameterCount; ++k) {
+    bool bound = false;
+    for (const auto& f : fit.free) bound |= f.id == k && ob::at_bound(f, r.fit.value[k]);
     if (r.fit.is_free[k])
-      std::printf("%-21s %12.6g +- %-10.3g (bootstrap %.3g)\n", names[k].c_str(), r.fit.value[k],
-                  r.fit.error[k], r.fit.bootstrap_error[k]);
+      std::printf("%-21s %12.6g +- %-10.3g (bootstrap %s)%s\n", names[k].c_str(), r.fit.value[k],
+                  r.fit.error[k], boot(r.fit.bootstrap_error[k]).c_str(),
+                  bound ? " AT A BOUND: widen it, the error is not a confidence interval" : "");
     else
       std::printf("%-21s %12.6g (fixed)\n", names[k].c_str(), r.fit.value[k]);
   }

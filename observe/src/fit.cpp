@@ -370,6 +370,11 @@ TrailedSpectra secondary_profiles(const SecondaryFace& face, double q, double v0
   return out;
 }
 
+bool at_bound(const FreeParameter& f, double v) {
+  const double tol = 1e-6 * kTypical[f.id];
+  return std::abs(v - f.lo) < tol || std::abs(v - f.hi) < tol;
+}
+
 TrailedSpectra predict_fit_spectra(const FitProblem& pr, const FitOptions& o, const Params& p) {
   TrailedSpectra m = predict_unscaled(pr, o, p);
   for (auto& v : m.flux) v *= p[kFitScale];
@@ -575,6 +580,9 @@ FitFilesResult fit_files(const std::vector<std::string>& models, const std::stri
         if (f.id == k) {
           p["lo"] = std::isfinite(f.lo) ? nlohmann::json(f.lo) : nlohmann::json();
           p["hi"] = std::isfinite(f.hi) ? nlohmann::json(f.hi) : nlohmann::json();
+          // At a bound the minimum is constrained: the curvature error there is not a
+          // confidence interval (the data would move the parameter past the bound).
+          p["at_bound"] = at_bound(f, r.value[k]);
         }
     }
     j["parameters"][names[k]] = p;

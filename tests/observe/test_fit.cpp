@@ -291,6 +291,7 @@ TEST(Fit, CommandWritesFitJsonAndRefusesUnknownParameter) {
   const auto j = nlohmann::json::parse(in);
   const auto& gp = j["parameters"]["gamma"];
   EXPECT_TRUE(gp["free"].get<bool>());
+  EXPECT_FALSE(gp["at_bound"].get<bool>());
   EXPECT_NEAR(gp["value"].get<double>(), 35, 3 * gp["error"].get<double>());
   EXPECT_FALSE(j["parameters"]["fwhm"]["free"].get<bool>());
   EXPECT_EQ(j["dof"].get<int>(), j["n"].get<int>() - 3);

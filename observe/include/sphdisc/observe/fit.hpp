@@ -47,6 +47,8 @@ struct FreeParameter {
 // +-1000 km/s, phase0 +-0.5, scale [0, inf), inclination [1, 90], exponents +-5, fwhm
 // [0, 1000], secondary [0, 10]). Throws InputError naming an unknown parameter, a repeated one or bad bounds.
 std::vector<FreeParameter> parse_free_parameters(const std::string& spec);
+// Whether v sits on one of f's bounds (to 1e-6 of the parameter's typical error).
+bool at_bound(const FreeParameter& f, double v);
 
 struct FitOptions {
   // Start values (and the fixed values of parameters left fixed), indexed by FitParameterId.
