@@ -5,6 +5,11 @@
 #include "sphdisc/roche.hpp"
 
 namespace sphdisc::observe {
+
+double secondary_lobe_radius(const Binary& b, const Vec3& direction, double phi_crit) {
+  // The cusp at L1 is the farthest point of the lobe from the secondary.
+  return b.lobe_ray(Vec3(1, 0, 0), direction.normalized(), phi_crit, 1.0 - b.l1(), 2000);
+}
 std::vector<OverlayCurve> make_overlays(double q, double v0_kms, double inclination_deg,
                                         const OverlayOptions& opt) {
   const Binary b{q};
