@@ -3,7 +3,7 @@
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config git libeigen3-dev libhdf5-dev libfftw3-dev libcfitsio-dev
       libgtest-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev libpng-dev
-      hdf5-tools fitsverify python3-numpy python3-astropy python3-h5py)
+      hdf5-tools fitsverify python3-numpy python3-scipy python3-astropy python3-h5py)
 # --fuzz: also clang, libFuzzer (libclang-rt-14-dev) and clang's OpenMP, for
 # scripts/fuzz.sh only.
 if [[ "${1:-}" == "--fuzz" ]]; then pkgs+=(clang libclang-rt-14-dev libomp-dev); fi

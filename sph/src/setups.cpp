@@ -1,4 +1,5 @@
 // Constructed initial conditions for verification scenes ([initial] setup).
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -94,41 +95,77 @@ Particles make_initial_particles(const Scene& s, const Units&) {
     case InitialSetup::kRing: {
       // The spreading ring of Lynden-Bell & Pringle (1974), as Flebbe et al.
       // (1994) used it: a point mass 1, Keplerian velocities, and the analytic
-      // surface density at tau0 = 12 nu t0 / R0^2 laid on concentric circles of
-      // the lattice spacing (particle masses carry Sigma).
+      // surface density at tau0 = 12 nu t0 / R0^2 laid on concentric circles,
+      // the lattice spacing at the peak.
       if (s.dimensions != 2) throw InputError(s.source + ": [initial] setup: ring needs [sph] dimensions = 2");
       if (s.frame != Frame::kPointMass) throw InputError(s.source + ": [initial] setup: ring needs [physics] frame = \"point_mass\"");
       const double R0 = param(s, "radius"), tau0 = param(s, "tau0"), M = param(s, "ring_mass");
       const double dr = spacing_of(s);
       const double u = param(s, "pressure") / (g1 * param(s, "density"));
       // Equal-mass particles (very unequal masses make the light tail particles
-      // take the heavy ones' stresses and scatter): circles spaced dr, each with
-      // a number of particles proportional to Sigma(r) r, the densest circle
-      // spaced dr in azimuth too.
+      // take the heavy ones' stresses and scatter) spaced alike in R and phi:
+      // s(R) = sqrt(m / Sigma(R)), the lattice spacing at the peak, so that the
+      // local layout is isotropic everywhere and an adaptive h keeps the same
+      // neighbour count in the flanks as in the peak. (Circles a fixed dr apart
+      // with fewer particles on each in the flanks leave them several dr apart
+      // in azimuth: the kernel sums there are anisotropic and the stresses wrong.)
+      // Circles end where Sigma falls below 1e-3 of its peak (2e-4 of the mass
+      // lies beyond, at any resolution).
       double sigma_max = 0;
-      for (double r = 0.5 * dr; r <= 3.0 * R0; r += dr)
+      for (double r = 0.5 * dr; r <= 3.0 * R0; r += 0.1 * dr)
         sigma_max = std::max(sigma_max, analytic::spreading_ring_sigma(r, tau0, R0, M));
       const double m = sigma_max * dr * dr;
+      auto spacing_at = [&](double r) { return std::sqrt(m / std::max(analytic::spreading_ring_sigma(r, tau0, R0, M), 1e-300)); };
       std::vector<std::pair<double, int>> circles;
       double placed = 0;
-      for (double r = 0.5 * dr; r <= 3.0 * R0; r += dr) {
-        const double ring_mass = analytic::spreading_ring_sigma(r, tau0, R0, M) * 2 * M_PI * r * dr;
-        const int n_phi = static_cast<int>(std::lround(ring_mass / m));
+      // Circles at the peak outwards and inwards, each a local spacing from the
+      // last (the spacing taken at the midpoint, by one fixed-point step).
+      std::vector<double> radii{R0};
+      for (int dir : {1, -1}) {
+        double r = R0;
+        for (;;) {
+          const double s0 = spacing_at(r);
+          const double r_next = r + dir * spacing_at(r + 0.5 * dir * s0);
+          if (r_next <= 0 || r_next > 3.0 * R0 ||
+              analytic::spreading_ring_sigma(r_next, tau0, R0, M) < 1e-3 * sigma_max)
+            break;
+          radii.push_back(r_next);
+          r = r_next;
+        }
+      }
+      std::sort(radii.begin(), radii.end());
+      for (double r : radii) {
+        const int n_phi = static_cast<int>(std::lround(2 * M_PI * r / spacing_at(r)));
         if (n_phi < 1) continue;
         circles.emplace_back(r, n_phi);
         placed += n_phi * m;
       }
       const double m_eq = m * M / placed;  // total mass exactly M
+      // Under physical viscosity, the viscous radial drift (Lynden-Bell &
+      // Pringle 1974; Pringle 1981 Eq. 2.6), v_R = -3 / (Sigma R^1/2) d(nu Sigma R^1/2)/dR,
+      // with the scene's nu(R) (the initial c_s under the Shakura-Sunyaev law),
+      // so that the torque does not start an epicyclic breathing of the ring.
+      const double c_s = std::sqrt(s.gamma * g1 * u);
+      auto nu_at = [&](double r) {
+        if (!s.physical_viscosity) return 0.0;
+        return s.viscosity_law == ViscosityLaw::kConstant ? s.nu : shakura_sunyaev_nu(s.alpha_ss, c_s, r, 1.0);
+      };
+      auto drift = [&](double r) {
+        if (nu_at(r) == 0.0) return 0.0;
+        const double e = 1e-4 * R0;
+        auto g = [&](double x) { return nu_at(x) * analytic::spreading_ring_sigma(x, tau0, R0, M) * std::sqrt(x); };
+        return -3.0 * (g(r + e) - g(r - e)) / (2 * e) / (analytic::spreading_ring_sigma(r, tau0, R0, M) * std::sqrt(r));
+      };
       for (std::size_t k = 0; k < circles.size(); ++k) {
         const auto [r, n_phi] = circles[k];
-        const double v = std::sqrt(1.0 / r);
+        const double v = std::sqrt(1.0 / r), v_r = drift(r);
         for (int j = 0; j < n_phi; ++j) {
           const double ph = 2 * M_PI * (j + 0.5 * (k % 2)) / n_phi;
           const std::size_t i = p.append();
           p.x[i] = r * std::cos(ph);
           p.y[i] = r * std::sin(ph);
-          p.vx[i] = -v * std::sin(ph);
-          p.vy[i] = v * std::cos(ph);
+          p.vx[i] = -v * std::sin(ph) + v_r * std::cos(ph);
+          p.vy[i] = v * std::cos(ph) + v_r * std::sin(ph);
           p.mass[i] = m_eq;
           p.internal_energy[i] = u;
           p.id[i] = i;
