@@ -5,6 +5,7 @@
 // kinetic energy lost.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "sphdisc/analytic.hpp"
@@ -140,69 +141,223 @@ TEST(Viscosity, HeatingEqualsKineticEnergyLost) {
   EXPECT_NEAR(heat, lost, 1e-3 * lost);
 }
 
-TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
-  Scene s = load_scene(kScenes + "viscous-ring.toml");
+// ---- Spreading ring (Lynden-Bell & Pringle 1974) ---------------------------
+namespace {
+// The ring's cumulative mass fraction F(R) = M(<R)/M at dimensionless time tau
+// (the LB&P Sigma integrated by the trapezium rule), tabulated on [0, 4 R0].
+struct RingCdf {
+  static constexpr int kN = 3000;
+  static constexpr double kRmax = 4.0;
+  std::vector<double> F;
+  explicit RingCdf(double tau) : F(kN + 1, 0.0) {
+    const double dr = kRmax / kN;
+    double prev = 0;
+    for (int k = 1; k <= kN; ++k) {
+      const double r = k * dr, f = analytic::spreading_ring_sigma(r, tau, 1.0, 1.0) * 2 * M_PI * r;
+      F[k] = F[k - 1] + 0.5 * (prev + f) * dr;
+      prev = f;
+    }
+    for (double& v : F) v /= F[kN];
+  }
+  double operator()(double r) const {
+    const double u = std::clamp(r / kRmax * kN, 0.0, double(kN) - 1e-9);
+    const int k = static_cast<int>(u);
+    return F[k] + (u - k) * (F[k + 1] - F[k]);
+  }
+};
+
+// The tau whose LB&P profile best fits the particles' radii (R0 = 1): least
+// squares of the empirical F at each particle, (k + 1/2)/N for the k-th
+// innermost (equal masses), by golden section on [0.002, 0.2]; and the rms
+// residual of F there.
+std::pair<double, double> fit_tau(std::vector<double> R) {
+  std::sort(R.begin(), R.end());
+  auto cost = [&](double tau) {
+    const RingCdf F(tau);
+    double c = 0;
+    for (std::size_t k = 0; k < R.size(); ++k) c += std::pow((k + 0.5) / R.size() - F(R[k]), 2);
+    return c / R.size();
+  };
+  double a = std::log(0.002), b = std::log(0.2);
+  const double g = 0.5 * (std::sqrt(5.0) - 1);
+  double c = b - g * (b - a), d = a + g * (b - a), fc = cost(std::exp(c)), fd = cost(std::exp(d));
+  while (b - a > 1e-5) {
+    if (fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = cost(std::exp(c)); }
+    else { a = c; c = d; fc = fd; d = a + g * (b - a); fd = cost(std::exp(d)); }
+  }
+  const double tau = std::exp(0.5 * (a + b));
+  return {tau, std::sqrt(cost(tau))};
+}
+
+struct RingFit {
+  double nu = 0, tau_s = 0, worst_rms = 0;
+};
+
+// Runs the ring scene with the overrides, fits tau at each snapshot time and
+// nu from tau_k = tau_s + 12 nu (t_k - t_s) / R0^2 by linear least squares
+// (tau_s, the first snapshot's tau, is fitted: the evolution alone gives nu).
+RingFit fit_ring(const std::vector<std::string>& overrides) {
+  Scene s = load_scene(kScenes + "viscous-ring.toml", overrides);
   Simulation sim(s);
-  const double R0 = s.setup_params.at("radius"), M = s.setup_params.at("ring_mass"), tau0 = s.setup_params.at("tau0");
-  auto profile_error = [&](double tau) {
-    // Sigma in annuli of width 0.03 over [0.4, 1.8] against the analytic ring.
-    const double lo = 0.4, w = 0.03;
-    const int nb = 46;
-    std::vector<double> mass(nb, 0.0);
+  std::vector<double> ts, taus;
+  RingFit out;
+  for (double t : {0.01, 1.667, 3.333, 5.0, 6.667, 8.333, 10.0, 11.667, 13.333}) {
+    sim.advance_to(t);
+    std::vector<double> R;
+    for (std::size_t i = 0; i < sim.particles().size(); ++i) R.push_back(std::hypot(sim.particles().x[i], sim.particles().y[i]));
+    const auto [tau, rms] = fit_tau(R);
+    ts.push_back(t);
+    taus.push_back(tau);
+    out.worst_rms = std::max(out.worst_rms, rms);
+  }
+  const double n = ts.size();
+  double st = 0, su = 0, stt = 0, stu = 0;
+  for (std::size_t k = 0; k < ts.size(); ++k) {
+    st += ts[k]; su += taus[k]; stt += ts[k] * ts[k]; stu += ts[k] * taus[k];
+  }
+  const double slope = (n * stu - st * su) / (n * stt - st * st);
+  out.nu = slope / 12.0;
+  out.tau_s = (su - slope * st) / n + slope * ts[0];
+  std::printf("ring %s: nu fitted %.4e (%.3f x %.1e), tau %.5f at t = 0.01, %.5f at t = 13.333, worst rms of F %.4f\n",
+              overrides.empty() ? "" : overrides.back().c_str(), out.nu, out.nu / s.nu, s.nu, out.tau_s,
+              taus.back(), out.worst_rms);
+  return out;
+}
+
+// The coarse rung of docs/verification.md (spacing 0.03 at the peak, h = 0.036:
+// 1,600 particles, seconds).
+const std::vector<std::string> kCoarse = {"sph.h=0.036", "initial.spacing=0.03"};
+}  // namespace
+
+TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
+  // Measured (docs/verification.md): nu_fit / nu = 1.19 at spacing 0.03,
+  // 1.04 at 0.015, 1.0x at 0.0075, falling ~4x per halving as a second-order
+  // SPH error in h / (ring width 0.09) should: the coarse rung's expected
+  // excess is 4 x 0.044 = 0.18. Bounds [1.08, 1.30], half the excess either
+  // side: a ring spreading 1.5x (the shipped ring before the fix was 1.8x) or
+  // not at all fails, and so would one that matched too well at this resolution.
+  const RingFit f = fit_ring(kCoarse);
+  EXPECT_GT(f.nu / 1e-4, 1.08);
+  EXPECT_LT(f.nu / 1e-4, 1.30);
+  // The fitted start is the initial profile's tau0 = 0.016 within 10%
+  // (measured +8% here, +3% at spacing 0.015), and the profile keeps the LB&P
+  // shape: the rms of F(R) about the fit stays at what the layout's circles
+  // give at the start (steps of up to dr / (sqrt(2 pi) w) = 13% of the mass,
+  // rms ~0.03; measured 0.032 at every time).
+  EXPECT_NEAR(f.tau_s, 0.016, 0.0016);
+  EXPECT_LT(f.worst_rms, 0.04);
+}
+
+TEST(Viscosity, InviscidRingDoesNotSpread) {
+  // The same cold ring without viscosity: no numerical spreading to speak of
+  // (the shipped ring, c_s = 0.037 at gamma 1.4, spread inviscid as fast as
+  // nu = 1.2e-4). Bound: 5% of the viscous rate.
+  const std::vector<std::string> o = {kCoarse[0], kCoarse[1], "viscosity.enabled=false"};
+  const RingFit f = fit_ring(o);
+  EXPECT_LT(std::abs(f.nu), 0.05e-4);
+}
+
+namespace {
+// The viscous torque the gas outside R receives from the gas inside,
+// sum_{R_i > R} m_i (x_i a_y - y_i a_x), for the ring at t = 0 with and
+// without viscosity (the difference removes the small pressure torque of the
+// discrete layout; gravity is central).
+std::vector<double> outer_torque(const std::vector<std::string>& overrides, const std::vector<double>& radii) {
+  auto torque = [&](bool viscous) {
+    std::vector<std::string> o = overrides;
+    if (!viscous) o.push_back("viscosity.enabled=false");
+    const Simulation sim(load_scene(kScenes + "viscous-ring.toml", o));
     const auto& p = sim.particles();
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const int k = static_cast<int>((std::hypot(p.x[i], p.y[i]) - lo) / w);
-      if (k >= 0 && k < nb) mass[k] += p.mass[i];
-    }
-    double diff = 0, norm = 0;
-    for (int k = 0; k < nb; ++k) {
-      const double r = lo + (k + 0.5) * w;
-      const double exact = analytic::spreading_ring_sigma(r, tau, R0, M);
-      diff += std::abs(mass[k] / (2 * M_PI * r * w) - exact);
-      norm += exact;
-    }
-    return diff / norm;
+    std::vector<double> T(radii.size(), 0.0);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t k = 0; k < radii.size(); ++k)
+        if (std::hypot(p.x[i], p.y[i]) > radii[k]) T[k] += p.mass[i] * (p.x[i] * p.ay[i] - p.y[i] * p.ax[i]);
+    return T;
   };
-  auto inner_mass_and_outer_j = [&]() {
+  std::vector<double> T = torque(true);
+  const std::vector<double> T0 = torque(false);
+  for (std::size_t k = 0; k < T.size(); ++k) T[k] -= T0[k];
+  return T;
+}
+}  // namespace
+
+TEST(Viscosity, RingTorqueIsThreePiNuSigmaRootR) {
+  // Keplerian shear, G(R) = 2 pi R nu Sigma R^2 dOmega/dR: the inner gas gives
+  // the outer a torque -G = 3 pi nu Sigma R^1/2 (Lynden-Bell & Pringle 1974;
+  // Pringle 1981 Eq. 2.3). One force evaluation of the initial ring at spacing
+  // 0.0075 (25,000 particles), at R = 0.9, 1, 1.1 (within 1.2 ring widths):
+  // for the constant nu of the scene and for the Shakura-Sunyaev law of the
+  // paper (nu = alpha_ss c_s H, H = R c_s / sqrt(M1 / R): nu = alpha c_s^2 R^1.5
+  // at the initial c_s = 0.005, alpha 4 giving nu(R0) = 1e-4). Each torque is
+  // the mean over 9 cuts within +-0.02 of R (a single cut aliases with the
+  // layout's circles, +-2%). Measured at spacings 0.015 / 0.0075 / 0.00375 for
+  // a single cut: -2.4 / -0.1 / +2.1% at 0.9, +1.9 / +2.0 / +1.6% at 1.0, and
+  // +18 / +7.7 / +3.3% at 1.1, where the outer flank's error falls ~2.3x per
+  // halving; with the 9 cuts, +2.1 / +2.5 / +4.0% (constant nu) and +2.9 /
+  // +3.7 / +5.1% (alpha law) at 0.0075. Bounds 5% at 0.9 and 1.0, 12% at 1.1: a factor 2, an H of R
+  // instead of R^1.5, c_s instead of c_s^2 fail them.
+  const std::vector<double> radii = {0.9, 1.0, 1.1};
+  const double tau0 = 0.016, M = 1e-3, c2 = 2.5e-5;
+  for (bool ss : {false, true}) {
+    std::vector<std::string> o = {"sph.h=0.009", "initial.spacing=0.0075"};
+    if (ss) {
+      o.push_back("viscosity.law=\"shakura_sunyaev\"");
+      o.push_back("viscosity.alpha_ss=4");
+    }
+    std::vector<double> cuts;
+    for (double R : radii)
+      for (int j = -4; j <= 4; ++j) cuts.push_back(R + 0.005 * j);
+    const std::vector<double> Tc = outer_torque(o, cuts);
+    for (std::size_t k = 0; k < radii.size(); ++k) {
+      const double R = radii[k];
+      double T = 0, expected = 0;
+      for (int j = 0; j < 9; ++j) {
+        const double r = cuts[9 * k + j], nu = ss ? 4.0 * c2 * std::pow(r, 1.5) : 1e-4;
+        T += Tc[9 * k + j] / 9;
+        expected += 3 * M_PI * nu * analytic::spreading_ring_sigma(r, tau0, 1.0, M) * std::sqrt(r) / 9;
+      }
+      std::printf("%s torque on R > %.1f: %.4e, 3 pi nu Sigma R^1/2 = %.4e (%+.2f%%)\n", ss ? "alpha" : "constant nu",
+                  R, T, expected, 100 * (T / expected - 1));
+      EXPECT_NEAR(T, expected, (k == 2 ? 0.12 : 0.05) * expected) << (ss ? "alpha law" : "constant nu") << " R = " << R;
+    }
+  }
+}
+
+TEST(Viscosity, ShakuraSunyaevNuPerParticle) {
+  // The nu each particle uses under the alpha law against the paper's formula
+  // written as alpha c_s^2 / Omega_K(r_xy), Omega_K = sqrt(M1 / r_xy^3), with
+  // M1 = 1 / (1 + q) in the binary frame: a block of gas about the primary,
+  // off the plane (a 3-D r where r_xy belongs fails it).
+  Scene lat = parse_scene(R"(
+[physics]
+frame = "none"
+[sph]
+h = 0.024
+[boundaries]
+box_min = [0.1, -0.1, -0.05]
+box_max = [0.3, 0.1, 0.05]
+[initial]
+setup = "lattice"
+spacing = 0.02
+density = 1.0
+pressure = 1e-3
+)", "block");
+  for (const char* q : {"binary.m2_msun=0.5", "binary.m2_msun=0.9"}) {
+    Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/lanzafame2003-viscous.toml",
+                         {"sph.h=0.024", "viscosity.alpha_ss=0.3", q});
+    const Simulation sim(s, make_initial_particles(lat, Units::from_binary(1, 1, 1e11, s.gamma)));
     const auto& p = sim.particles();
-    double m_in = 0, j_out = 0, m = 0, j = 0;
+    const double M1 = 1.0 / (1.0 + s.q());
+    ASSERT_GT(p.size(), 100u);
+    double worst = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      const double R = std::hypot(p.x[i], p.y[i]), ji = p.mass[i] * (p.x[i] * p.vy[i] - p.y[i] * p.vx[i]);
-      m += p.mass[i];
-      j += ji;
-      if (R < 0.8 * R0) m_in += p.mass[i];
-      if (R > 1.2 * R0) j_out += ji;
+      const double rxy = std::hypot(p.x[i], p.y[i]), c = p.sound_speed[i];
+      const double expected = 0.3 * c * c / std::sqrt(M1 / (rxy * rxy * rxy));
+      worst = std::max(worst, std::abs(sim.hydro().viscous().nu[i] / expected - 1));
     }
-    return std::make_pair(m_in / m, j_out / j);
-  };
-  const double e_start = profile_error(tau0);
-  const auto [min0, jout0] = inner_mass_and_outer_j();
-  const double nu = s.nu;
-  const double t1 = 0.5 * s.end_time, t2 = s.end_time;
-  sim.advance_to(t1);
-  const double e1 = profile_error(tau0 + 12 * nu * t1 / (R0 * R0));
-  sim.advance_to(t2);
-  const double e2 = profile_error(tau0 + 12 * nu * t2 / (R0 * R0));
-  const auto [min2, jout2] = inner_mass_and_outer_j();
-  std::printf("ring L1 error: start %.3f, tau %.3f: %.3f, tau %.3f: %.3f\n", e_start,
-              tau0 + 12 * nu * t1, e1, tau0 + 12 * nu * t2, e2);
-  std::printf("mass inside 0.8 R0: %.4f -> %.4f (analytic 0.0119 -> 0.0530); angular momentum "
-              "outside 1.2 R0: %.4f -> %.4f (analytic 0.0148 -> 0.0675)\n", min0, min2, jout0, jout2);
-  // Binning a lattice of circles spaced 0.015 into 0.03 annuli already costs
-  // ~5% (e_start). The SPH ring also carries radial velocity noise (rms a few
-  // per cent of v_K after two orbits) from the torque switching on at t = 0,
-  // which the analytic solution (circular orbits throughout) does not have.
-  // Measured: 0.10 after one orbit, 0.23 after two; stated bounds 0.15 / 0.30.
-  EXPECT_LT(e_start, 0.06);
-  EXPECT_LT(e1, 0.15);
-  EXPECT_LT(e2, 0.30);
-  // Viscous spreading: the inner flank's mass drifts in while angular momentum
-  // is carried out (in the analytic solution the mass fraction inside
-  // 0.8 R0 grows 0.012 -> 0.053 and the angular momentum fraction outside
-  // 1.2 R0 0.015 -> 0.068 over this interval; we ask for at least half of each
-  // growth, which an inviscid ring (no change) fails).
-  EXPECT_GT(min2 - min0, 0.5 * (0.0530 - 0.0119));
-  EXPECT_GT(jout2 - jout0, 0.5 * (0.0675 - 0.0148));
+    std::printf("q = %.3f: alpha-law nu per particle, worst relative difference %.1e\n", s.q(), worst);
+    EXPECT_LT(worst, 1e-12) << q;
+  }
 }
 
 TEST(Viscosity, SwitchedOffCostsNothing) {
