@@ -230,15 +230,29 @@ const std::vector<std::string> kCoarse = {"sph.h=0.036", "initial.spacing=0.03"}
 }  // namespace
 
 TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
-  // Measured (docs/verification.md): nu_fit / nu = 1.19 at spacing 0.03,
-  // 1.04 at 0.015, 1.0x at 0.0075, falling ~4x per halving as a second-order
-  // SPH error in h / (ring width 0.09) should: the coarse rung's expected
-  // excess is 4 x 0.044 = 0.18. Bounds [1.08, 1.30], half the excess either
-  // side: a ring spreading 1.5x (the shipped ring before the fix was 1.8x) or
-  // not at all fails, and so would one that matched too well at this resolution.
+  // The scene's weak artificial viscosity (alpha 1, beta 0) spreads the ring
+  // too; its share is measured by the same run without the physical
+  // viscosity and taken off. Measured (docs/verification.md), total / AV alone
+  // / difference: 1.47 / 0.21 / 1.26 at spacing 0.03, 1.16 / 0.078 / 1.08 at
+  // 0.015, 1.02 / 0.037 / 0.98 at 0.0075: the physical part's excess falls
+  // 3.2x from the first to the second rung, as a second-order error in
+  // h / (ring width 0.09) would (4x), and is -2% at the third.
+  // Bounds at this rung, half its excess either side: [1.13, 1.39]; a ring
+  // spreading 1.5x too fast, not at all, or matching too well fails.
   const RingFit f = fit_ring(kCoarse);
-  EXPECT_GT(f.nu / 1e-4, 1.08);
-  EXPECT_LT(f.nu / 1e-4, 1.30);
+  const RingFit av = fit_ring({kCoarse[0], kCoarse[1], "viscosity.enabled=false"});
+  const double physical = (f.nu - av.nu) / 1e-4;
+  std::printf("ring, spacing 0.03: nu_fit / nu %.3f, AV alone %.3f, physical part %.3f\n", f.nu / 1e-4, av.nu / 1e-4,
+              physical);
+  EXPECT_GT(physical, 1.13);
+  EXPECT_LT(physical, 1.39);
+  // The AV alone: the continuum estimate nu_AV = alpha c_s h / 8 in 2-D
+  // (Murray 1996, Monaghan's form), times 2 / gamma for this code's Eq. 14
+  // (eta scales 2 p / rho^2 = 2 c_s^2 / (gamma rho) where Monaghan has c_s / rho),
+  // is 0.5e-4 at c_s = 0.005, h ~ 0.04; measured 0.21e-4. Bounds [1/4, 1] of
+  // the estimate: a shear-blind AV (0) or one with beta = 2 (~1e-4) fails.
+  EXPECT_GT(av.nu / 1e-4, 0.125);
+  EXPECT_LT(av.nu / 1e-4, 0.5);
   // The fitted start is the initial profile's tau0 = 0.016 within 10%
   // (measured +8% here, +3% at spacing 0.015), and the profile keeps the LB&P
   // shape: the rms of F(R) about the fit stays at what the layout's circles
@@ -249,11 +263,10 @@ TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
 }
 
 TEST(Viscosity, InviscidRingDoesNotSpread) {
-  // The same cold ring without viscosity: no numerical spreading to speak of
-  // (the shipped ring, c_s = 0.037 at gamma 1.4, spread inviscid as fast as
+  // The same cold ring with neither viscosity: no numerical spreading to speak
+  // of (the shipped ring, c_s = 0.037 at gamma 1.4, spread inviscid as fast as
   // nu = 1.2e-4). Bound: 5% of the viscous rate.
-  const std::vector<std::string> o = {kCoarse[0], kCoarse[1], "viscosity.enabled=false"};
-  const RingFit f = fit_ring(o);
+  const RingFit f = fit_ring({kCoarse[0], kCoarse[1], "viscosity.enabled=false", "physics.artificial_viscosity=false"});
   EXPECT_LT(std::abs(f.nu), 0.05e-4);
 }
 
@@ -299,7 +312,7 @@ TEST(Viscosity, RingTorqueIsThreePiNuSigmaRootR) {
   const std::vector<double> radii = {0.9, 1.0, 1.1};
   const double tau0 = 0.016, M = 1e-3, c2 = 2.5e-5;
   for (bool ss : {false, true}) {
-    std::vector<std::string> o = {"sph.h=0.009", "initial.spacing=0.0075"};
+    std::vector<std::string> o = {"sph.h=0.009", "initial.spacing=0.0075", "physics.artificial_viscosity=false"};
     if (ss) {
       o.push_back("viscosity.law=\"shakura_sunyaev\"");
       o.push_back("viscosity.alpha_ss=4");
