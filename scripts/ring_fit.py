@@ -90,12 +90,12 @@ def main():
     guess = [taus[0], max(slope * a.R0**2 / 12.0, 1e-7)]
     fit = least_squares(resid, guess, x_scale=[1e-3, 1e-5], xtol=1e-12, ftol=1e-12)
     tau_s, nu = fit.x
-    rms = np.sqrt(np.mean(fit.fun**2))
+    rms = np.sqrt(np.sum(fit.fun**2) / len(snaps))  # of F(R), over all particles and snapshots
     for t, tau in zip(ts, taus):
         print(f"t {t:8.3f}  tau(best) {tau:.5f}  tau(joint fit) {tau_of(t, fit.x):.5f}")
     print(f"nu from tau(t) slope: {slope * a.R0**2 / 12:.4e}")
     ratio = f"  ({nu / a.nu:.3f} x declared)" if a.nu > 0 else ""
-    print(f"joint fit: tau_s {tau_s:.5f} at t {t_s:.3f}, nu {nu:.4e}{ratio}, rms CDF residual {rms * np.sqrt(len(snaps)):.4f}")
+    print(f"joint fit: tau_s {tau_s:.5f} at t {t_s:.3f}, nu {nu:.4e}{ratio}, rms of F(R) about the fit {rms:.4f}")
 
 
 if __name__ == "__main__":
