@@ -1,6 +1,7 @@
 // Constructed initial conditions for verification scenes ([initial] setup).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "sphdisc/analytic.hpp"
@@ -112,10 +113,12 @@ Particles make_initial_particles(const Scene& s, const Units&) {
       // Circles end where Sigma falls below 1e-3 of its peak (2e-4 of the mass
       // lies beyond, at any resolution).
       double sigma_max = 0;
-      for (double r = 0.5 * dr; r <= 3.0 * R0; r += 0.1 * dr)
-        sigma_max = std::max(sigma_max, analytic::spreading_ring_sigma(r, tau0, R0, M));
+      for (int k = 1; k <= 3000; ++k) sigma_max = std::max(sigma_max, analytic::spreading_ring_sigma(1e-3 * k * R0, tau0, R0, M));
       const double m = sigma_max * dr * dr;
-      auto spacing_at = [&](double r) { return std::sqrt(m / std::max(analytic::spreading_ring_sigma(r, tau0, R0, M), 1e-300)); };
+      auto spacing_at = [&](double r) {
+        if (!(r > 0)) return std::numeric_limits<double>::infinity();
+        return std::sqrt(m / std::max(analytic::spreading_ring_sigma(r, tau0, R0, M), 1e-300));
+      };
       std::vector<std::pair<double, int>> circles;
       double placed = 0;
       // Circles at the peak outwards and inwards, each a local spacing from the
@@ -126,8 +129,9 @@ Particles make_initial_particles(const Scene& s, const Units&) {
         for (;;) {
           const double s0 = spacing_at(r);
           const double r_next = r + dir * spacing_at(r + 0.5 * dir * s0);
-          if (r_next <= 0 || r_next > 3.0 * R0 ||
-              analytic::spreading_ring_sigma(r_next, tau0, R0, M) < 1e-3 * sigma_max)
+          // (negated tests: a non-finite step ends the walk too)
+          if (!(r_next > 0 && r_next <= 3.0 * R0 &&
+                analytic::spreading_ring_sigma(r_next, tau0, R0, M) >= 1e-3 * sigma_max))
             break;
           radii.push_back(r_next);
           r = r_next;
@@ -140,6 +144,8 @@ Particles make_initial_particles(const Scene& s, const Units&) {
         circles.emplace_back(r, n_phi);
         placed += n_phi * m;
       }
+      if (circles.empty() || !(placed > 0))
+        throw InputError(s.source + ": [initial] spacing: no circle of the ring holds a particle (spacing too large for the ring)");
       const double m_eq = m * M / placed;  // total mass exactly M
       // Under physical viscosity, the viscous radial drift (Lynden-Bell &
       // Pringle 1974; Pringle 1981 Eq. 2.6), v_R = -3 / (Sigma R^1/2) d(nu Sigma R^1/2)/dR,
