@@ -128,12 +128,16 @@ ExportFormat parse_export_format(const std::string& name, const std::string& opt
   throw InputError(option + " " + name + ": unknown export format (expected: gadget)");
 }
 
-void export_snapshot(const Snapshot& s, const std::string& path, ExportFormat format) {
+void check_exportable(const Snapshot& s, ExportFormat format) {
   switch (format) {
     case ExportFormat::kGadget:
       check_gadget(s);
       break;
   }
+}
+
+void export_snapshot(const Snapshot& s, const std::string& path, ExportFormat format) {
+  check_exportable(s, format);
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) {
     std::error_code ec;

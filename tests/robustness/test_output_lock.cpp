@@ -313,6 +313,7 @@ struct Command {
   std::function<std::vector<std::string>(const fs::path& out)> args;
   bool folder = true;       // false: --out names a file
   bool run_it = true;       // fast enough to run for real here
+  bool names_run = true;    // the output itself records the run (GADGET binary has no room)
 };
 
 std::vector<Command> commands() {
@@ -322,6 +323,9 @@ std::vector<Command> commands() {
                                          "--n-phases", "8", "--products", "trailed_spectra,line_profiles"}; }},
       {"tomogram", [](const fs::path& o) {
          return std::vector<std::string>{kBin, "tomogram", inputs().trailed.string(), "--out", o.string()}; }, false},
+      {"export", [](const fs::path& o) {
+         return std::vector<std::string>{kBin, "export", inputs().snapshot.string(), "--format", "gadget", "--out",
+                                         o.string()}; }, false, true, false},
       {"compare", [](const fs::path& o) {
          return std::vector<std::string>{kBin, "compare", inputs().map.string(), inputs().map.string(), "--out", o.string()}; }},
       {"structure", [](const fs::path& o) {
@@ -380,7 +384,7 @@ TEST_P(EachCommand, RefusedWhileLockedAndOverAnotherRunOverwriteAccepted) {
   args.push_back("--overwrite");
   r = sphdisc::test::run(args, (logs / "overwrite").string());
   ASSERT_EQ(r.rc, 0) << r.err;
-  EXPECT_NE(sphdisc::test::slurp(product.string()), before);
+  if (c.names_run) EXPECT_NE(sphdisc::test::slurp(product.string()), before);
 }
 
 INSTANTIATE_TEST_SUITE_P(All, EachCommand, ::testing::ValuesIn(commands()),

@@ -25,4 +25,8 @@ ExportFormat parse_export_format(const std::string& name, const std::string& opt
 // format has no way to leave them out), IoError when the file cannot be written.
 void export_snapshot(const Snapshot& s, const std::string& path, ExportFormat format);
 
+// The InputError export_snapshot would throw for `s`, without writing anything
+// (so that a command can refuse bad input before it claims its output).
+void check_exportable(const Snapshot& s, ExportFormat format);
+
 }  // namespace sphdisc::observe
