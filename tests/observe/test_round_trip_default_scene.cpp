@@ -78,8 +78,9 @@ TEST(RoundTrip, DefaultSceneModelMapVersusFbp) {
   RecordProperty("correlation_smoothed_2px", std::to_string(at2));
   // Measured 0.70 raw and 0.89 smoothed (1128 particles at t = 8, 40 phases,
   // 256 bins over +-2550 km/s, Hann), then 0.89 and 0.97 once the default scene
-  // ran to t = 22 (2388 particles), and 0.69 and 0.92 with its nozzle of fixed
-  // size (one injector at h = 0.01: 326 particles). The raw figure is limited by the model
+  // ran to t = 22 (2388 particles), and 0.69 and 0.92 with a nozzle of the
+  // paper's cross-section (one injector at h = 0.01: 326 particles); the shipped
+  // nozzle, twice as wide, is 7 injectors: 2325 particles, 0.870 and 0.961. The raw figure is limited by the model
   // map itself: ~1e3 particles, each narrower (sigma 9 km/s) than a pixel
   // (20 km/s), against a back-projection band-limited by the Hann window and
   // streaked by 40 phases. Smoothing both by 2 pixels compares what the data can
