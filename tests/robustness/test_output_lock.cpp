@@ -326,6 +326,10 @@ std::vector<Command> commands() {
       {"export", [](const fs::path& o) {
          return std::vector<std::string>{kBin, "export", inputs().snapshot.string(), "--format", "gadget", "--out",
                                          o.string()}; }, false, true, false},
+      {"fit", [](const fs::path& o) {
+         return std::vector<std::string>{kBin, "fit", inputs().snapshot.string(), inputs().trailed.string(), "--free",
+                                         "gamma=-100:100", "--inclination", "60", "--bootstrap", "0", "--out",
+                                         o.string()}; }},
       {"compare", [](const fs::path& o) {
          return std::vector<std::string>{kBin, "compare", inputs().map.string(), inputs().map.string(), "--out", o.string()}; }},
       {"structure", [](const fs::path& o) {
