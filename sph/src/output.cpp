@@ -44,6 +44,8 @@ template <>
 hid_t native_type<std::uint64_t>() { return H5T_NATIVE_UINT64; }
 template <>
 hid_t native_type<unsigned int>() { return H5T_NATIVE_UINT; }
+template <>
+hid_t native_type<int>() { return H5T_NATIVE_INT; }
 
 template <class T>
 void attr(hid_t obj, const char* name, const std::vector<T>& v, const std::string& path) {
@@ -55,23 +57,18 @@ void attr(hid_t obj, const char* name, const std::vector<T>& v, const std::strin
   H5Sclose(space);
   check(s, path, name);
 }
-void attr(hid_t obj, const char* name, double v, const std::string& path) {
+template <class T>
+void scalar_attr(hid_t obj, const char* name, T v, const std::string& path) {
   hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t s = H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+  hid_t a = H5Acreate2(obj, name, native_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t s = H5Awrite(a, native_type<T>(), &v);
   H5Aclose(a);
   H5Sclose(space);
   check(s, path, name);
 }
+void attr(hid_t obj, const char* name, double v, const std::string& path) { scalar_attr(obj, name, v, path); }
 // A scalar int, the type GADGET writes its flags and NumFilesPerSnapshot in.
-void attr_int(hid_t obj, const char* name, int v, const std::string& path) {
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t s = H5Awrite(a, H5T_NATIVE_INT, &v);
-  H5Aclose(a);
-  H5Sclose(space);
-  check(s, path, name);
-}
+void attr_int(hid_t obj, const char* name, int v, const std::string& path) { scalar_attr(obj, name, v, path); }
 void attr(hid_t obj, const char* name, const std::string& v, const std::string& path) {
   hid_t type = H5Tcopy(H5T_C_S1);
   H5Tset_size(type, std::max<std::size_t>(1, v.size()));
