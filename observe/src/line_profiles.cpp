@@ -78,6 +78,10 @@ Emitters make_emitters(const Snapshot& s, const EmissionModel& m) {
   if (m.density_exponent != 0 && s.density.size() != n)
     throw InputError(s.source + ": /PartType0/Density: missing, needed by the density "
                                 "power law of the emissivity");
+  if (m.dissipation_exponent != 0 && s.heating.size() != n)
+    throw InputError(s.source + ": /PartType0/DissipationRate: missing, needed by the dissipation "
+                                "power law of the emissivity (snapshots written since the heating "
+                                "rate was added carry it)");
   if (!(m.emitter_mass_amu > 0)) throw InputError("emitter mass: must be > 0");
   Emitters e;
   e.q = s.q;
@@ -106,6 +110,9 @@ Emitters make_emitters(const Snapshot& s, const EmissionModel& m) {
       if (m.density_exponent != 0) w *= std::pow(s.density[i] / m.density_ref, m.density_exponent);
       if (m.temperature_exponent != 0)
         w *= std::pow(T / m.temperature_ref_K, m.temperature_exponent);
+      if (m.radius_exponent != 0) w *= std::pow(std::hypot(s.x[i], s.y[i]), m.radius_exponent);
+      if (m.dissipation_exponent != 0)
+        w = s.heating[i] > 0 ? w * std::pow(s.heating[i], m.dissipation_exponent) : 0.0;
     }
     e.weight[i] = w;
     total += w;

@@ -63,11 +63,11 @@ class Section {
 };
 
 std::string emissivity_text(const ObserveConfig& c) {
-  char b[160];
+  char b[200];
   const auto& e = c.emission;
-  std::snprintf(b, sizeof b, "m rho^%g T^%g, %g<=T<=%g K, %s", e.density_exponent,
-                e.temperature_exponent, e.temperature_min_K, e.temperature_max_K,
-                c.emitter.c_str());
+  std::snprintf(b, sizeof b, "m rho^%g T^%g R^%g Q^%g, %g<=T<=%g K, %s", e.density_exponent,
+                e.temperature_exponent, e.radius_exponent, e.dissipation_exponent,
+                e.temperature_min_K, e.temperature_max_K, c.emitter.c_str());
   return b;
 }
 
@@ -168,6 +168,8 @@ ObserveConfig observe_config_from_toml(const toml::table& scene, const std::stri
   m.instrumental_fwhm_kms = e.number("instrumental_fwhm_kms", m.instrumental_fwhm_kms);
   m.density_exponent = e.number("density_exponent", m.density_exponent);
   m.temperature_exponent = e.number("temperature_exponent", m.temperature_exponent);
+  m.radius_exponent = e.number("radius_exponent", m.radius_exponent);
+  m.dissipation_exponent = e.number("dissipation_exponent", m.dissipation_exponent);
   m.density_ref = e.number("density_ref", m.density_ref);
   m.temperature_ref_K = e.number("temperature_ref_K", m.temperature_ref_K);
   m.temperature_min_K = e.number("temperature_min_K", m.temperature_min_K);

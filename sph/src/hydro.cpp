@@ -164,11 +164,12 @@ void gradient_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, 
 // C h / v_sig with, under physical viscosity, the viscous limit C_v h^2 / nu.
 template <bool Viscous>
 inline void store_forces(Particles& p, const ViscousState& vs, const HydroConfig& c, std::size_t i, double h,
-                         double ax, double ay, double az, double du, double vsig_max) {
+                         double ax, double ay, double az, double du, double heat, double vsig_max) {
   p.ax[i] = ax;
   p.ay[i] = ay;
   p.az[i] = az;
   p.du_dt[i] = du;
+  p.heating[i] = heat;
   double dt = c.courant * h / vsig_max;
   if constexpr (Viscous)
     if (vs.nu[i] > 0) dt = std::min(dt, c.viscous_factor * h * h / vs.nu[i]);
@@ -188,7 +189,7 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
     const std::size_t i = active ? (*active)[k] : k;
     const double rho_i = p.density[i], p_i = p.pressure[i], c_i = p.sound_speed[i];
     const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
-    double ax = 0, ay = 0, az = 0, du = 0, vsig_max = c_i;
+    double ax = 0, ay = 0, az = 0, du = 0, heat = 0, vsig_max = c_i;
     double Si[6] = {0, 0, 0, 0, 0, 0};
     if constexpr (Viscous) {
       Si[0] = vs.sxx[i]; Si[1] = vs.syy[i]; Si[2] = vs.szz[i];
@@ -225,6 +226,11 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
       // so that sum m (eps + v^2/2) is conserved pair by pair.
       du += m_j * (Pi_term + 0.5 * (P - (Pi_term + p.pressure[j] / (p.density[j] * p.density[j])))) *
             (vx * gx + vy * gy + vz * gz);
+      // The dissipation alone (the heating rate snapshots carry): the artificial-viscosity half.
+      if constexpr (AV)
+        if (eta > 0)
+          heat += 0.5 * m_j * eta * (Pi_term + p.pressure[j] / (p.density[j] * p.density[j])) *
+                  (vx * gx + vy * gy + vz * gz);
       if constexpr (Viscous) {
         const double Sj[6] = {vs.sxx[j], vs.syy[j], vs.szz[j], vs.sxy[j], vs.sxz[j], vs.syz[j]};
         const double T[6] = {Si[0] + Sj[0], Si[1] + Sj[1], Si[2] + Sj[2],
@@ -236,11 +242,13 @@ void force_pass(Particles& p, const NeighbourGrid& grid, const Kernel<K>& W, Vis
         const double sgx = Si[0] * gx + Si[3] * gy + Si[4] * gz;
         const double sgy = Si[3] * gx + Si[1] * gy + Si[5] * gz;
         const double sgz = Si[4] * gx + Si[5] * gy + Si[2] * gz;
-        du -= m_j * (vx * sgx + vy * sgy + vz * sgz);
+        const double q_visc = -m_j * (vx * sgx + vy * sgy + vz * sgz);
+        du += q_visc;
+        heat += q_visc;
       }
     });
     if (c.limiter) p.tick_neighbour[i] = lim.shortest;
-    store_forces<Viscous>(p, vs, c, i, h, ax, ay, az, du, vsig_max);
+    store_forces<Viscous>(p, vs, c, i, h, ax, ay, az, du, heat, vsig_max);
   }
 }
 
@@ -399,7 +407,7 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
     const double h_i = p.smoothing_length[i], inv_hi = 1.0 / h_i;
     const double A_i = p_i / (p.grad_h[i] * rho_i * rho_i), Pi_term = p_i / (rho_i * rho_i);
     const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
-    double ax = 0, ay = 0, az = 0, du = 0, vsig_max = c_i;
+    double ax = 0, ay = 0, az = 0, du = 0, heat = 0, vsig_max = c_i;
     double Si[6] = {0, 0, 0, 0, 0, 0};
     if constexpr (Viscous) {
       Si[0] = vs.sxx[i]; Si[1] = vs.syy[i]; Si[2] = vs.szz[i];
@@ -427,6 +435,7 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
           const double av = eta * (Pi_term + p_j / (rho_j * rho_j)) * 0.5 * (fi + fj);
           f += av;
           e += 0.5 * av;
+          heat += 0.5 * m_j * av * v_dot_r;
           v_sig = pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / r);
           vsig_max = std::max(vsig_max, v_sig);
         }
@@ -446,11 +455,13 @@ void adaptive_force_pass(Particles& p, const LevelGrid& levels, ViscousState& vs
         ax += m_j * (sgx + vs.sxx[j] * gjx + vs.sxy[j] * gjy + vs.sxz[j] * gjz);
         ay += m_j * (sgy + vs.sxy[j] * gjx + vs.syy[j] * gjy + vs.syz[j] * gjz);
         az += m_j * (sgz + vs.sxz[j] * gjx + vs.syz[j] * gjy + vs.szz[j] * gjz);
-        du -= m_j * (vx * sgx + vy * sgy + vz * sgz);
+        const double q_visc = -m_j * (vx * sgx + vy * sgy + vz * sgz);
+        du += q_visc;
+        heat += q_visc;
       }
     });
     if (c.limiter) p.tick_neighbour[i] = lim.shortest;
-    store_forces<Viscous>(p, vs, c, i, h_i, ax, ay, az, du, vsig_max);
+    store_forces<Viscous>(p, vs, c, i, h_i, ax, ay, az, du, heat, vsig_max);
   }
 }
 

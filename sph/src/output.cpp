@@ -121,6 +121,7 @@ double to_cgs(layout::Unit unit, const Units& u) {
     case layout::Unit::kDensity: return u.density_gcc;
     case layout::Unit::kSpecificEnergy: return V * V;
     case layout::Unit::kPressure: return u.density_gcc * V * V;
+    case layout::Unit::kSpecificPower: return V * V * V / u.length_cm;
   }
   return 1.0;
 }

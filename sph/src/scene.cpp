@@ -388,11 +388,18 @@ Scene parse_scene(const std::string& text, const std::string& source,
              "must exceed the injectors' distance from the primary (L1 at " + fmt(x_l1) +
                  " d12 for q = " + fmt(s.q()) + "), got " + fmt(s.outer_radius));
   }
-  r.check_unknown({"observe"});
-  if (const toml::table* obs = root["observe"].as_table()) {
-    std::ostringstream o;
-    o << toml::table{{"observe", *obs}};
-    s.foreign_toml = o.str();
+  // Sections owned by other consumers, passed on whole: [observe] (observe/src/products.cpp) and
+  // [fit] (observe/src/fit_model.cpp), which validate them.
+  r.check_unknown({"observe", "fit"});
+  {
+    toml::table foreign;
+    for (const char* sec : {"observe", "fit"})
+      if (const toml::table* t = root[sec].as_table()) foreign.insert(sec, *t);
+    if (!foreign.empty()) {
+      std::ostringstream o;
+      o << foreign;
+      s.foreign_toml = o.str();
+    }
   }
   if (s.setup == InitialSetup::kNone && !s.injection)
     r.fail("initial", "setup", "no initial particles and no injection: the run would be empty");

@@ -1,5 +1,5 @@
 // sphdisc fit: synthetic trailed spectra made from a known model plus Gaussian noise are fitted
-// back. The fitted values must lie within their stated errors as often as Gaussian statistics
+// back (disc laws, the secondary's face with its shadow and poles, a scene's [fit]). The fitted values must lie within their stated errors as often as Gaussian statistics
 // say (coverage over many noise draws), the curvature errors must agree with the bootstrap and
 // must not depend on the assumed sigma once scaled by chi^2/dof, and bad input is refused.
 #include <gtest/gtest.h>
@@ -252,6 +252,113 @@ TEST(Fit, RecoversTheSecondarysStrength) {
   EXPECT_NEAR(r.chi2 / r.dof, 1.0, 4 * std::sqrt(2.0 / r.dof));
 }
 
+// The disc's shadow and polar brightening reshape the face's weights and nothing else: with both 0
+// the face is unchanged; polar p multiplies each weight by exactly (1 + p c^2) before renormalising
+// (c the cosine of the colatitude); a shadow of 10 deg leaves the points 5 deg below its edge
+// dark (transmission 0.5 (1 + tanh(-5 / 1.5)) = 1.3e-3) and moves the emission towards the poles.
+TEST(Fit, SecondaryShadowAndPolarBrightening) {
+  const auto face = ob::irradiated_secondary(0.35);
+  const auto same = ob::shade_secondary(face, 0, 0);
+  ASSERT_EQ(same.weight, face.weight);
+  double top = 0;
+  for (double e : face.elevation_deg) top = std::max(top, e);
+  std::printf("face: %zu lit points, elevations seen from the primary up to %.1f deg\n", face.r.size(), top);
+  ASSERT_GT(top, 15.0);  // the lobe rises above a 10-deg shadow
+  const auto polar = ob::shade_secondary(face, 0, 3);
+  const std::size_t a = 0, b = face.r.size() / 2;
+  const double ca = face.cos_colatitude[a], cb = face.cos_colatitude[b];
+  EXPECT_NEAR(polar.weight[a] / polar.weight[b],
+              face.weight[a] / face.weight[b] * (1 + 3 * ca * ca) / (1 + 3 * cb * cb), 1e-12);
+  auto mean_c2 = [](const ob::SecondaryFace& f) {
+    double m = 0, t = 0;
+    for (std::size_t j = 0; j < f.weight.size(); ++j) {
+      m += f.weight[j] * f.cos_colatitude[j] * f.cos_colatitude[j];
+      t += f.weight[j];
+    }
+    EXPECT_NEAR(t, 1.0, 1e-12);
+    return m;
+  };
+  const auto shadow = ob::shade_secondary(face, 10, 0);
+  // Transmission relative to the highest point's (0.5 (1 + tanh(5 / 1.5)) = 0.9987 or more).
+  std::size_t hi = 0;
+  for (std::size_t j = 0; j < face.r.size(); ++j)
+    if (face.elevation_deg[j] > face.elevation_deg[hi]) hi = j;
+  const double t_hi = shadow.weight[hi] / face.weight[hi];
+  for (std::size_t j = 0; j < face.r.size(); ++j)
+    if (face.elevation_deg[j] < 5) ASSERT_LT(shadow.weight[j] / face.weight[j], 1.4e-3 * t_hi) << j;
+  const double c2 = mean_c2(face), c2p = mean_c2(polar), c2s = mean_c2(shadow);
+  std::printf("weighted mean cos^2 colatitude: %.3f plain, %.3f polar 3, %.3f shadow 10 deg\n", c2, c2p, c2s);
+  EXPECT_GT(c2p, c2);
+  EXPECT_GT(c2s, c2);
+  EXPECT_THROW(ob::shade_secondary(face, 89, 0), sphdisc::InputError);  // nothing left lit
+}
+
+// A radial power law and dissipation-weighted emission recovered together from synthetic data. The
+// constructed disc's particles carry a dissipation rate Q = R^-3 (1 + 0.8 cos 2 phi) (the R^-3 of
+// a Keplerian shear at constant nu, modulated in azimuth as spiral shocks would), so that Q^d and
+// R^p are not the same law; truth p = -1, d = 0.5.
+TEST(Fit, RecoversRadialAndDissipationExponents) {
+  Synthetic s = synthetic(300, 16);
+  auto& snap = s.pr.snapshots.front();
+  snap.heating.resize(snap.size());
+  for (std::size_t i = 0; i < snap.size(); ++i) {
+    const double R = std::hypot(snap.x[i], snap.y[i]), phi = std::atan2(snap.y[i], snap.x[i]);
+    snap.heating[i] = std::pow(R, -3) * (1 + 0.8 * std::cos(2 * phi));
+  }
+  Params t = truth();
+  t[ob::kFitRadiusExponent] = -1;
+  t[ob::kFitDissipationExponent] = 0.5;
+  s.clean = ob::predict_fit_spectra(s.pr, s.o, t).flux;
+  add_noise(s, 17);
+  for (int k : {ob::kFitPhaseZero, ob::kFitDensityExponent, ob::kFitFwhm}) s.o.start[k] = t[k];
+  s.o.free = ob::parse_free_parameters(
+      "gamma=-200:200,scale,inclination=40:85,radius_exponent=-4:3,dissipation_exponent=-2:3");
+  const auto r = ob::fit_spectra(s.pr, s.o);
+  for (const auto& f : s.o.free) {
+    SCOPED_TRACE(ob::fit_parameter_names()[f.id]);
+    ASSERT_TRUE(std::isfinite(r.error[f.id]) && r.error[f.id] > 0);
+    std::printf("%-21s %9.4f +- %.4f (truth %g)\n", ob::fit_parameter_names()[f.id].c_str(), r.value[f.id],
+                r.error[f.id], t[f.id]);
+    // 3 sigma: five parameters, a miss by chance 1.3%.
+    EXPECT_LT(std::abs(r.value[f.id] - t[f.id]), 3 * r.error[f.id]);
+  }
+  EXPECT_NEAR(r.chi2 / r.dof, 1.0, 4 * std::sqrt(2.0 / r.dof));
+}
+
+// A scene's [fit] section: parameters, the orbits averaged and starts by name; [observe] gives the
+// gamma and inclination starts; mistakes are one line naming the file and the key.
+TEST(Fit, SceneFitSectionIsReadAndRefusedClearly) {
+  const std::string good = R"([observe]
+inclination_deg = 70.0
+gamma_kms = 36.0
+[fit]
+free = "gamma=-100:150,scale,secondary=0:3"
+average_orbits = 2.5
+start = { fwhm = 50, secondary = 0.2 }
+)";
+  const auto c = ob::fit_config_from_toml(good, "u.toml");
+  EXPECT_EQ(c.free, "gamma=-100:150,scale,secondary=0:3");
+  EXPECT_EQ(c.average_orbits, 2.5);
+  EXPECT_TRUE(c.has_start[ob::kFitFwhm] && c.has_start[ob::kFitSecondary] && c.has_start[ob::kFitInclination]);
+  EXPECT_EQ(c.start[ob::kFitFwhm], 50);
+  EXPECT_EQ(c.start[ob::kFitInclination], 70);
+  EXPECT_EQ(c.start[ob::kFitGamma], 36);
+  EXPECT_FALSE(c.has_start[ob::kFitPolar]);
+  const struct {
+    const char* text;
+    const char* says;
+  } bad[] = {{"[fit]\nfree = \"gamma,tilt\"\n", "u.toml: [fit] free: unknown parameter 'tilt'"},
+             {"[fit]\nfree = 3\n", "u.toml: [fit] free: expected a string"},
+             {"[fit]\nstart = { tilt = 1 }\n", "u.toml: [fit] start.tilt: unknown parameter"},
+             {"[fit]\naverage_orbit = 1\n", "u.toml: [fit] average_orbit: unknown key"},
+             {"[fit]\naverage_orbits = -1\n", "u.toml: [fit] average_orbits: expected >= 0"}};
+  for (const auto& b : bad) {
+    const std::string m = message_of([&] { ob::fit_config_from_toml(b.text, "u.toml"); });
+    EXPECT_NE(m.find(b.says), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+}
+
 // Through the binary: snapshot and observed FITS files in, fit.json and products out; an unknown
 // parameter is one line on stderr and a non-zero exit, with nothing written.
 TEST(Fit, CommandWritesFitJsonAndRefusesUnknownParameter) {
@@ -296,11 +403,68 @@ TEST(Fit, CommandWritesFitJsonAndRefusesUnknownParameter) {
   EXPECT_FALSE(j["parameters"]["fwhm"]["free"].get<bool>());
   EXPECT_EQ(j["dof"].get<int>(), j["n"].get<int>() - 3);
   EXPECT_FALSE(j["errors_scaled_by_chi2_over_dof"].get<bool>());
-  // The FBP maps of the best-fit model and of the data are alike.
+  // The FBP maps of the best-fit model and of the data are alike, and so are the MEM maps (made
+  // by the same reconstruction at the same sigma); the model at the fit matches the data's map
+  // better than at its start (i = 60 against 65, gamma scanned from 0).
   EXPECT_GT(j["map_correlation_fit"].get<double>(), 0.8);
+  EXPECT_GT(j["maps"]["mem"]["correlation_fit"].get<double>(), 0.8);
+  EXPECT_GE(j["maps"]["mem"]["correlation_fit"].get<double>(), j["maps"]["mem"]["correlation_start"].get<double>());
   for (const char* f : {"model.fits", "residual.fits", "data.fits", "model.png", "residual.png",
-                        "map_model.fits", "map_data.fits", "map_model.png", "map_data.png"})
+                        "map_model.fits", "map_data.fits", "map_model.png", "map_data.png",
+                        "mem_model.fits", "mem_data.fits", "mem_model.png", "mem_data.png"})
     EXPECT_TRUE(fs::exists(dir / "good" / f)) << f;
+
+  // A scene as MODEL: simulated into DIR/model/ (0.6 time units of L1 stream at h = 0.02: seconds),
+  // its snapshots of the last orbit averaged, the free parameters and starts from its [fit] and
+  // [observe]. A scene whose [fit] names an unknown parameter is refused before any simulation.
+  const std::string scene_text = R"([binary]
+m1_msun = 1.2
+q = 0.35
+period_hours = 4.245748586
+[sph]
+h = 0.02
+[time]
+end = 0.6
+snapshot_interval = 0.2
+[observe]
+inclination_deg = 65.0
+gamma_kms = 30.0
+[fit]
+free = "gamma=-200:200,scale"
+start = { fwhm = 80 }
+)";
+  auto write = [&](const fs::path& p, const std::string& text) { std::ofstream(p) << text; };
+  write(dir / "stream.toml", scene_text);
+  std::string bad_scene = scene_text;
+  bad_scene.replace(bad_scene.find("scale"), 5, "tilt");
+  write(dir / "bad.toml", bad_scene);
+  auto run_scene = [&](const std::string& scene, const std::string& out, std::string* e) {
+    const std::string cmd = std::string(SPHDISC_BINARY) + " fit " + (dir / scene).string() + " " +
+                            (dir / "obs.fits").string() + " --quiet --no-mem --bootstrap 0 --map-pixels 32 --sigma " +
+                            std::to_string(s.sigma) + " --out " + (dir / out).string() + " > " +
+                            (dir / "out.txt").string() + " 2> " + (dir / "err.txt").string();
+    const int st = std::system(cmd.c_str());
+    std::ifstream in(dir / "err.txt");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    *e = ss.str();
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  EXPECT_NE(run_scene("bad.toml", "bad_scene", &err), 0);
+  EXPECT_NE(err.find("bad.toml: [fit] free: unknown parameter 'tilt'"), std::string::npos) << err;
+  EXPECT_LE(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(dir / "bad_scene" / "model"));
+  ASSERT_EQ(run_scene("stream.toml", "scene", &err), 0) << err;
+  std::ifstream sin(dir / "scene" / "fit.json");
+  const auto js = nlohmann::json::parse(sin);
+  // Output times 0.2, 0.4, 0.6, all within the last orbit (2 pi).
+  ASSERT_EQ(js["models"].size(), 3u);
+  for (const auto& m : js["models"]) EXPECT_TRUE(fs::exists(m.get<std::string>())) << m;
+  EXPECT_TRUE(js["parameters"]["gamma"]["free"].get<bool>());
+  EXPECT_FALSE(js["parameters"]["inclination"]["free"].get<bool>());
+  EXPECT_EQ(js["parameters"]["inclination"]["value"].get<double>(), 65.0);
+  EXPECT_EQ(js["parameters"]["fwhm"]["value"].get<double>(), 80.0);
+  EXPECT_EQ(js["parameters"]["gamma"]["start"].get<double>(), 30.0);
   fs::remove_all(dir);
 }
 

@@ -152,6 +152,24 @@ TEST(LineProfiles, EmissivityLawAndWindow) {
   m.temperature_min_K = 1e5;
   m.temperature_max_K = 1e6;
   EXPECT_THROW(make_emitters(s, m), InputError);
+  // Radial power law about the primary (particles at R = 0.1 and 0.2 d12).
+  m = {};
+  m.radius_exponent = -1.5;
+  e = make_emitters(s, m);
+  const double r0 = 1 * std::pow(0.1, -1.5), r1 = 3 * std::pow(0.2, -1.5);
+  EXPECT_NEAR(e.weight[0], r0 / (r0 + r1), 1e-14);
+  // Dissipation-weighted: w = m Q, and a particle that dissipates nothing (or has Q < 0 from the
+  // pairwise SPH estimate) does not emit.
+  m = {};
+  m.dissipation_exponent = 1;
+  s.heating = {2.0, 0.5};
+  e = make_emitters(s, m);
+  EXPECT_NEAR(e.weight[0], 2.0 / (2.0 + 3 * 0.5), 1e-14);
+  s.heating = {2.0, -0.5};
+  e = make_emitters(s, m);
+  EXPECT_EQ(e.weight[1], 0.0);
+  s.heating.clear();
+  EXPECT_THROW(make_emitters(s, m), InputError);
   s.density.clear();
   m = {};
   m.density_exponent = 1;

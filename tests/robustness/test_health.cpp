@@ -85,7 +85,7 @@ TEST(Health, NonFiniteValueInAnyFieldNamesParticleFieldAndTime) {
   }
   SPHDISC_PARTICLE_FIELDS(SPHDISC_TRY_FIELD)
 #undef SPHDISC_TRY_FIELD
-  EXPECT_EQ(fields, 23);  // every floating-point field of SPHDISC_PARTICLE_FIELDS
+  EXPECT_EQ(fields, 24);  // every floating-point field of SPHDISC_PARTICLE_FIELDS
   EXPECT_NO_THROW(check_health(sim));
 }
 

@@ -2,13 +2,15 @@
 // known answers: uniform flow and rigid rotation have no shear stress; the
 // stress is symmetric and traceless; a shear wave decays at nu k^2; a viscous
 // ring spreads as Lynden-Bell & Pringle (1974); viscous heating equals the
-// kinetic energy lost.
+// kinetic energy lost, and the dissipation rate each particle carries is nu S^2
+// on a shear and the irreversible part of d eps/dt under artificial viscosity.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
 #include "sphdisc/analytic.hpp"
+#include "sphdisc/kernel.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/simulation.hpp"
 
@@ -139,6 +141,81 @@ TEST(Viscosity, HeatingEqualsKineticEnergyLost) {
   std::printf("kinetic energy lost %.6e, heat gained %.6e\n", lost, heat);
   ASSERT_GT(lost, 0.1 * e0.kinetic);
   EXPECT_NEAR(heat, lost, 1e-3 * lost);
+}
+
+// The dissipation rate each particle carries (DissipationRate in snapshots). A steady linear
+// shear v = (0, S x, 0) of a Newtonian gas dissipates 2 nu e_ij e_ij = nu S^2 per unit mass
+// (Landau & Lifshitz, Fluid Mechanics, Sect. 16), here 0.01. The interior stress of the same
+// lattice is right to 5% (RigidRotationHasNoShearStress); the heating is the stress times the
+// same SPH velocity gradient, so 10% both ways. No artificial viscosity: heating = d eps/dt,
+// the pressure doing no work on a divergence-free flow.
+TEST(Viscosity, DissipationRateOfAShearIsNuSSquared) {
+  const Simulation sim = lattice_with_flow([](const Vec3& r) { return Vec3(0.0, r.x(), 0.0); });
+  const Particles& p = sim.particles();
+  double lo = 1e300, hi = -1e300;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!interior(p, i)) continue;
+    lo = std::min(lo, p.heating[i]);
+    hi = std::max(hi, p.heating[i]);
+    ASSERT_NEAR(p.heating[i], p.du_dt[i], 1e-9 * std::abs(p.du_dt[i]) + 1e-15);
+  }
+  std::printf("shear: dissipation rate per unit mass %.5f to %.5f (nu S^2 = 0.01)\n", lo, hi);
+  EXPECT_NEAR(lo, 0.01, 0.001);
+  EXPECT_NEAR(hi, 0.01, 0.001);
+}
+
+// Artificial viscosity alone, on a uniform compression v = -a (r - c) of a uniform lattice: d eps/dt
+// is the reversible work of Eq. 9 plus the dissipation, so du_dt - heating must be that work. For
+// a linear flow v_ij . grad_i W_ij = -a r_ij W'(r_ij), so the work is the lattice sum
+// -(p_i / rho_i^2) a sum_j m_j r_ij W'(r_ij), computed here by brute force over all pairs (not
+// through the neighbour grid or the velocity field), to rounding. Its continuum value, 3 a p / rho,
+// is met to the lattice's kernel-sum error (printed). The dissipation must be positive and a real
+// part of du_dt: a factor-2 or sign slip in it, or a missing term, breaks the identity.
+TEST(Viscosity, ArtificialDissipationIsTheIrreversiblePartOfDuDt) {
+  Scene s = parse_scene(R"(
+[physics]
+frame = "none"
+[sph]
+h = 0.12
+[boundaries]
+box_min = [0, 0, 0]
+box_max = [2, 2, 2]
+[initial]
+setup = "lattice"
+spacing = 0.1
+density = 1.0
+pressure = 1.0
+)", "lattice");
+  Particles p0 = make_initial_particles(s, Units::from_binary(1, 1, 1e11, s.gamma));
+  const double a = 0.5;
+  for (std::size_t i = 0; i < p0.size(); ++i) {
+    p0.vx[i] = -a * (p0.x[i] - 1);
+    p0.vy[i] = -a * (p0.y[i] - 1);
+    p0.vz[i] = -a * (p0.z[i] - 1);
+  }
+  const Simulation sim(s, p0);
+  const Particles& p = sim.particles();
+  const Kernel<M4CubicSpline> W(s.h, 3);
+  double worst = 0, continuum = 0, heat_min = 1e300, share = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!interior(p, i)) continue;
+    double sum = 0;
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const double r = std::sqrt((p.x[i] - p.x[j]) * (p.x[i] - p.x[j]) + (p.y[i] - p.y[j]) * (p.y[i] - p.y[j]) +
+                                 (p.z[i] - p.z[j]) * (p.z[i] - p.z[j]));
+      if (j != i && r < 2 * s.h) sum += p.mass[j] * r * W.dW_dr(r);
+    }
+    const double work = -p.pressure[i] / (p.density[i] * p.density[i]) * a * sum;
+    worst = std::max(worst, std::abs(p.du_dt[i] - p.heating[i] - work) / work);
+    continuum = std::max(continuum, std::abs(work / (3 * a * p.pressure[i] / p.density[i]) - 1));
+    heat_min = std::min(heat_min, p.heating[i]);
+    share = std::max(share, p.heating[i] / p.du_dt[i]);
+  }
+  std::printf("compression: du_dt - heating = Eq. 9 work to %.1e (that work = 3 a p / rho to %.1e); "
+              "heating >= %.3e, up to %.3f of du_dt\n", worst, continuum, heat_min, share);
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_GT(heat_min, 0.0);
+  EXPECT_GT(share, 0.05);
 }
 
 // ---- Spreading ring (Lynden-Bell & Pringle 1974) ---------------------------

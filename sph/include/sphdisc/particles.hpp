@@ -29,6 +29,7 @@ namespace sphdisc {
   X(double, density, "density by summation, Eq. 11 (rho0)", Density, 0)                    \
   X(double, internal_energy, "thermal energy per unit mass eps (v0^2)", InternalEnergy, 0) \
   X(double, du_dt, "d eps / dt, Eq. 8 (+ viscous heating)", None, 0)                       \
+  X(double, heating, "d eps / dt of dissipation alone: artificial + physical viscous heating", DissipationRate, 0) \
   X(double, pressure, "gas pressure p = (gamma-1) rho eps, Eq. 4", Pressure, 0)            \
   X(double, sound_speed, "adiabatic sound speed", SoundSpeed, 0)                           \
   X(double, smoothing_length, "h (fixed in the paper)", SmoothingLength, 0)                \

@@ -121,7 +121,7 @@ struct Scene {
   InitialSetup setup = InitialSetup::kNone;
   std::map<std::string, double> setup_params;  // setup-specific numbers
 
-  // Sections owned by other consumers ([observe]), with the overrides applied,
+  // Sections owned by other consumers ([observe], [fit]), with the overrides applied,
   // re-serialised as TOML text for them to parse and validate.
   std::string foreign_toml;
 

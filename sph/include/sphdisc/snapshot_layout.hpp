@@ -40,6 +40,8 @@ inline constexpr const char* kSmoothingLength = "SmoothingLength";
 inline constexpr const char* kParticleIDs = "ParticleIDs";
 inline constexpr const char* kPressure = "Pressure";
 inline constexpr const char* kSoundSpeed = "SoundSpeed";
+// Dissipation rate per unit mass: artificial plus physical viscous heating, d eps / dt.
+inline constexpr const char* kDissipationRate = "DissipationRate";
 
 // The /PartType0 datasets filled from particle fields. kNone: a field that
 // snapshots do not hold (integration state, kept in checkpoints only).
@@ -54,10 +56,12 @@ enum class GasDataset {
   kParticleIDs,
   kPressure,
   kSoundSpeed,
+  kDissipationRate,
 };
 
 // The code unit a dataset is in; its factor to cgs comes from the run's units.
-enum class Unit { kNone, kLength, kVelocity, kMass, kDensity, kSpecificEnergy, kPressure };
+enum class Unit { kNone, kLength, kVelocity, kMass, kDensity, kSpecificEnergy, kPressure,
+                  kSpecificPower };  // v0^2 per (d12 / v0)
 
 struct GasDatasetInfo {
   GasDataset id;
@@ -80,6 +84,7 @@ inline constexpr GasDatasetInfo kGasDatasets[] = {
     {GasDataset::kParticleIDs, kParticleIDs, 1, Unit::kNone, "", false, false},
     {GasDataset::kPressure, kPressure, 1, Unit::kPressure, "rho0 v0^2", false, false},
     {GasDataset::kSoundSpeed, kSoundSpeed, 1, Unit::kVelocity, "v0", false, false},
+    {GasDataset::kDissipationRate, kDissipationRate, 1, Unit::kSpecificPower, "v0^3 / d12", false, false},
 };
 
 constexpr const GasDatasetInfo& gas_dataset(GasDataset d) {

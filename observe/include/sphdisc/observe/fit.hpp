@@ -5,7 +5,7 @@
 // snapshots given, and compared with the data through
 //   chi^2 = sum_i (o_i - s m_i(p))^2 / sigma_i^2 .
 // The parameters a user frees (systemic velocity, phase-zero offset, flux scale, inclination,
-// the emissivity-law exponents, the instrumental FWHM) are fitted within bounds by L-BFGS-B
+// the emissivity-law exponents, the instrumental FWHM, the secondary's irradiated face) are fitted within bounds by L-BFGS-B
 // (LBFGS++); the flux scale, which enters linearly, is solved exactly at every step. Errors come
 // from the curvature at the minimum, C = (J^T J)^-1 with J the Jacobian of the weighted residuals
 // (times chi^2/dof when sigma was estimated from the data), and, as a check, from a bootstrap
@@ -32,10 +32,15 @@ enum FitParameterId : int {
   kFitTemperatureExponent,
   kFitFwhm,             // instrumental FWHM, km/s
   kFitSecondary,        // line flux of the secondary's irradiated face / the disc's (0: absent)
+  kFitRadiusExponent,   // EmissionModel::radius_exponent
+  kFitDissipationExponent,  // EmissionModel::dissipation_exponent
+  kFitShadow,           // the disc's shadow on the face: half-opening angle seen from the primary, deg
+  kFitPolar,            // polar brightening of the face: weight x (1 + polar cos^2 colatitude)
   kFitParameterCount
 };
 // Names as the command line and fit.json spell them: gamma, phase0, scale, inclination,
-// density_exponent, temperature_exponent, fwhm, secondary.
+// density_exponent, temperature_exponent, fwhm, secondary, radius_exponent,
+// dissipation_exponent, shadow, polar.
 const std::array<std::string, kFitParameterCount>& fit_parameter_names();
 
 struct FreeParameter {
@@ -45,18 +50,22 @@ struct FreeParameter {
 };
 // "gamma=0:100,inclination=50:85,scale" (a name alone takes the default bounds: gamma
 // +-1000 km/s, phase0 +-0.5, scale [0, inf), inclination [1, 90], exponents +-5, fwhm
-// [0, 1000], secondary [0, 10]). Throws InputError naming an unknown parameter, a repeated one or bad bounds.
-std::vector<FreeParameter> parse_free_parameters(const std::string& spec);
+// [0, 1000], secondary [0, 10], shadow [0, 30] deg, polar [0, 20]). Throws InputError naming
+// an unknown parameter, a repeated one or bad bounds; `what` names the source in messages.
+std::vector<FreeParameter> parse_free_parameters(const std::string& spec,
+                                                 const std::string& what = "--free");
 // Whether v sits on one of f's bounds (to 1e-6 of the parameter's typical error).
 bool at_bound(const FreeParameter& f, double v);
 
 struct FitOptions {
   // Start values (and the fixed values of parameters left fixed), indexed by FitParameterId.
-  std::array<double, kFitParameterCount> start{0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  // The command-line option each start came from, for messages.
+  std::array<double, kFitParameterCount> start{0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                               0.0, 0.0, 0.0, 0.0};
+  // The command-line option (or scene key) each start came from, for messages.
   std::array<std::string, kFitParameterCount> start_option{
       "--gamma", "--phase0", "--scale", "--inclination", "--density-exponent",
-      "--temperature-exponent", "--instrumental-fwhm", "--secondary"};
+      "--temperature-exponent", "--instrumental-fwhm", "--secondary", "--radius-exponent",
+      "--dissipation-exponent", "--shadow", "--polar"};
   std::vector<FreeParameter> free;
   EmissionModel emission;     // its exponents and FWHM are replaced by the parameters
   int exposure_substeps = 5;  // each exposure averaged over this many phases
@@ -71,12 +80,22 @@ struct FitOptions {
 // primary, co-rotating (at rest in the binary frame). Weight = lit fraction cos(normal, towards
 // the primary) / distance^2 to the primary, times the surface element; the weights sum to 1.
 // At each phase a point is seen with its projected area, normal . n(phase) > 0 (optically thick
-// surface, no limb darkening, no shadow of the disc).
+// surface, no limb darkening).
 struct SecondaryFace {
   std::vector<Vec3> r, normal;  // code units, co-rotating frame
   std::vector<double> weight;
+  // Per point: its elevation above the orbital plane seen from the primary, degrees, and the
+  // cosine of its colatitude about the star's centre (+-1 at the poles).
+  std::vector<double> elevation_deg, cos_colatitude;
 };
-SecondaryFace irradiated_secondary(double q, int directions = 800);
+SecondaryFace irradiated_secondary(double q, int directions = 3000);
+// The face's weights with the disc's shadow and polar brightening, renormalised to sum 1 (so that
+// the strength stays the face's line flux). Shadow: a disc of half-opening angle shadow_deg seen
+// from the primary leaves the points below that elevation dark; its edge is smoothed over 1.5 deg
+// (the face's points are ~4 deg apart), transmission 0.5 (1 + tanh((elevation - shadow) / 1.5)).
+// Polar: weight x (1 + polar cos^2 colatitude); Unda-Sanzana et al. (2006) found U Gem's
+// secondary emission strongest towards the poles. Both 0: the weights unchanged.
+SecondaryFace shade_secondary(const SecondaryFace& face, double shadow_deg, double polar);
 // The face's line profiles at the phases (sum of weight x visible fraction at each phase).
 TrailedSpectra secondary_profiles(const SecondaryFace& face, double q, double v0_kms,
                                   double sigma_kms, const Observer& obs,
@@ -107,6 +126,11 @@ struct FitResult {
 TrailedSpectra predict_fit_spectra(const FitProblem& problem, const FitOptions& options,
                                    const std::array<double, kFitParameterCount>& p);
 
+// The checks that need no data beyond the number of phases (so that a scene can be refused before
+// it is simulated): fewer than 3 phases, a start outside its bounds, an inclination outside
+// (0, 90]. Throws InputError, one line.
+void validate_fit_options(const FitOptions& options, std::size_t n_phases);
+
 // Throws InputError for fewer than 3 phases (a sinusoid in phase has three parameters: mean,
 // amplitude, phase), as many free parameters as data points, a start outside its bounds, or
 // sigma not one per spectrum / per point.
@@ -115,19 +139,39 @@ FitResult fit_spectra(const FitProblem& problem, const FitOptions& options);
 struct FitFilesOptions {
   FitOptions fit;
   ObservedTomogramOptions observed;  // ingestion, as `tomogram` reads the data
-  int map_pixels = 100;              // Doppler maps of model and data (FBP, same grid)
+  int map_pixels = 100;              // Doppler maps of model and data (FBP and MEM, same grid)
+  bool mem_maps = true;              // also MEM maps (each ~1-2 s on U Gem's 28 spectra)
 };
+
+// A scene's [fit] section (the scene's foreign TOML, sph/src/scene.cpp passes it on):
+//   free = "gamma=-100:150,scale,..."   the parameters and bounds, as --free
+//   average_orbits = 1.0                the snapshots of this many last orbits are averaged
+//   start = { fwhm = 50, secondary = 0.2 }   start values by parameter name
+// gamma and inclination start from [observe] gamma_kms and inclination_deg unless given.
+struct FitSceneConfig {
+  std::string free;                 // empty: none given
+  double average_orbits = 1.0;
+  std::array<bool, kFitParameterCount> has_start{};
+  std::array<double, kFitParameterCount> start{};
+};
+// Parses the [fit] (and [observe] gamma/inclination) of a scene's foreign TOML text. Throws
+// InputError naming the file and the key.
+FitSceneConfig fit_config_from_toml(const std::string& foreign_toml, const std::string& file);
 
 struct FitFilesResult {
   FitResult fit;
   double map_correlation_start = 0, map_correlation_fit = 0;
   std::vector<std::string> files;
   std::string json;
+  // MEM maps of the model (start, fit) against the data's, same reconstruction and sigma.
+  double mem_correlation_start = 0, mem_correlation_fit = 0;
+  bool mem_converged = false;
 };
 
 // Reads the snapshots and the data, fits, and writes into out_dir: fit.json, model.fits,
 // residual.fits, data.fits (+ PNGs of each), map_model.fits / map_data.fits (+ PNGs): FBP maps of
-// the best-fit model spectra and of the data on one grid.
+// the best-fit model spectra and of the data on one grid; mem_model.fits / mem_data.fits (+ PNGs):
+// MEM maps of the same, at the data's sigma.
 FitFilesResult fit_files(const std::vector<std::string>& models, const std::string& observed,
                          const FitFilesOptions& options, const std::string& out_dir);
 

@@ -36,16 +36,25 @@ std::vector<double> phase_preset(const std::string& name);
 
 // Emissivity law, per particle i (documented in docs/observe.md):
 //   w_i = m_i (rho_i / rho_ref)^density_exponent (T_i / T_ref)^temperature_exponent
+//             R_i^radius_exponent Q_i^dissipation_exponent
 // for T_min <= T_i <= T_max, else 0; weights are then normalised to sum 1, so
-// profiles are fractions of the line flux per km/s. The default (both exponents
-// 0, no window) is emission per unit mass. A density exponent needs the
-// snapshot's Density dataset.
+// profiles are fractions of the line flux per km/s. R_i is the cylindrical radius
+// about the primary (d12): the radial power law of tomography's disc models
+// (Horne & Marsh 1986 take R^-1.5). Q_i is the particle's dissipation rate per unit
+// mass (DissipationRate: artificial plus physical viscous heating), so that
+// exponent 1 weights emission by the heat dissipated, m_i Q_i, as Foulkes et al.
+// (2004) built their synthetic trailed spectra; a particle with Q_i <= 0 then
+// does not emit. The default (all exponents 0, no window) is emission per unit
+// mass; a zero exponent costs nothing. A density exponent needs the snapshot's
+// Density dataset, a dissipation exponent its DissipationRate.
 struct EmissionModel {
   double emitter_mass_amu = 1.00794;  // hydrogen; the thermal width scales as m^-1/2
   double turbulence_kms = 0.0;        // added in quadrature to the thermal width
   double instrumental_fwhm_kms = 0.0; // Gaussian instrument profile, profiles only
   double density_exponent = 0.0;
   double temperature_exponent = 0.0;
+  double radius_exponent = 0.0;
+  double dissipation_exponent = 0.0;
   double density_ref = 1.0;           // code units (rho0)
   double temperature_ref_K = 1e4;
   double temperature_min_K = 0.0;
@@ -64,7 +73,7 @@ struct Emitters {
   std::size_t size() const { return vx.size(); }
 };
 // Throws InputError when the law leaves no emission (e.g. an empty window) or
-// needs Density that the snapshot lacks.
+// needs Density or DissipationRate that the snapshot lacks.
 Emitters make_emitters(const Snapshot& snap, const EmissionModel& model);
 
 // Radial velocity semi-amplitudes of the stars, K = (x_cm or 1 - x_cm) v0 sin i.
