@@ -56,7 +56,7 @@ class Objective {
   }
   // chi^2 at p; p[kFitScale] is replaced by the solved scale when it is free.
   double chi2(Params& p, TrailedSpectra* model = nullptr) const {
-    TrailedSpectra m = predict_unscaled(pr_, o_, p);
+    TrailedSpectra m = predict_unscaled(pr_, o_, p, &cache_);
     const auto& o = pr_.observed.flux;
     if (scale_free_) {
       double mm = 0, mo = 0;
@@ -113,6 +113,7 @@ class Objective {
   double s_lo_ = 0, s_hi_ = kInf;
   double best_f_ = kInf;
   Params best_p_{};
+  mutable DiscCache cache_;
 };
 
 struct Minimum {
@@ -259,7 +260,8 @@ FitResult fit_spectra(const FitProblem& pr, const FitOptions& o) {
   // differences (one-sided at a bound); the scale column is -m / sigma.
   const std::size_t nf = o.free.size();
   Eigen::MatrixXd J(N, nf);
-  const TrailedSpectra m0 = predict_unscaled(pr, o, best);
+  DiscCache cache;
+  const TrailedSpectra m0 = predict_unscaled(pr, o, best, &cache);
   const auto& sw = obj.sw();
   for (std::size_t c = 0; c < nf; ++c) {
     const auto& f = o.free[c];
@@ -271,7 +273,7 @@ FitResult fit_spectra(const FitProblem& pr, const FitOptions& o) {
     Params pp = best, pm = best;
     pp[f.id] = std::min(best[f.id] + h, f.hi);
     pm[f.id] = std::max(best[f.id] - h, f.lo);
-    const TrailedSpectra a = predict_unscaled(pr, o, pp), b = predict_unscaled(pr, o, pm);
+    const TrailedSpectra a = predict_unscaled(pr, o, pp, &cache), b = predict_unscaled(pr, o, pm, &cache);
     const double d = pp[f.id] - pm[f.id];
     for (std::size_t i = 0; i < N; ++i) J(i, c) = -best[kFitScale] * (a.flux[i] - b.flux[i]) / d * sw[i];
   }

@@ -17,6 +17,19 @@ constexpr Params kLo{-1000, -0.5, 0,    1,  -5,  -5,  0,    0,  -5,  -5,  0,    
 constexpr Params kHi{1000,  0.5,  kInf, 90,  5,   5,  1000, 10,  5,   5,  30,   20};
 constexpr Params kTypical{10, 0.01, 1,  1,  0.1, 0.1, 10, 0.01, 0.1, 0.1, 1,    0.1};
 
-// Model spectra at p without the flux scale, averaged over exposures and snapshots.
-TrailedSpectra predict_unscaled(const FitProblem& pr, const FitOptions& o, const Params& p);
+// The disc's spectra at the last parameters they were computed for: the face's parameters
+// (secondary, shadow, polar) and the scale do not change them, so a step in those alone (a
+// finite difference, the curvature's columns) costs the face's few hundred emitters, not the disc.
+struct DiscCache {
+  bool valid = false;
+  Params key{};
+  TrailedSpectra disc;
+};
+// Whether p and q give the same disc spectra (all but the face's parameters and the scale equal).
+bool same_disc(const Params& p, const Params& q);
+
+// Model spectra at p without the flux scale, averaged over exposures and snapshots; with a cache,
+// the disc's part is reused when only the face's parameters changed.
+TrailedSpectra predict_unscaled(const FitProblem& pr, const FitOptions& o, const Params& p,
+                                DiscCache* cache = nullptr);
 }  // namespace sphdisc::observe::fit_detail

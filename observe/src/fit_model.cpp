@@ -38,7 +38,15 @@ double parse_number(const std::string& s, const std::string& item, const std::st
 
 namespace fit_detail {
 // Model spectra at p without the flux scale, averaged over exposures and snapshots.
-TrailedSpectra predict_unscaled(const FitProblem& pr, const FitOptions& o, const Params& p) {
+bool same_disc(const Params& p, const Params& q) {
+  for (int k = 0; k < kFitParameterCount; ++k)
+    if (k != kFitSecondary && k != kFitShadow && k != kFitPolar && k != kFitScale && p[k] != q[k])
+      return false;
+  return true;
+}
+
+TrailedSpectra predict_unscaled(const FitProblem& pr, const FitOptions& o, const Params& p,
+                                DiscCache* cache) {
   EmissionModel em = o.emission;
   em.density_exponent = p[kFitDensityExponent];
   em.temperature_exponent = p[kFitTemperatureExponent];
@@ -60,13 +68,18 @@ TrailedSpectra predict_unscaled(const FitProblem& pr, const FitOptions& o, const
       phases.push_back(obs.phases[k] + p[kFitPhaseZero] + w * ((s + 0.5) / sub - 0.5));
   }
   TrailedSpectra out(obs.velocity, obs.phases, p[kFitGamma]);
-  const double f = 1.0 / (sub * static_cast<double>(pr.snapshots.size()));
-  for (const auto& snap : pr.snapshots) {
-    const TrailedSpectra fine =
-        line_profiles(make_emitters(snap, em), ob, phases, obs.velocity, p[kFitFwhm]);
-    for (std::size_t k = 0; k < obs.phases.size(); ++k)
-      for (int s = 0; s < sub; ++s)
-        for (int j = 0; j < obs.velocity.n; ++j) out.at(k, j) += f * fine.at(k * sub + s, j);
+  if (cache && cache->valid && same_disc(cache->key, p)) {
+    out = cache->disc;
+  } else {
+    const double f = 1.0 / (sub * static_cast<double>(pr.snapshots.size()));
+    for (const auto& snap : pr.snapshots) {
+      const TrailedSpectra fine =
+          line_profiles(make_emitters(snap, em), ob, phases, obs.velocity, p[kFitFwhm]);
+      for (std::size_t k = 0; k < obs.phases.size(); ++k)
+        for (int s = 0; s < sub; ++s)
+          for (int j = 0; j < obs.velocity.n; ++j) out.at(k, j) += f * fine.at(k * sub + s, j);
+    }
+    if (cache) *cache = {true, p, out};
   }
   // The secondary's irradiated face: absent (and not computed) at strength 0.
   if (p[kFitSecondary] != 0) {

@@ -19,6 +19,7 @@
 #include "sphdisc/observe/fit.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/roche.hpp"
+#include "sphdisc/scene.hpp"
 
 namespace {
 namespace ob = sphdisc::observe;
@@ -357,6 +358,12 @@ start = { fwhm = 50, secondary = 0.2 }
     EXPECT_NE(m.find(b.says), std::string::npos) << m;
     EXPECT_EQ(m.find('\n'), std::string::npos) << m;
   }
+  // The shipped U Gem scene's [fit] passes through the scene reader and is read whole.
+  const auto ugem = sphdisc::load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/ugem.toml");
+  const auto u = ob::fit_config_from_toml(ugem.foreign_toml, ugem.source);
+  EXPECT_EQ(ob::parse_free_parameters(u.free).size(), 7u);
+  EXPECT_EQ(u.start[ob::kFitInclination], 70.0);
+  EXPECT_EQ(u.start[ob::kFitGamma], 36.0);
 }
 
 // Through the binary: snapshot and observed FITS files in, fit.json and products out; an unknown
