@@ -7,12 +7,17 @@ R0 = radius), compares each snapshot's cumulative mass profile with that of
     Sigma(x, tau) = M / (pi R0^2) tau^-1 x^-1/4 exp(-(1 + x^2)/tau) I_1/4(2x/tau),
     tau_k = tau_s + 12 nu (t_k - t_s) / R0^2,          x = R / R0,
 
+or, with --power n, of the Green's function of nu = nu(R0) x^n (n = 1.5 for the
+Shakura-Sunyaev law at uniform c_s; sphdisc/analytic.hpp), m = 1 - n/2, tau_m = m^2 tau:
+
+    Sigma = m M / (pi R0^2) tau_m^-1 x^-(n+1/4) exp(-(1 + x^2m)/tau_m) I_1/(4m)(2 x^m / tau_m),
+
 fitted jointly to every snapshot with t >= --t-start, by least squares in (tau_s, nu):
 tau_s, the first fitted snapshot's tau, absorbs the initial offset (the start
 transient, the pressure widening), so nu is measured from the evolution alone.
 Each snapshot's own best tau is printed too (its slope in t is 12 nu / R0^2).
 
-  /usr/bin/python3 scripts/ring_fit.py OUT_DIR [--t-start 1.0] [--nu 1e-4]
+  /usr/bin/python3 scripts/ring_fit.py OUT_DIR [--t-start 1.0] [--nu 1e-4] [--power 1.5]
 """
 import argparse
 import glob
@@ -24,11 +29,14 @@ from scipy.optimize import least_squares, minimize_scalar
 from scipy.special import ive
 
 
-def sigma_lbp(R, tau, R0, M):
+def sigma_lbp(R, tau, R0, M, n=0.0):
     x = R / R0
-    z = 2.0 * x / tau
-    # exp(-(1+x^2)/tau) I(z) = exp(-(1-x)^2/tau) ive(z): finite at small tau.
-    return M / (np.pi * R0**2) / tau * x**-0.25 * np.exp(-(1.0 - x) ** 2 / tau) * ive(0.25, z)
+    m = 1.0 - 0.5 * n
+    tm = m * m * tau
+    X = x**m
+    z = 2.0 * X / tm
+    # exp(-(1+X^2)/tm) I(z) = exp(-(1-X)^2/tm) ive(z): finite at small tau.
+    return m * M / (np.pi * R0**2) / tm * x ** -(n + 0.25) * np.exp(-(1.0 - X) ** 2 / tm) * ive(0.25 / m, z)
 
 
 def read(path):
@@ -45,6 +53,7 @@ def main():
     ap.add_argument("--t-start", type=float, default=0.0, help="first snapshot time fitted")
     ap.add_argument("--nu", type=float, default=0.0, help="declared nu (for the ratio printed)")
     ap.add_argument("--R0", type=float, default=1.0)
+    ap.add_argument("--power", type=float, default=0.0, help="n of nu ~ R^n (0: constant nu; 1.5: alpha law)")
     a = ap.parse_args()
 
     files = sorted(glob.glob(a.out + "/snapshot_*.h5"))
@@ -56,7 +65,7 @@ def main():
     grid = np.linspace(1e-3, 4.0 * a.R0, 8001)
 
     def cdf_model(R, tau):
-        f = sigma_lbp(grid, tau, a.R0, 1.0) * 2 * np.pi * grid
+        f = sigma_lbp(grid, tau, a.R0, 1.0, a.power) * 2 * np.pi * grid
         c = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(grid))])
         return np.interp(R, grid, c / c[-1])
 

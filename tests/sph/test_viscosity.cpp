@@ -87,6 +87,87 @@ TEST(Viscosity, RigidRotationHasNoShearStress) {
   EXPECT_NEAR(max_stress(shear, true), 0.01, 0.01 * 0.05);
 }
 
+TEST(Viscosity, DifferenceFormAgainstEq18AsPrinted) {
+  // Eq. 18 as printed, V_i = sum_j m_j v_j / rho_j (x) grad_i W_ij, and its
+  // difference form (the code's), sum_j m_j (v_j - v_i) / rho_j (x) grad_i W_ij,
+  // differ by v_i (x) G_i with G_i = sum_j m_j / rho_j grad_i W_ij, the SPH
+  // gradient of 1. Both are computed here by brute force over all pairs, on the
+  // open lattice with a shear v_y = x boosted by a uniform v0 = (2, 0, 0) (an
+  // orbital speed large against the shear across h, as in a disc).
+  // Where they agree: G_i = 0 wherever the kernel sees a full lattice (its
+  // point symmetry; round-off only), so in the interior the printed form is
+  // the difference form. Where they disagree: at a free surface G_i is the
+  // gradient of the kernel's filling, n W_1D(d) with W_1D the marginal
+  // (plane-integrated) kernel and d = dx/2 the distance to the continuum edge;
+  // the face plane's own particles add nothing along n, the deeper planes are at
+  // full density. For M4 with h = 1.2 dx: W_1D(dx/2) = (2/h) int_{q_d}^2 w(q) q dq
+  // = 4.54 per unit length. The printed form then adds a stress ~v0 / h that
+  // a uniform boost creates and the flow does not have: the code must be the
+  // difference form everywhere.
+  const Vec3 v0(2.0, 0.0, 0.0);
+  const Simulation sim = lattice_with_flow([&](const Vec3& r) { return v0 + Vec3(0.0, r.x(), 0.0); });
+  const auto& p = sim.particles();
+  const auto& vs = sim.hydro().viscous();
+  const Kernel<M4CubicSpline> W(sim.hydro().config().h, 3);
+  const double nu = sim.hydro().config().nu;
+  const std::size_t n = p.size();
+  double worst_code = 0, worst_interior = 0, face_min = 1e300, face_max = 0, x_min = 1e300;
+  for (std::size_t i = 0; i < n; ++i) x_min = std::min(x_min, p.x[i]);
+  std::size_t n_face = 0;
+  double face_stress = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double Vd[3][3] = {}, G[3] = {};
+    for (std::size_t j = 0; j < n; ++j) {
+      const double d[3] = {p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]};
+      const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (j == i || r2 >= W.support_sq) continue;
+      const double r = std::sqrt(r2), f = p.mass[j] / p.density[j] * W.dW_dr(r) / r;
+      const double dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
+      for (int a = 0; a < 3; ++a) {
+        G[a] += f * d[a];
+        for (int b = 0; b < 3; ++b) Vd[a][b] += dv[a] * f * d[b];
+      }
+    }
+    const double v[3] = {p.vx[i], p.vy[i], p.vz[i]};
+    // Eq. 19 (shear part, zeta_v = 0) of a gradient V, stored as the code stores it: nu sigma / rho.
+    auto stress = [&](const double (&V)[3][3], int a, int b) {
+      const double div = V[0][0] + V[1][1] + V[2][2];
+      return nu * (V[a][b] + V[b][a] - (a == b ? 2.0 / 3.0 * div : 0.0)) / p.density[i];
+    };
+    double Vp[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) Vp[a][b] = Vd[a][b] + v[a] * G[b];
+    const double code[6] = {vs.sxx[i], vs.syy[i], vs.szz[i], vs.sxy[i], vs.sxz[i], vs.syz[i]};
+    const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+    double diff_printed = 0;
+    for (int k = 0; k < 6; ++k) {
+      worst_code = std::max(worst_code, std::abs(code[k] - stress(Vd, ab[k][0], ab[k][1])));
+      diff_printed = std::max(diff_printed, std::abs(stress(Vp, ab[k][0], ab[k][1]) - stress(Vd, ab[k][0], ab[k][1])));
+    }
+    if (interior(p, i)) worst_interior = std::max(worst_interior, diff_printed);
+    // Particles of one face only (the lowest x plane, away from edges and corners).
+    const bool face = p.x[i] < x_min + 0.05 && p.y[i] > 0.55 && p.y[i] < 1.45 && p.z[i] > 0.55 && p.z[i] < 1.45;
+    if (face) {
+      ++n_face;
+      face_stress = std::max(face_stress, diff_printed);
+      face_min = std::min(face_min, G[0]);
+      face_max = std::max(face_max, G[0]);
+    }
+  }
+  // The shear's true stress: nu * 1 / rho = 0.01.
+  std::printf("Eq. 18: code vs difference form %.1e; printed - difference: interior %.1e, "
+              "%zu face particles' G_x in [%.3f, %.3f] per unit length (estimate 4.54), a stress of up to %.3f against the shear's 0.01\n",
+              worst_code, worst_interior, n_face, face_min, face_max, face_stress);
+  EXPECT_LT(worst_code, 1e-13);      // the code is the difference form, edges and boost included
+  EXPECT_LT(worst_interior, 1e-13);  // interior: the two forms agree
+  // Face: the printed form's extra gradient against the estimate within 25%
+  // (two planes of a lattice summed against a continuum integral), pointing
+  // into the lattice; a factor 2 or a wrong sign fails.
+  ASSERT_GT(n_face, 50u);
+  EXPECT_GT(face_min, 0.75 * 4.54);
+  EXPECT_LT(face_max, 1.25 * 4.54);
+}
+
 TEST(Viscosity, StressIsSymmetricAndTraceless) {
   // Symmetry is structural (six stored components); the trace of Eq. 19 is
   // zero for zeta_v = 0 whatever the flow, and zeta_v div v * 3 otherwise.
@@ -144,16 +225,17 @@ TEST(Viscosity, HeatingEqualsKineticEnergyLost) {
 // ---- Spreading ring (Lynden-Bell & Pringle 1974) ---------------------------
 namespace {
 // The ring's cumulative mass fraction F(R) = M(<R)/M at dimensionless time tau
-// (the LB&P Sigma integrated by the trapezium rule), tabulated on [0, 4 R0].
+// (the Sigma of nu ~ R^n integrated by the trapezium rule; n = 0 is LB&P),
+// tabulated on [0, 4 R0].
 struct RingCdf {
   static constexpr int kN = 3000;
   static constexpr double kRmax = 4.0;
   std::vector<double> F;
-  explicit RingCdf(double tau) : F(kN + 1, 0.0) {
+  RingCdf(double tau, double n) : F(kN + 1, 0.0) {
     const double dr = kRmax / kN;
     double prev = 0;
     for (int k = 1; k <= kN; ++k) {
-      const double r = k * dr, f = analytic::spreading_ring_sigma(r, tau, 1.0, 1.0) * 2 * M_PI * r;
+      const double r = k * dr, f = analytic::spreading_ring_sigma(r, tau, 1.0, 1.0, n) * 2 * M_PI * r;
       F[k] = F[k - 1] + 0.5 * (prev + f) * dr;
       prev = f;
     }
@@ -170,10 +252,10 @@ struct RingCdf {
 // squares of the empirical F at each particle, (k + 1/2)/N for the k-th
 // innermost (equal masses), by golden section on [0.002, 0.2]; and the rms
 // residual of F there.
-std::pair<double, double> fit_tau(std::vector<double> R) {
+std::pair<double, double> fit_tau(std::vector<double> R, double n) {
   std::sort(R.begin(), R.end());
   auto cost = [&](double tau) {
-    const RingCdf F(tau);
+    const RingCdf F(tau, n);
     double c = 0;
     for (std::size_t k = 0; k < R.size(); ++k) c += std::pow((k + 0.5) / R.size() - F(R[k]), 2);
     return c / R.size();
@@ -191,37 +273,84 @@ std::pair<double, double> fit_tau(std::vector<double> R) {
 
 struct RingFit {
   double nu = 0, tau_s = 0, worst_rms = 0;
+  double law_drift = 0;  // mean over particles of nu_i / (nu0 R_i^n) - 1 at the end (heating)
 };
 
-// Runs the ring scene with the overrides, fits tau at each snapshot time and
-// nu from tau_k = tau_s + 12 nu (t_k - t_s) / R0^2 by linear least squares
-// (tau_s, the first snapshot's tau, is fitted: the evolution alone gives nu).
-RingFit fit_ring(const std::vector<std::string>& overrides) {
+// Runs the ring scene with the overrides, fits tau at each snapshot time with
+// the profile of nu ~ R^n and nu (at R0) from tau_k = tau_s + 12 nu (t_k -
+// t_s) / R0^2 by linear least squares (tau_s, the first snapshot's tau, is
+// fitted: the evolution alone gives nu).
+RingFit fit_ring(const std::vector<std::string>& overrides, double n = 0.0) {
   Scene s = load_scene(kScenes + "viscous-ring.toml", overrides);
   Simulation sim(s);
   std::vector<double> ts, taus;
   RingFit out;
+  // nu(R0): the alpha law at the initial c_s^2 = gamma p / rho (R0 = 1, G M = 1).
+  const double nu0 = s.viscosity_law == ViscosityLaw::kConstant
+                         ? s.nu
+                         : s.alpha_ss * s.gamma * s.setup_params.at("pressure") / s.setup_params.at("density");
   for (double t : {0.01, 1.667, 3.333, 5.0, 6.667, 8.333, 10.0, 11.667, 13.333}) {
     sim.advance_to(t);
     std::vector<double> R;
     for (std::size_t i = 0; i < sim.particles().size(); ++i) R.push_back(std::hypot(sim.particles().x[i], sim.particles().y[i]));
-    const auto [tau, rms] = fit_tau(R);
+    const auto [tau, rms] = fit_tau(R, n);
     ts.push_back(t);
     taus.push_back(tau);
     out.worst_rms = std::max(out.worst_rms, rms);
   }
-  const double n = ts.size();
+  if (s.physical_viscosity) {
+    const auto& p = sim.particles();
+    const auto& nu = sim.hydro().viscous().nu;
+    double d = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) d += nu[i] / (nu0 * std::pow(std::hypot(p.x[i], p.y[i]), n));
+    out.law_drift = d / p.size() - 1;
+  }
+  const double nk = ts.size();
   double st = 0, su = 0, stt = 0, stu = 0;
   for (std::size_t k = 0; k < ts.size(); ++k) {
     st += ts[k]; su += taus[k]; stt += ts[k] * ts[k]; stu += ts[k] * taus[k];
   }
-  const double slope = (n * stu - st * su) / (n * stt - st * st);
+  const double slope = (nk * stu - st * su) / (nk * stt - st * st);
   out.nu = slope / 12.0;
-  out.tau_s = (su - slope * st) / n + slope * ts[0];
-  std::printf("ring %s: nu fitted %.4e (%.3f x %.1e), tau %.5f at t = 0.01, %.5f at t = 13.333, worst rms of F %.4f\n",
-              overrides.empty() ? "" : overrides.back().c_str(), out.nu, out.nu / s.nu, s.nu, out.tau_s,
-              taus.back(), out.worst_rms);
+  out.tau_s = (su - slope * st) / nk + slope * ts[0];
+  std::printf("ring %s (profile of nu ~ R^%.1f): nu(R0) fitted %.4e (%.3f x %.1e), tau %.5f at t = 0.01, %.5f at "
+              "t = 13.333, worst rms of F %.4f, nu / law at the end %+.4f\n",
+              overrides.empty() ? "" : overrides.back().c_str(), n, out.nu, out.nu / nu0, nu0, out.tau_s, taus.back(),
+              out.worst_rms, out.law_drift);
   return out;
+}
+
+TEST(Viscosity, RingGreensFunctionsSolveTheDiffusionEquation) {
+  // The profiles the ring fits use (analytic.hpp), for nu = nu0 R^n with n = 0
+  // (Lynden-Bell & Pringle) and n = 3/2 (the alpha law at uniform c_s), against
+  // the thin-disc equation dSigma/dt = (3/R) d/dR [R^1/2 d/dR (nu Sigma R^1/2)]
+  // (Pringle 1981 Eq. 2.10) by central differences, step 5e-4 in R (truncation
+  // ~(step / ring width)^2 ~ 2e-5 of dSigma/dt; 8e-5 at step 1e-3, as it should),
+  // and their mass, 1 at the ring's times (what leaves through R = 0 is
+  // exp(-1/tau) small). An independent finite-volume solve of the equation
+  // (outside the code) matched both profiles to 6e-7 of the peak.
+  const double nu0 = 1e-4;
+  for (double n : {0.0, 1.5}) {
+    auto sigma = [&](double R, double t) { return analytic::spreading_ring_sigma(R, 12 * nu0 * t, 1.0, 1.0, n); };
+    auto u = [&](double R, double t) { return nu0 * std::pow(R, n) * sigma(R, t) * std::sqrt(R); };
+    const double t = 0.024 / (12 * nu0), e = 5e-4, et = 1e-3 * t;
+    double worst = 0, scale = 0;
+    for (double R = 0.8; R <= 1.2001; R += 0.02) {
+      const double lhs = (sigma(R, t + et) - sigma(R, t - et)) / (2 * et);
+      auto flux = [&](double r) { return std::sqrt(r) * (u(r + e, t) - u(r - e, t)) / (2 * e); };
+      const double rhs = 3 / R * (flux(R + e) - flux(R - e)) / (2 * e);
+      worst = std::max(worst, std::abs(lhs - rhs));
+      scale = std::max(scale, std::abs(lhs));
+    }
+    double mass = 0;
+    for (int k = 1; k <= 40000; ++k) {
+      const double R = k * 1e-4;
+      mass += 2 * M_PI * R * sigma(R, t) * 1e-4;
+    }
+    std::printf("ring Green's function n = %.1f: PDE residual %.1e of dSigma/dt, mass %.8f\n", n, worst / scale, mass);
+    EXPECT_LT(worst, 1e-4 * scale) << n;  // a wrong power of x or of tau_m is O(1)
+    EXPECT_NEAR(mass, 1.0, 1e-6) << n;
+  }
 }
 
 // The coarse rung of docs/verification.md (spacing 0.03 at the peak, h = 0.036:
@@ -260,6 +389,34 @@ TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
   // rms ~0.03; measured 0.032 at every time).
   EXPECT_NEAR(f.tau_s, 0.016, 0.0016);
   EXPECT_LT(f.worst_rms, 0.04);
+
+  // The Shakura-Sunyaev law of the paper, nu = alpha_ss c_s H with H = R c_s /
+  // sqrt(M1 / R): at the ring's uniform c_s = 0.005 (alpha 4, nu(R0) = 1e-4)
+  // nu = 1e-4 R^3/2, and the ring spreads as that power law's Green's function
+  // (analytic.hpp), fitted here with tau = 12 nu(R0) t / R0^2. The ring starts
+  // from the LB&P profile of the same width (variance tau0 R0^2 / 2 in R for
+  // either law); tau_s is fitted, so the start enters nu only through the
+  // profile's skew, which the joint fit averages.
+  // gamma = 1.0001 keeps c_s uniform and constant (the viscous heating, ~3e-3 in
+  // eps, is 1% of eps = 0.25; at gamma 1.01 it would double c_s^2 and nu).
+  const RingFit ss = fit_ring({kCoarse[0], kCoarse[1], "gas.gamma=1.0001", "viscosity.law=\"shakura_sunyaev\"",
+                               "viscosity.alpha_ss=4"},
+                              1.5);
+  const double physical_ss = (ss.nu - av.nu) / 1e-4;
+  std::printf("alpha-law ring, spacing 0.03: nu(R0)_fit / nu(R0) %.3f, physical part %.3f (constant nu %.3f)\n",
+              ss.nu / 1e-4, physical_ss, physical);
+  // The premise: each particle's nu is still the law at the initial c_s
+  // (heating 1% of eps; measured +1.5% at the end, mean over particles).
+  EXPECT_LT(std::abs(ss.law_drift), 0.03);
+  // Same h, ring width and neighbours as the constant-nu ring, and nu within
+  // +-15% of it over the ring's +-1.5 widths: the same discretisation error, so
+  // the physical parts agree within 15% (measured 1.178 against 1.254: 0.94;
+  // 0.98 at spacing 0.015, docs/verification.md). A nu 15% off (c_s for c_s^2
+  // is 200x, a factor 2 is 2x) fails.
+  EXPECT_GT(physical_ss / physical, 0.85);
+  EXPECT_LT(physical_ss / physical, 1.15);
+  EXPECT_NEAR(ss.tau_s, 0.016, 0.0016);
+  EXPECT_LT(ss.worst_rms, 0.04);
 }
 
 TEST(Viscosity, InviscidRingDoesNotSpread) {
