@@ -411,8 +411,8 @@ TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
   // Same h, ring width and neighbours as the constant-nu ring, and nu within
   // +-15% of it over the ring's +-1.5 widths: the same discretisation error, so
   // the physical parts agree within 15% (measured 1.178 against 1.254: 0.94;
-  // 0.98 at spacing 0.015, docs/verification.md). A nu 15% off (c_s for c_s^2
-  // is 200x, a factor 2 is 2x) fails.
+  // 0.98 and 0.95 at spacings 0.015 and 0.0075, docs/verification.md). A nu
+  // 15% off fails (c_s for c_s^2 is 200x, a factor 2 is 2x).
   EXPECT_GT(physical_ss / physical, 0.85);
   EXPECT_LT(physical_ss / physical, 1.15);
   EXPECT_NEAR(ss.tau_s, 0.016, 0.0016);
