@@ -24,7 +24,7 @@
 //   now, so that it gets forces, the closing half kick of the elapsed time and
 //   a new, shorter step. The step is then an ordinary kick-drift-kick of the
 //   elapsed time: no energy is created or lost by the wake-up itself.
-// The force passes gather both (LimiterGather in hydro.cpp), so the limiter
+// The force passes gather both (LimiterGather in hydro_terms.hpp), so the limiter
 // adds no neighbour loop.
 #include <algorithm>
 #include <cmath>

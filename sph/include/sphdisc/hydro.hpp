@@ -122,22 +122,22 @@ class Hydro {
   bool adaptive_h() const { return cfg_.adaptive_h; }
   double kernel_w(double r) const;  // W(r, h), for tests and boundaries
 
-  using DensityPass = std::function<void(Particles&, const NeighbourGrid&, const ActiveSet*)>;
-  using ViscousPass = std::function<void(Particles&, const NeighbourGrid&, ViscousState&, const ActiveSet*)>;
-  using AdaptiveDensityPass = std::function<void(Particles&, const LevelGrid&, const ActiveSet*, HydroFloors&)>;
-  using AdaptivePass = std::function<void(Particles&, const LevelGrid&, ViscousState&, const ActiveSet*)>;
+  // A pass over a neighbour search: the grid of fixed h or the levels of adaptive h.
+  template <class Search>
+  using DensityPassOn = std::function<void(Particles&, const Search&, const ActiveSet*, HydroFloors&)>;
+  template <class Search>
+  using PassOn = std::function<void(Particles&, const Search&, ViscousState&, const ActiveSet*)>;
 
  private:
   HydroConfig cfg_;
   ViscousState visc_;
   HydroFloors floors_;
-  DensityPass density_pass_;
-  ViscousPass gradient_pass_;
-  ViscousPass force_pass_;
+  DensityPassOn<NeighbourGrid> density_pass_;
+  PassOn<NeighbourGrid> gradient_pass_, force_pass_;
   // Adaptive h: the same three passes over the levels of h.
   LevelGrid levels_;
-  AdaptiveDensityPass adaptive_density_;
-  AdaptivePass adaptive_gradient_, adaptive_force_;
+  DensityPassOn<LevelGrid> adaptive_density_;
+  PassOn<LevelGrid> adaptive_gradient_, adaptive_force_;
 };
 
 }  // namespace sphdisc

@@ -1,0 +1,139 @@
+// The density pass: rho_i of Eq. 11 (self term included), with fixed h at the
+// paper's h and with adaptive h together with h_i and Omega_i, then the
+// equation of state (Eq. 4) and the sound speed.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "hydro_passes.hpp"
+
+namespace sphdisc::hydro_detail {
+namespace {
+
+// How often the adaptive solve held a particle at a floor or bound (HydroFloors).
+struct FloorCounts {
+  std::uint64_t& omega, & h_max, & h_min;
+};
+
+// Eq. 11 at the one h.
+template <class K>
+double solve_density(const FixedH<K>& s, Particles& p, const NeighbourGrid& grid, const HydroConfig&, std::size_t i,
+                     FloorCounts) {
+  double rho = p.mass[i] * s.W.W(0.0);
+  grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i, [&](std::size_t j, double, double, double, double r2) {
+    rho += p.mass[j] * s.W.W(std::sqrt(r2));
+  });
+  return rho;
+}
+
+// Per-thread scratch list of (r, m_j) for the h iteration.
+std::vector<std::pair<double, double>>& candidates_scratch() {
+  thread_local std::vector<std::pair<double, double>> v;
+  return v;
+}
+
+// rho_i and h_i together (the "grad-h" SPH of Springel & Hernquist 2002; Price
+// 2012 Sect. 2.3): h_i = eta (m_i / rho_i)^(1/d) with rho_i = sum_j m_j W(r_ij, h_i)
+// (Eq. 11 at h_i), by Newton-Raphson on f(h) = rho(h) - m_i (eta/h)^d kept
+// inside a bisection bracket, and Omega_i = 1 - (dh/drho) sum_j m_j dW_ij/dh.
+// A particle whose root lies beyond [h_min, h_max] keeps the bound (Omega = 1).
+// Stores h_i and Omega_i; returns rho_i.
+template <class K>
+double solve_density(const AdaptiveH<K>& s, Particles& p, const LevelGrid& levels, const HydroConfig& c,
+                     std::size_t i, FloorCounts floors) {
+  const KernelOfH<K>& W = s.W;
+  const int d = c.dimensions;
+  const double eta_d = s.eta_d;
+  const double m_i = p.mass[i];
+  double h = std::clamp(p.smoothing_length[i], c.h_min, c.h_max);
+  double lo = c.h_min, hi = c.h_max;
+  double rho = 0, dsum = 0;  // sum m W and sum m dW/dh at h
+  bool capped = false;
+  // Candidates within a radius a little beyond the support are gathered
+  // once and reused by the iterations (gathered again only if h outgrows it).
+  auto& cand = candidates_scratch();
+  double gathered = 0;
+  for (int iter = 0; iter < 100; ++iter) {
+    if (K::kSupport * h > gathered) {
+      gathered = std::min(1.1 * K::kSupport * h, K::kSupport * c.h_max * (1 + 1e-12));
+      gathered = std::max(gathered, K::kSupport * h);
+      cand.clear();
+      levels.gather(p, p.x[i], p.y[i], p.z[i], gathered, i, [&](std::size_t j, double, double, double, double r2) {
+        cand.push_back({std::sqrt(r2), p.mass[j]});
+      });
+    }
+    const double inv_h = 1.0 / h, norm = W.sigma * W.inv_pow(inv_h);
+    // Self term: W(0, h) and dW(0, h)/dh = -d W(0, h) / h.
+    rho = m_i * norm * K::w(0.0);
+    dsum = -d * rho * inv_h;
+    for (const auto& [r, m_j] : cand) {
+      const double q = r * inv_h;
+      if (q >= K::kSupport) continue;
+      const double w = K::w(q);
+      rho += m_j * norm * w;
+      // dW/dh = -(sigma / h^(d+1)) (d w + q w')
+      dsum -= m_j * norm * inv_h * (d * w + q * K::dw_dq(q));
+    }
+    const double rho_h = m_i * eta_d * norm / W.sigma;  // m (eta/h)^d
+    const double f = rho - rho_h;
+    if ((f < 0 && h >= c.h_max) || (f > 0 && h <= c.h_min)) {
+      capped = true;
+      ++(f < 0 ? floors.h_max : floors.h_min);
+      break;
+    }
+    if (f < 0) lo = h; else hi = h;
+    const double fp = dsum + d * rho_h * inv_h;
+    double h_new = fp > 0 ? h - f / fp : -1.0;
+    if (!(h_new > lo && h_new < hi)) {
+      // Outside the bracket: try a bound itself if the root may lie beyond
+      // it (so a capped particle ends exactly on the cap), else bisect.
+      if (f < 0 && hi == c.h_max) h_new = c.h_max;
+      else if (f > 0 && lo == c.h_min && c.h_min > 0) h_new = c.h_min;
+      else h_new = 0.5 * (lo + hi);
+    }
+    const bool done = std::abs(h_new - h) < c.h_tolerance * h;
+
+    if (done) break;  // rho and Omega are those at h, which is within tolerance of the root
+    h = h_new;
+  }
+  double omega = 1.0;
+  if (!capped) omega = 1.0 + h / (d * rho) * dsum;
+  // Omega -> 0 would blow up the pressure force: a guard for pathological
+  // clumps, counted (HydroFloors) so that a run says when it bound.
+  if (omega < 0.1) {
+    omega = 0.1;
+    ++floors.omega;
+  }
+  p.smoothing_length[i] = h;
+  p.grad_h[i] = omega;
+  return rho;
+}
+
+}  // namespace
+
+template <class S>
+void density_pass(Particles& p, const typename S::Search& search, const S& s, const HydroConfig& c,
+                  const ActiveSet* active, HydroFloors& floors) {
+  const std::size_t n = active ? active->size() : p.size();
+  std::uint64_t n_omega = 0, n_hmax = 0, n_hmin = 0;
+#pragma omp parallel for schedule(dynamic, S::kChunk) reduction(+ : n_omega, n_hmax, n_hmin)
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = active ? (*active)[k] : k;
+    const double rho = solve_density(s, p, search, c, i, FloorCounts{n_omega, n_hmax, n_hmin});
+    p.density[i] = rho;
+    p.pressure[i] = (c.gamma - 1.0) * rho * p.internal_energy[i];
+    p.sound_speed[i] = std::sqrt(c.gamma * p.pressure[i] / rho);
+  }
+  floors.omega_floor += n_omega;
+  floors.h_max += n_hmax;
+  floors.h_min += n_hmin;
+}
+
+#define SPHDISC_DENSITY_PASS(S)                                                                          \
+  template void density_pass<S>(Particles&, const typename S::Search&, const S&, const HydroConfig&, \
+                                const ActiveSet*, HydroFloors&);
+SPHDISC_HYDRO_SMOOTHINGS(SPHDISC_DENSITY_PASS)
+
+}  // namespace sphdisc::hydro_detail

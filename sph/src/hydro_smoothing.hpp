@@ -1,0 +1,149 @@
+#pragma once
+// Internal to the hydro passes: the smoothing policy a pass is instantiated
+// with. It names the neighbour search, the kernel at a particle's h and the
+// kernel gradient of a pair:
+//   FixedH<K>     the paper's one h: a grid of cells 2h wide and one
+//                 symmetric gradient grad_i W(r_ij, h) per pair;
+//   AdaptiveH<K>  h_i per particle ("grad-h" SPH, docs/physics.md): the
+//                 levels of h and the gradients at h_i and at h_j.
+// Fixed h is the special case h_i = h_j = h, Omega = 1; it keeps its one
+// gradient so that its sums are evaluated exactly as with a single kernel.
+// The density solve of each policy is in hydro_density.cpp.
+#include <cmath>
+#include <cstddef>
+
+#include "sphdisc/hydro.hpp"
+
+namespace sphdisc::hydro_detail {
+
+// What the passes need of particle i's own smoothing.
+struct Centre {
+  double h, inv_h;
+};
+
+// A pair with one h: grad_i W_ij = f r_ij.
+struct SymmetricPair {
+  double r, f;
+  double h;   // h_i = h_j = h_ij
+  double xi;  // Eq. 13's xi (absolute)
+  double h_j() const { return h; }
+  double h_ij() const { return h; }
+  double xi_ij() const { return xi; }
+};
+
+// A pair with h_i and h_j: grad_i W(r_ij, h_i) = fi r_ij, grad_i W(r_ij, h_j) = fj r_ij.
+struct GradHPair {
+  double r, fi, fj;
+  double hi, hj;
+  double xi_factor;  // xi in units of h_ij^2
+  double h_j() const { return hj; }
+  // Eq. 13 with h_ij = (h_i + h_j) / 2.
+  double h_ij() const { return 0.5 * (hi + hj); }
+  double xi_ij() const {
+    const double m = h_ij();
+    return xi_factor * m * m;
+  }
+};
+
+template <class K>
+struct FixedH {
+  using KernelType = K;
+  using Search = NeighbourGrid;
+  using Pair = SymmetricPair;
+  static constexpr int kChunk = 256;  // OpenMP dynamic chunk of the particle loops
+
+  Kernel<K> W;
+  double xi;
+  explicit FixedH(const HydroConfig& c) : W(c.h, c.dimensions), xi(c.xi) {}
+
+  Centre centre(const Particles&, std::size_t) const { return {W.h, W.inv_h}; }
+  // Every j != i inside i's support (the gather sums).
+  template <class F>
+  void gather(const Search& s, const Particles& p, std::size_t i, const Centre&, F&& f) const {
+    s.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i, f);
+  }
+  // Every j != i inside either support: with one h, the same.
+  template <class F>
+  void pairs(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
+    gather(s, p, i, ci, f);
+  }
+  // m_j / rho_j grad_i W_ij / r_ij, the weight of Eq. 18.
+  double weighted_gradient(double m_over_rho, double r, const Centre&) const {
+    return m_over_rho * W.dW_dr(r) / r;
+  }
+  // p_i / (Omega_i rho_i^2): Omega = 1 with one h.
+  double pressure_factor(const Particles&, std::size_t, double p_over_rho2) const { return p_over_rho2; }
+  // The pair's gradient; false where it contributes nothing (r = 0).
+  bool pair(const Particles&, std::size_t, const Centre&, double r2, Pair& g) const {
+    if (r2 <= 0) return false;
+    g.r = std::sqrt(r2);
+    g.f = W.dW_dr(g.r) / g.r;
+    g.h = W.h;
+    g.xi = xi;
+    return true;
+  }
+};
+
+// W(r, h) = sigma_d / h^d w(r/h) for a per-particle h: the r derivative.
+template <class K>
+struct KernelOfH {
+  int dim;
+  double sigma;
+  explicit KernelOfH(int d) : dim(d), sigma(K::sigma(d)) {}
+  double inv_pow(double inv_h) const {  // h^-d, d <= 3
+    return dim == 1 ? inv_h : dim == 2 ? inv_h * inv_h : inv_h * inv_h * inv_h;
+  }
+  // dW/dr / r (the factor of r_ij in grad W), zero outside the support.
+  double grad_over_r(double r, double inv_h) const {
+    const double q = r * inv_h;
+    if (q >= K::kSupport || r <= 0) return 0.0;
+    return sigma * inv_pow(inv_h) * inv_h * K::dw_dq(q) / r;
+  }
+};
+
+template <class K>
+struct AdaptiveH {
+  using KernelType = K;
+  using Search = LevelGrid;
+  using Pair = GradHPair;
+  static constexpr int kChunk = 64;
+
+  KernelOfH<K> W;
+  double xi_factor;
+  double eta_d;  // eta^d of h = eta (m / rho)^(1/d)
+  explicit AdaptiveH(const HydroConfig& c)
+      : W(c.dimensions), xi_factor(c.xi_factor), eta_d(std::pow(c.h_factor, c.dimensions)) {}
+
+  Centre centre(const Particles& p, std::size_t i) const {
+    const double h = p.smoothing_length[i];
+    return {h, 1.0 / h};
+  }
+  template <class F>
+  void gather(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
+    s.gather(p, p.x[i], p.y[i], p.z[i], K::kSupport * ci.h, i, f);
+  }
+  // r_ij < 2 max(h_i, h_j): the gather-scatter sums of the forces.
+  template <class F>
+  void pairs(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
+    s.pairs(p, i, K::kSupport * ci.h, f);
+  }
+  double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {
+    return m_over_rho * W.grad_over_r(r, ci.inv_h);
+  }
+  // p_i / (Omega_i rho_i^2), Omega_i from the density pass.
+  double pressure_factor(const Particles& p, std::size_t i, double) const {
+    return p.pressure[i] / (p.grad_h[i] * p.density[i] * p.density[i]);
+  }
+  // False where neither support reaches (a superset of pairs is searched).
+  bool pair(const Particles& p, std::size_t j, const Centre& ci, double r2, Pair& g) const {
+    g.r = std::sqrt(r2);
+    g.hi = ci.h;
+    g.hj = p.smoothing_length[j];
+    g.fi = W.grad_over_r(g.r, ci.inv_h);
+    g.fj = W.grad_over_r(g.r, 1.0 / g.hj);
+    g.xi_factor = xi_factor;
+    return !(g.fi == 0.0 && g.fj == 0.0);
+  }
+};
+
+}  // namespace sphdisc::hydro_detail

@@ -1,0 +1,196 @@
+#pragma once
+// Internal to the hydro passes: the terms a force pass sums over a neighbour
+// pair, which of them a pass is instantiated with (TermSet), and the
+// per-particle stores. Each pair term comes in the form of the smoothing
+// policy's pair (hydro_smoothing.hpp): one symmetric gradient at the
+// paper's h, or the gradients at h_i and h_j with the grad-h factors.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "hydro_smoothing.hpp"
+#include "sphdisc/hydro.hpp"
+
+namespace sphdisc::hydro_detail {
+
+// The terms of the momentum and energy equations a force pass sums:
+// the pressure (Eqs. 7-9), Monaghan's artificial viscosity (Eqs. 12-14) and
+// the Flebbe et al. physical viscosity (Eq. 20). An absent term is not
+// computed and its state not read. TermSet<false, false, true> is the
+// parabolic part alone (a super-time-stepping stage).
+template <bool Pressure, bool ArtificialViscosity, bool PhysicalViscosity>
+struct TermSet {
+  static constexpr bool kPressure = Pressure;
+  static constexpr bool kArtificialViscosity = ArtificialViscosity;
+  static constexpr bool kPhysicalViscosity = PhysicalViscosity;
+  // Eq. 14 applies the viscosity as a factor (1 + eta_ij) of the pressure term.
+  static_assert(Pressure || !ArtificialViscosity, "the artificial viscosity of Eq. 14 scales the pressure term");
+  static_assert(Pressure || PhysicalViscosity, "a force pass with no term");
+};
+
+// The time-step limiter's gather, one neighbour j of an active particle i at a
+// time (Saitoh & Makino 2009): the shortest step among i's neighbours (a step
+// of 0 ticks is a particle injected this substep, not yet on a step), and, into
+// j, the Courant step C h_j / v_sig,ij of the pair (v_sig symmetric in i and j,
+// so it is the step j would choose itself were it active). The push is an
+// atomic minimum: order-independent, hence the same with any thread count.
+struct LimiterGather {
+  std::uint64_t shortest = std::numeric_limits<std::uint64_t>::max();
+  void visit(Particles& p, std::size_t j, double courant_h_j, double v_sig) {
+    if (p.tick_length[j] > 0) shortest = std::min(shortest, p.tick_length[j]);
+    const double dt = courant_h_j / v_sig;
+    std::atomic_ref<double> target(p.dt_signal[j]);
+    double cur = target.load(std::memory_order_relaxed);
+    while (dt < cur && !target.compare_exchange_weak(cur, dt, std::memory_order_relaxed)) {
+    }
+  }
+};
+
+// ---- The velocity gradient and stress (Eqs. 16-19) -------------------------
+
+// One neighbour's term of Eq. 18, V_ab += (v_j - v_i)_a f r_ij,b, where
+// f r_ij = m_j / rho_j grad_i W_ij.
+inline void add_velocity_gradient(double (&V)[3][3], const Particles& p, std::size_t i, std::size_t j, double f,
+                                  double dx, double dy, double dz) {
+  const double g[3] = {f * dx, f * dy, f * dz};
+  const double dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) V[a][b] += dv[a] * g[b];
+}
+
+// From the velocity gradient V_ab of particle i: the kinematic viscosity of
+// the scene's law, the shear of Eq. 19 and the stress of Eq. 16, stored
+// divided by rho_i^2 as Eq. 20 uses it.
+inline void store_stress(const Particles& p, ViscousState& vs, const HydroConfig& c, std::size_t i,
+                         const double (&V)[3][3]) {
+  const double trace_factor = 2.0 / c.dimensions;  // 2/3 in 3D (Eq. 17)
+  const double div = V[0][0] + V[1][1] + V[2][2];
+  double nu = c.nu;
+  if (c.viscosity_law == ViscosityLaw::kShakuraSunyaev) {
+    const double rxy = std::hypot(p.x[i], p.y[i]);
+    nu = shakura_sunyaev_nu(c.alpha_ss, p.sound_speed[i], rxy, c.central_mass);
+  }
+  const double eta_v = p.density[i] * nu;
+  const double inv_rho2 = 1.0 / (p.density[i] * p.density[i]);
+  auto sigma = [&](int a, int b) { return V[a][b] + V[b][a] - (a == b ? trace_factor * div : 0.0); };
+  const double bulk = c.zeta_v * div;  // Eq. 16 second term (zeta_v = 0 by default)
+  vs.sxx[i] = (eta_v * sigma(0, 0) + bulk) * inv_rho2;
+  vs.syy[i] = (eta_v * sigma(1, 1) + bulk) * inv_rho2;
+  vs.szz[i] = (eta_v * sigma(2, 2) + bulk) * inv_rho2;
+  vs.sxy[i] = eta_v * sigma(0, 1) * inv_rho2;
+  vs.sxz[i] = eta_v * sigma(0, 2) * inv_rho2;
+  vs.syz[i] = eta_v * sigma(1, 2) * inv_rho2;
+  vs.nu[i] = nu;
+}
+
+// ---- The force terms of one pair -------------------------------------------
+
+// Particle i's share of the pressure terms.
+struct PressureOf {
+  double rho, p;
+  double Pi;  // p_i / rho_i^2
+  double A;   // p_i / (Omega_i rho_i^2), the grad-h pressure factor (= Pi with fixed h)
+};
+
+// The pair's separation r_ij = r_i - r_j, velocity v_ij = v_i - v_j and m_j.
+struct PairKinematics {
+  double dx, dy, dz, vx, vy, vz, m_j;
+  double v_dot_r() const { return vx * dx + vy * dy + vz * dz; }
+};
+
+// The sums over i's neighbours.
+struct ForceSums {
+  double ax = 0, ay = 0, az = 0, du = 0;
+};
+
+// Eqs. 7 and 14 with one h: -m_j (p_i/rho_i^2 + p_j/rho_j^2)(1 + eta_ij) grad_i W_ij;
+// and Eq. 9 for the gas pressure (the exact SPH form of -(p/rho) div v with
+// summation density) plus half the symmetric artificial-viscosity term, so
+// that sum m (eps + v^2/2) is conserved pair by pair.
+inline void add_pressure(const SymmetricPair& g, const PairKinematics& k, const PressureOf& i, const Particles& p,
+                         std::size_t j, double eta, bool /*approaching*/, ForceSums& s) {
+  const double gx = g.f * k.dx, gy = g.f * k.dy, gz = g.f * k.dz;  // grad_i W_ij
+  const double P = pair::pressure_term(i.p, i.rho, p.pressure[j], p.density[j], eta);
+  s.ax -= k.m_j * P * gx;
+  s.ay -= k.m_j * P * gy;
+  s.az -= k.m_j * P * gz;
+  s.du += k.m_j * (i.Pi + 0.5 * (P - (i.Pi + p.pressure[j] / (p.density[j] * p.density[j])))) *
+          (k.vx * gx + k.vy * gy + k.vz * gz);
+}
+
+// The same with h_i and h_j and the grad-h terms (Price 2012 Eqs. 34-35 in the
+// paper's notation):
+//   dv_i/dt = -sum_j m_j [p_i/(Omega_i rho_i^2) grad W(h_i) + p_j/(Omega_j rho_j^2) grad W(h_j)
+//                         + eta_ij (p_i/rho_i^2 + p_j/rho_j^2) mean(grad W)]
+//   deps_i/dt = sum_j m_j [p_i/(Omega_i rho_i^2) v_ij.grad W(h_i) + eta_ij/2 (...) v_ij.mean(grad W)]
+// the artificial viscosity (Eq. 14, eta_ij of Eq. 13 at h_ij) on the mean kernel
+// gradient. Every pair term is antisymmetric, so momentum and total energy
+// are conserved pair by pair as with fixed h.
+inline void add_pressure(const GradHPair& g, const PairKinematics& k, const PressureOf& i, const Particles& p,
+                         std::size_t j, double eta, bool approaching, ForceSums& s) {
+  const double rho_j = p.density[j], p_j = p.pressure[j];
+  const double A_j = p_j / (p.grad_h[j] * rho_j * rho_j);
+  double f = i.A * g.fi + A_j * g.fj;
+  double e = i.A * g.fi;
+  if (approaching) {
+    const double av = eta * (i.Pi + p_j / (rho_j * rho_j)) * 0.5 * (g.fi + g.fj);
+    f += av;
+    e += 0.5 * av;
+  }
+  s.ax -= k.m_j * f * k.dx;
+  s.ay -= k.m_j * f * k.dy;
+  s.az -= k.m_j * f * k.dz;
+  s.du += k.m_j * e * k.v_dot_r();
+}
+
+// Eq. 20, m_j (t_i/rho_i^2 + t_j/rho_j^2) . grad_i W_ij, and the thermal-energy
+// form of the viscous heating that makes the total energy of Eq. 22 conserved
+// pair by pair: du_i/dt -= m_j v_ij . (t_i/rho_i^2) . grad_i W_ij. Si is i's
+// stress over rho_i^2 (xx, yy, zz, xy, xz, yz).
+inline void add_stress(const SymmetricPair& g, const PairKinematics& k, const double (&Si)[6],
+                       const ViscousState& vs, std::size_t j, ForceSums& s) {
+  const double gx = g.f * k.dx, gy = g.f * k.dy, gz = g.f * k.dz;
+  const double Sj[6] = {vs.sxx[j], vs.syy[j], vs.szz[j], vs.sxy[j], vs.sxz[j], vs.syz[j]};
+  const double T[6] = {Si[0] + Sj[0], Si[1] + Sj[1], Si[2] + Sj[2],
+                       Si[3] + Sj[3], Si[4] + Sj[4], Si[5] + Sj[5]};
+  s.ax += k.m_j * (T[0] * gx + T[3] * gy + T[4] * gz);
+  s.ay += k.m_j * (T[3] * gx + T[1] * gy + T[5] * gz);
+  s.az += k.m_j * (T[4] * gx + T[5] * gy + T[2] * gz);
+  const double sgx = Si[0] * gx + Si[3] * gy + Si[4] * gz;
+  const double sgy = Si[3] * gx + Si[1] * gy + Si[5] * gz;
+  const double sgz = Si[4] * gx + Si[5] * gy + Si[2] * gz;
+  s.du -= k.m_j * (k.vx * sgx + k.vy * sgy + k.vz * sgz);
+}
+
+// Eq. 20 with each stress on its own particle's kernel gradient.
+inline void add_stress(const GradHPair& g, const PairKinematics& k, const double (&Si)[6],
+                       const ViscousState& vs, std::size_t j, ForceSums& s) {
+  const double gix = g.fi * k.dx, giy = g.fi * k.dy, giz = g.fi * k.dz;
+  const double gjx = g.fj * k.dx, gjy = g.fj * k.dy, gjz = g.fj * k.dz;
+  const double sgx = Si[0] * gix + Si[3] * giy + Si[4] * giz;
+  const double sgy = Si[3] * gix + Si[1] * giy + Si[5] * giz;
+  const double sgz = Si[4] * gix + Si[5] * giy + Si[2] * giz;
+  s.ax += k.m_j * (sgx + vs.sxx[j] * gjx + vs.sxy[j] * gjy + vs.sxz[j] * gjz);
+  s.ay += k.m_j * (sgy + vs.sxy[j] * gjx + vs.syy[j] * gjy + vs.syz[j] * gjz);
+  s.az += k.m_j * (sgz + vs.sxz[j] * gjx + vs.syz[j] * gjy + vs.szz[j] * gjz);
+  s.du -= k.m_j * (k.vx * sgx + k.vy * sgy + k.vz * sgz);
+}
+
+// A particle's summed accelerations and d eps/dt, and its Courant limit
+// C h / v_sig with, under physical viscosity, the viscous limit C_v h^2 / nu.
+template <bool Viscous>
+inline void store_forces(Particles& p, const ViscousState& vs, const HydroConfig& c, std::size_t i, double h,
+                         const ForceSums& s, double vsig_max) {
+  p.ax[i] = s.ax;
+  p.ay[i] = s.ay;
+  p.az[i] = s.az;
+  p.du_dt[i] = s.du;
+  double dt = c.courant * h / vsig_max;
+  if constexpr (Viscous)
+    if (vs.nu[i] > 0) dt = std::min(dt, c.viscous_factor * h * h / vs.nu[i]);
+  p.dt_limit[i] = dt;
+}
+
+}  // namespace sphdisc::hydro_detail
