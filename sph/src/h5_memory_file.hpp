@@ -11,10 +11,12 @@
 #include <hdf5.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
+#include "sphdisc/internal/h5.hpp"
 
 namespace sphdisc::detail {
 
@@ -41,5 +43,50 @@ inline void commit_memory_h5(hid_t f, const std::string& path) {
   if (!ok) throw IoError(path + ": HDF5 could not build the file image (out of memory?)");
   write_bytes_atomically(path, image.data(), image.size());
 }
+
+// A file built in memory (above) through the h5 wrapper, every write checked:
+// a failure is one IoError "PATH: <kind> write failed (WHAT): disk full or
+// unwritable?". commit() writes it to PATH.
+class MemoryH5 {
+ public:
+  MemoryH5(std::string path, std::string kind) : path_(std::move(path)), kind_(std::move(kind)) {
+    h5::quiet();
+    file_ = h5::Handle(create_memory_h5(path_), H5Fclose);
+    if (!file_) throw IoError(path_ + ": cannot create " + kind_ + " file in memory");
+  }
+  hid_t id() const { return file_.id(); }
+
+  void ok(herr_t status, const std::string& what) const {
+    if (status < 0) throw IoError(path_ + ": " + kind_ + " write failed (" + what + "): disk full or unwritable?");
+  }
+  h5::Handle group(hid_t loc, const char* name) const {
+    h5::Handle g = h5::create_group(loc, name);
+    ok(g ? 0 : -1, name);
+    return g;
+  }
+  // A scalar or 1-D numeric attribute, or a fixed-length string (h5.hpp).
+  template <class T>
+  void attribute(hid_t obj, const char* name, const T& v) const {
+    ok(h5::write_attribute(obj, name, v), name);
+  }
+  void attribute(hid_t obj, const char* name, const std::string& v, H5T_str_t pad = H5T_STR_NULLTERM) const {
+    ok(h5::write_attribute(obj, name, v, pad), name);
+  }
+  // rows x cols values, chunked with the Fletcher32 checksum (h5::write_dataset);
+  // the open dataset, for its attributes.
+  template <class T>
+  h5::Handle dataset(hid_t loc, const char* name, const T* data, hsize_t rows, hsize_t cols) const {
+    herr_t s = 0;
+    h5::Handle d = h5::write_dataset(loc, name, data, rows, cols, &s);
+    ok(s, name);
+    return d;
+  }
+
+  void commit() { commit_memory_h5(file_.release(), path_); }
+
+ private:
+  std::string path_, kind_;
+  h5::Handle file_;
+};
 
 }  // namespace sphdisc::detail

@@ -62,6 +62,8 @@ template <>
 inline hid_t native_type<std::uint64_t>() { return H5T_NATIVE_UINT64; }
 template <>
 inline hid_t native_type<unsigned int>() { return H5T_NATIVE_UINT; }
+template <>
+inline hid_t native_type<int>() { return H5T_NATIVE_INT; }
 
 // ---- opening -----------------------------------------------------------------
 inline bool is_hdf5(const std::string& path) { return H5Fis_hdf5(path.c_str()) > 0; }
