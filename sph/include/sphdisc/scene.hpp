@@ -1,6 +1,6 @@
 #pragma once
 // A scene: everything a run needs, parsed once from TOML into typed, validated
-// values (the physics never sees a string). See docs/scenes.md for every key.
+// values (the physics never sees a string). Every key: scene_keys.hpp, docs/scenes.md.
 #include <array>
 #include <cstddef>
 #include <map>
@@ -30,32 +30,36 @@ enum class ViscosityLaw { kShakuraSunyaev, kConstant };
 // spacing ~h (width and mass flux independent of h).
 enum class InjectorLayout { kPaper, kNozzle };
 
+// Every scene key's member is set to the key's default by the constructor and
+// by the parser from the one key table (scene_keys.hpp); the defaults, ranges
+// and units are there and in docs/scenes.md, not here.
 struct Scene {
+  Scene();
   std::string source;  // file name, for messages and /Parameters
 
   // [binary]
-  double m1_msun = 1.0, m2_msun = 1.0;
-  double separation_cm = 1e11;
+  double m1_msun, m2_msun;
+  double separation_cm;
   double q() const { return m2_msun / m1_msun; }
 
   // [gas]
-  double gamma = 1.01;
-  double mean_molecular_weight = 1.0;
-  double initial_temperature_K = 1e4;  // for constructed initial conditions
+  double gamma;
+  double mean_molecular_weight;
+  double initial_temperature_K;  // for constructed initial conditions
 
   // [injection]
-  bool injection = true;
-  double injection_velocity_kms = 130.0;
-  double injection_temperature_K = 1e4;
-  InjectorLayout injector_layout = InjectorLayout::kPaper;
-  int injector_count = 7;                // paper layout
-  double injector_aperture_deg = 57.0;
-  double injector_distance_h = 1.0;      // paper layout: from L1 towards the primary, units of h
+  bool injection;
+  double injection_velocity_kms;
+  double injection_temperature_K;
+  InjectorLayout injector_layout;
+  int injector_count;           // paper layout
+  double injector_aperture_deg;
+  double injector_distance_h;  // paper layout: from L1 towards the primary, units of h
   // Nozzle layout: the cap's radius across the stream (d12) and the density of
   // the injected gas (rho0). The default radius is sqrt(7/pi) x 0.005: the
   // cross-section 7 h^2 that the paper's 7 injectors feed at h = 0.005.
-  double nozzle_radius = 0.0074635;
-  double injection_density = 1.0;
+  double nozzle_radius;
+  double injection_density;
   // The nozzle's cap lies on the sphere about L1 whose intersection with the
   // injection cone has exactly this radius.
   double nozzle_distance() const;
@@ -63,69 +67,70 @@ struct Scene {
   double injector_distance() const;
 
   // [sph]
-  KernelKind kernel = KernelKind::kM4CubicSpline;
-  double h = 0.005;
-  double alpha = 1.0, beta = 2.0;
-  double xi = 0.01;  // in units of h^2 (Eq. 13)
-  int dimensions = 3;
-  double particle_mass = 0;  // 0: h^d (so rho ~ rho0 near the injectors)
-  std::size_t max_particles = 10000000;  // a run beyond this stops (runaway injection)
+  KernelKind kernel;
+  double h;
+  double alpha, beta;
+  double xi;  // in units of h^2 (Eq. 13)
+  int dimensions;
+  double particle_mass;  // 0: h^d (so rho ~ rho0 near the injectors)
+  std::size_t max_particles;  // a run beyond this stops (runaway injection)
   // smoothing = "fixed" (the paper: h everywhere) or "adaptive": h_i from the
   // target neighbour number with the grad-h terms; h stays the reference
   // length (particle mass, injectors, accretion radius, bounds below).
-  bool adaptive_h = false;
-  double target_neighbours = 57.9;  // inside 2h; default eta = 1.2 for the dimension
-  double h_min_h = 0.0, h_max_h = 8.0;  // bounds on h_i, units of h
-  double h_tolerance = 1e-4;
+  bool adaptive_h;
+  double target_neighbours;  // inside 2h; default eta = 1.2 for the dimension
+  double h_min_h, h_max_h;  // bounds on h_i, units of h
+  double h_tolerance;
 
   // [viscosity] (physical, Eqs. 15-22)
-  bool physical_viscosity = false;
-  ViscosityLaw viscosity_law = ViscosityLaw::kShakuraSunyaev;
-  double alpha_ss = 0.0;
-  double nu = 0.0;       // constant law, code units
-  double zeta_v = 0.0;   // bulk viscosity coefficient (code units)
+  bool physical_viscosity;
+  ViscosityLaw viscosity_law;
+  double alpha_ss;
+  double nu;      // constant law, code units
+  double zeta_v;  // bulk viscosity coefficient (code units)
 
   // [boundaries]
-  double accretion_radius_h = 4.0;
-  double outer_radius = 0.6;
-  bool periodic[3] = {false, false, false};
-  double box_min[3] = {0, 0, 0}, box_max[3] = {1, 1, 1};
+  double accretion_radius_h;
+  double outer_radius;
+  bool periodic[3];
+  double box_min[3], box_max[3];
 
   // [time]
-  double end_time = 22.0;
-  std::vector<double> snapshot_times;   // explicit times, sorted
-  double snapshot_interval = 0.0;       // or every this much (0: only at end)
-  double diagnostics_interval = 0.1;
-  double courant = 0.3;
-  double force_factor = 0.25;
-  double energy_factor = 0.3;
-  double viscous_factor = 0.25;
-  double max_dt = 0.05;
-  int reorder_every = 25;  // steps between space-filling reorders of the arrays
+  double end_time;
+  std::vector<double> snapshot_times;  // explicit times, sorted
+  double snapshot_interval;  // or every this much (0: only at end)
+  double diagnostics_interval;
+  double courant;
+  double force_factor;
+  double energy_factor;
+  double viscous_factor;
+  double max_dt;
+  int reorder_every;  // steps between space-filling reorders of the arrays
   // Global steps (every particle on the smallest step) or individual
   // power-of-two block steps (docs/physics.md).
-  bool block_steps = false;
+  bool block_steps;
   // Block steps only: the time-step limiter of Saitoh & Makino (2009) with the
   // wake-up of Durier & Dalla Vecchia (2012) (docs/physics.md). Off only to
   // show what it prevents.
-  bool step_limiter = true;
-  double min_dt = 1e-10;           // a time-step below this stops the run (collapse)
-  double checkpoint_wall_s = 900;  // restart checkpoint every this many wall seconds (0: off)
-  double checkpoint_interval = 0;  // and every this much simulated time (0: off)
+  bool step_limiter;
+  double min_dt;               // a time-step below this stops the run (collapse)
+  double checkpoint_wall_s;    // restart checkpoint every this many wall seconds (0: off)
+  double checkpoint_interval;  // and every this much simulated time (0: off)
 
   // [physics]
-  Frame frame = Frame::kBinary;
-  bool artificial_viscosity = true;
+  Frame frame;
+  bool artificial_viscosity;
 
   // [initial]
-  InitialSetup setup = InitialSetup::kNone;
+  InitialSetup setup;
   std::map<std::string, double> setup_params;  // setup-specific numbers
 
   // Sections owned by other consumers ([observe]), with the overrides applied,
   // re-serialised as TOML text for them to parse and validate.
   std::string foreign_toml;
 
-  // Every value as key -> printable text, for /Parameters and logs.
+  // The scene's record, section.key -> text (the keys that apply, as the
+  // table formats them), for /Parameters and logs.
   std::map<std::string, std::string> flat;
 
   double accretion_radius() const { return accretion_radius_h * h; }
