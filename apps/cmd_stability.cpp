@@ -1,6 +1,6 @@
 // sphdisc stability SCENE.toml --out DIR [--matrix one-at-a-time|product]
 // [--end T] [--fast] [--only P] [--set k=v]: the stability matrix
-// part 7 (sph/include/sphdisc/stability.hpp, docs/stability.md), one
+// (apps/studies/include/sphdisc/studies/stability.hpp, docs/stability.md), one
 // parameter at a time or the full product: one line per case and
 // stability.csv in DIR. Exit 0 when every case is ok or stopped with a named
 // limit, 1 when one failed a bound, 2 for a bad option value.
@@ -14,14 +14,14 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
-#include "sphdisc/stability.hpp"
+#include "sphdisc/studies/stability.hpp"
 
 namespace {
 struct Options {
   std::string scene;
   std::string out = "stability";
   std::vector<std::string> set;
-  sphdisc::StabilityBounds bounds;
+  sphdisc::studies::StabilityBounds bounds;
   bool fast = false;
   bool overwrite = false;
   std::string only;
@@ -43,15 +43,15 @@ int run(Options& o) {
   }
   const sphdisc::Scene base = sphdisc::load_scene(o.scene, o.set);
   const auto all =
-      product ? sphdisc::stability_product(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
+      product ? sphdisc::studies::stability_product(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
                                            base.m1_msun, base.h, base.accretion_radius())
-              : sphdisc::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
+              : sphdisc::studies::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
                                           base.m1_msun, base.h, base.accretion_radius());
   // Select first, so that a bad or empty --only is reported before anything runs.
-  std::vector<sphdisc::StabilityCase> cases;
+  std::vector<sphdisc::studies::StabilityCase> cases;
   for (const auto& c : all) {
     if (o.fast && !c.fast) continue;
-    if (product ? !sphdisc::stability_case_matches(c, o.only) : !o.only.empty() && c.varied != o.only) continue;
+    if (product ? !sphdisc::studies::stability_case_matches(c, o.only) : !o.only.empty() && c.varied != o.only) continue;
     cases.push_back(c);
   }
   if (product && cases.empty())
@@ -63,21 +63,21 @@ int run(Options& o) {
   auto claim = sphdisc::OutputClaim::folder(o.out, {"stability", o.scene, sphdisc::new_or_overwrite(o.overwrite)});
   const std::string csv = (fs::path(o.out) / "stability.csv").string();
   const int w = product ? 58 : 24;
-  std::vector<sphdisc::StabilityOutcome> rows;
+  std::vector<sphdisc::studies::StabilityOutcome> rows;
   std::printf("%-*s %-8s %8s %7s %9s %9s %10s %10s %8s  %s\n", w, "case", "status", "t", "steps", "N_final", "N_max",
               "dt_min", "E_resid", "wall_s", "message");
   bool failed = false;
   for (const auto& c : cases) {
-    const auto r = sphdisc::run_stability_case(o.scene, o.set, c, o.bounds);
+    const auto r = sphdisc::studies::run_stability_case(o.scene, o.set, c, o.bounds);
     failed |= r.status == "failed";
     std::printf("%-*s %-8s %8.4g %7zu %9zu %9zu %10.3g %10.3g %8.2f  %s\n", w, c.name.c_str(), r.status.c_str(),
                 r.time_reached, r.steps, r.particles_final, r.particles_max, r.dt_min, r.energy_residual, r.wall_s,
                 r.message.c_str());
     std::fflush(stdout);
     rows.push_back(r);
-    sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::stability_csv(rows));
+    sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::studies::stability_csv(rows));
   }
-  sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::stability_csv(rows));
+  sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::studies::stability_csv(rows));
   claim.finish();
   std::printf("matrix: %s, %zu cases; stepping: %s; wrote %s\n", o.matrix.c_str(), rows.size(),
               o.bounds.stepping.empty() ? "the scene's" : o.bounds.stepping.c_str(), csv.c_str());

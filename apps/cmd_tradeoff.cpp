@@ -1,5 +1,5 @@
 // sphdisc tradeoff SCENE.toml --out DIR [--ladder quick|full] [--end T] [--set k=v]:
-// the speed/accuracy trade of a scene (observe/include/sphdisc/observe/tradeoff.hpp,
+// the speed/accuracy trade of a scene (apps/studies/include/sphdisc/studies/tradeoff.hpp,
 // docs/tradeoff.md): tradeoff.csv and tradeoff.png in DIR.
 // sphdisc tradeoff --replot DIR/tradeoff.csv [--out PNG]: the plot again.
 #include <cstdio>
@@ -9,14 +9,14 @@
 #include "command.hpp"
 #include "output_options.hpp"
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/tradeoff.hpp"
+#include "sphdisc/studies/tradeoff.hpp"
 
 namespace {
 struct Options {
   std::string scene;
   std::string replot;
   std::string out = "tradeoff";
-  sphdisc::observe::TradeoffOptions t;
+  sphdisc::studies::TradeoffOptions t;
   bool quiet = false;
   bool overwrite = false;
   CLI::Option* out_option = nullptr;  // given or not, for --replot's default
@@ -25,19 +25,19 @@ struct Options {
 int run(Options& o) {
   if (!o.replot.empty()) {
     // Re-draw the plot of an existing table (no runs).
-    const auto r = sphdisc::observe::read_tradeoff_csv(o.replot);
+    const auto r = sphdisc::studies::read_tradeoff_csv(o.replot);
     const std::string png = o.out_option->count() > 0 ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
     // Re-drawing is what --replot asks for: the folder's lock only (not while a run writes there).
     const std::string folder = std::filesystem::path(png).parent_path().string();
     auto claim = sphdisc::OutputClaim::folder(folder.empty() ? "." : folder, {"tradeoff", o.replot, sphdisc::ClaimMode::kAmend});
-    sphdisc::observe::write_tradeoff_png(png, r);
+    sphdisc::studies::write_tradeoff_png(png, r);
     std::printf("wrote %s\n", png.c_str());
     return 0;
   }
   if (o.scene.empty()) throw sphdisc::InputError("tradeoff: give a scene file (or --replot TABLE)");
   o.t.progress = !o.quiet;
   auto claim = sphdisc::OutputClaim::folder(o.out, {"tradeoff", o.scene, sphdisc::new_or_overwrite(o.overwrite)});
-  const auto r = sphdisc::observe::run_tradeoff(o.scene, o.t, o.out);
+  const auto r = sphdisc::studies::run_tradeoff(o.scene, o.t, o.out);
   claim.finish();
   std::printf("%-32s %9s %7s %9s %9s %9s %9s %9s %s\n", "run", "wall_s", "steps", "particles", "line_l1",
               "map_corr", "dr/r", "dmdot", "pareto");

@@ -6,8 +6,11 @@ target_include_directories(sphdisc_observe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 # LBFGS++ (header-only, Debian liblbfgspp-dev): the bounded optimiser of `sphdisc fit`.
 find_path(LBFGSPP_INCLUDE_DIR LBFGSB.h REQUIRED)
 target_include_directories(sphdisc_observe PRIVATE ${LBFGSPP_INCLUDE_DIR})
-# observe uses only the pure geometry of sph (units, Roche, errors); it reads
-# snapshots from files, never the simulation's memory.
+# observe takes from sph only its geometry and conventions (units, Roche lobe
+# and stream, kernel, the snapshot layout and particle field list, errors) and
+# its file helpers (atomic writes, CSV, output claims); it reads snapshots from
+# files and never runs a scene (tests/repo/test_layers.cpp checks the includes).
+# Studies that run scenes and measure them are in apps/studies.
 target_link_libraries(sphdisc_observe PUBLIC sphdisc_sph tomlplusplus::tomlplusplus
   PRIVATE sphdisc_internal PkgConfig::FFTW3 PkgConfig::CFITSIO PkgConfig::PLPLOT
   OpenMP::OpenMP_CXX)

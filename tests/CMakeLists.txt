@@ -7,7 +7,7 @@ foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-  target_link_libraries(${name} PRIVATE sphdisc_sph sphdisc_observe sphdisc_internal GTest::gtest_main
+  target_link_libraries(${name} PRIVATE sphdisc_sph sphdisc_observe sphdisc_studies sphdisc_internal GTest::gtest_main
     ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus PkgConfig::CFITSIO PNG::PNG)
   target_compile_definitions(${name} PRIVATE
     SPHDISC_SOURCE_DIR="${SPHDISC_SOURCE_DIR}"

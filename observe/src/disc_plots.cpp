@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "plot.hpp"
+#include "sphdisc/observe/plot.hpp"
 #include "sphdisc/kernel.hpp"
 #include "sphdisc/observe/quicklook.hpp"
 #include "sphdisc/roche.hpp"

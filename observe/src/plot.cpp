@@ -1,4 +1,4 @@
-#include "plot.hpp"
+#include "sphdisc/observe/plot.hpp"
 
 #include <plplot/plstream.h>
 

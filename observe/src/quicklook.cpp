@@ -6,7 +6,7 @@
 #include <numeric>
 #include <string>
 
-#include "plot.hpp"
+#include "sphdisc/observe/plot.hpp"
 
 namespace sphdisc::observe {
 namespace {

@@ -1,5 +1,5 @@
 #pragma once
-// Quick-look PNGs, drawn with PLplot (observe/src/plot.hpp): every figure has
+// Quick-look PNGs, drawn with PLplot (sphdisc/observe/plot.hpp): every figure has
 // labelled axes with units and tick labels, a colour bar for images and a
 // legend where there are several curves. Each file is written atomically;
 // errors throw IoError naming the file.

@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "sphdisc/error.hpp"
-#include "sphdisc/observe/tradeoff.hpp"
+#include "sphdisc/studies/tradeoff.hpp"
 
 namespace fs = std::filesystem;
-using namespace sphdisc::observe;
+using namespace sphdisc::studies;
 
 namespace {
 using test::read_csv;

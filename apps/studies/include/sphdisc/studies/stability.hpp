@@ -28,7 +28,7 @@
 #include <utility>
 #include <vector>
 
-namespace sphdisc {
+namespace sphdisc::studies {
 
 struct StabilityCase {
   std::string name;                    // e.g. "gamma=1.0001"
@@ -108,4 +108,4 @@ StabilityOutcome run_stability_case(const std::string& scene_path, const std::ve
 
 std::string stability_csv(const std::vector<StabilityOutcome>& rows);
 
-}  // namespace sphdisc
+}  // namespace sphdisc::studies

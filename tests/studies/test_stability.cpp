@@ -16,9 +16,10 @@
 #include "sphdisc/health.hpp"
 #include "sphdisc/roche.hpp"
 #include "sphdisc/scene.hpp"
-#include "sphdisc/stability.hpp"
+#include "sphdisc/studies/stability.hpp"
 
 using namespace sphdisc;
+using namespace sphdisc::studies;
 
 namespace {
 const std::string kScene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";

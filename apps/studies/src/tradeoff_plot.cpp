@@ -5,10 +5,12 @@
 #include <string>
 #include <vector>
 
-#include "plot.hpp"
-#include "sphdisc/observe/tradeoff.hpp"
+#include "sphdisc/observe/plot.hpp"
+#include "sphdisc/studies/tradeoff.hpp"
 
-namespace sphdisc::observe {
+namespace sphdisc::studies {
+
+namespace plot = sphdisc::observe::plot;
 
 void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   // Axis ranges over the finite positive values, padded to whole decades.
@@ -69,4 +71,4 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r) {
   f.save();
 }
 
-}  // namespace sphdisc::observe
+}  // namespace sphdisc::studies

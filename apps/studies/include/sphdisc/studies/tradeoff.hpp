@@ -33,7 +33,7 @@
 
 #include "sphdisc/kernel.hpp"
 
-namespace sphdisc::observe {
+namespace sphdisc::studies {
 
 inline const std::vector<std::string> kSteppingSchemes = {"global", "block"};
 
@@ -116,4 +116,4 @@ void write_tradeoff_png(const std::string& path, const TradeoffResult& r);
 double profiles_l1(const std::vector<double>& a, const std::vector<double>& b, double dv, std::size_t n_phases);
 double correlation(const std::vector<double>& a, const std::vector<double>& b);
 
-}  // namespace sphdisc::observe
+}  // namespace sphdisc::studies

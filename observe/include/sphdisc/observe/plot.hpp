@@ -3,7 +3,8 @@
 // PLplot's C++ API (plstream) on the cairo PNG device. A Figure is a page of
 // fixed pixel size with panels; each panel has world coordinates, labelled
 // axes, images with a colour bar, curves, points and a legend. The file is
-// written atomically on save(). Internal to the observe library.
+// written atomically on save(). Public so that the studies above observe
+// (apps/studies) draw with the same module; PLplot itself stays private.
 #include <memory>
 #include <mutex>
 #include <string>

@@ -1,5 +1,5 @@
 // Stability at the extremes: see stability.hpp.
-#include "sphdisc/stability.hpp"
+#include "sphdisc/studies/stability.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -15,7 +15,7 @@
 #include "sphdisc/simulation.hpp"
 #include "sphdisc/units.hpp"
 
-namespace sphdisc {
+namespace sphdisc::studies {
 namespace {
 
 std::string num(double v, const char* f = "%.6g") {
@@ -272,4 +272,4 @@ std::string stability_csv(const std::vector<StabilityOutcome>& rows) {
   return o.str();
 }
 
-}  // namespace sphdisc
+}  // namespace sphdisc::studies

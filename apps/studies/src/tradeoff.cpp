@@ -1,5 +1,5 @@
 // The speed/accuracy trade: see tradeoff.hpp for what is measured and how.
-#include "sphdisc/observe/tradeoff.hpp"
+#include "sphdisc/studies/tradeoff.hpp"
 
 #include "sphdisc/observe/compare.hpp"
 #include "sphdisc/output_claim.hpp"
@@ -24,7 +24,10 @@
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
 
-namespace sphdisc::observe {
+namespace sphdisc::studies {
+// The study is built on the observables: line profiles, maps, structure, CSV.
+using namespace sphdisc::observe;
+
 namespace {
 
 std::string g(double v, const char* f = "%.6g") {
@@ -323,4 +326,4 @@ TradeoffResult read_tradeoff_csv(const std::string& path) {
   return r;
 }
 
-}  // namespace sphdisc::observe
+}  // namespace sphdisc::studies
