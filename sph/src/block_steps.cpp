@@ -117,6 +117,9 @@ double Simulation::step_block(double t_stop) {
   if (!(big > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(big) + " at t = " + std::to_string(time_));
   const double tick_dt = big / static_cast<double>(kTicks);
   auto& p = p_;
+  // Split viscosity: P(big/2) on all particles at both synchronisation points
+  // of the big step (super_time_stepping.cpp).
+  viscous_substep(0.5 * big);
   if (scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0 && p.size() > 1) {
     grid_.build(p, hydro_.support_radius(), domain_);
     p.permute(grid_.cell_order());
@@ -200,6 +203,7 @@ double Simulation::step_block(double t_stop) {
     }
     clamps_.energy_floor += floored;
   }
+  viscous_substep(0.5 * big);
   // All steps end together at the end of the big step: the last substep gave
   // every particle its forces and limits (dt_next_ is the global minimum).
   time_ = (t_stop - time_ - big) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + big;

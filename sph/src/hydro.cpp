@@ -24,39 +24,62 @@ Hydro::PassOn<typename S::Search> force_of(const S& s, const HydroConfig& c) {
 
 // The scene's passes for smoothing policy S, chosen once: the stress pass only
 // under physical viscosity, the force pass with exactly the scene's terms.
+// Split viscosity takes the physical viscosity out of the hydro passes and
+// into a stress pass and a force pass of that term alone.
 template <class S>
 void compose(const HydroConfig& c, Hydro::DensityPassOn<typename S::Search>& density,
-             Hydro::PassOn<typename S::Search>& gradient, Hydro::PassOn<typename S::Search>& force) {
+             Hydro::PassOn<typename S::Search>& gradient, Hydro::PassOn<typename S::Search>& force,
+             Hydro::PassOn<typename S::Search>& viscous_gradient, Hydro::PassOn<typename S::Search>& viscous_force) {
   using Search = typename S::Search;
   const S s(c);
   density = [s, c](Particles& p, const Search& g, const ActiveSet* a, HydroFloors& fl) {
     density_pass<S>(p, g, s, c, a, fl);
   };
-  gradient = nullptr;
-  if (c.physical_viscosity)
-    gradient = [s, c](Particles& p, const Search& g, ViscousState& vs, const ActiveSet* a) {
-      gradient_pass<S>(p, g, s, vs, c, a);
-    };
-  if (c.artificial_viscosity && c.physical_viscosity) force = force_of<S, TermSet<true, true, true>>(s, c);
+  Hydro::PassOn<Search> stress = [s, c](Particles& p, const Search& g, ViscousState& vs, const ActiveSet* a) {
+    gradient_pass<S>(p, g, s, vs, c, a);
+  };
+  const bool in_step = c.physical_viscosity && !c.viscous_split;
+  gradient = in_step ? stress : nullptr;
+  viscous_gradient = nullptr;
+  viscous_force = nullptr;
+  if (c.physical_viscosity && c.viscous_split) {
+    viscous_gradient = stress;
+    viscous_force = force_of<S, TermSet<false, false, true>>(s, c);
+  }
+  if (c.artificial_viscosity && in_step) force = force_of<S, TermSet<true, true, true>>(s, c);
   else if (c.artificial_viscosity) force = force_of<S, TermSet<true, true, false>>(s, c);
-  else if (c.physical_viscosity) force = force_of<S, TermSet<true, false, true>>(s, c);
+  else if (in_step) force = force_of<S, TermSet<true, false, true>>(s, c);
   else force = force_of<S, TermSet<true, false, false>>(s, c);
 }
 
 // The kernel of the scene (the 1-D Wendland function differs from the 2-D/3-D one).
 template <template <class> class Smoothing, class Search>
 void compose_kernel(const HydroConfig& c, Hydro::DensityPassOn<Search>& density, Hydro::PassOn<Search>& gradient,
-                    Hydro::PassOn<Search>& force) {
-  if (c.kernel == KernelKind::kM4CubicSpline) compose<Smoothing<M4CubicSpline>>(c, density, gradient, force);
-  else if (c.dimensions == 1) compose<Smoothing<WendlandC2Line>>(c, density, gradient, force);
-  else compose<Smoothing<WendlandC2>>(c, density, gradient, force);
+                    Hydro::PassOn<Search>& force, Hydro::PassOn<Search>& vgrad, Hydro::PassOn<Search>& vforce) {
+  if (c.kernel == KernelKind::kM4CubicSpline)
+    compose<Smoothing<M4CubicSpline>>(c, density, gradient, force, vgrad, vforce);
+  else if (c.dimensions == 1) compose<Smoothing<WendlandC2Line>>(c, density, gradient, force, vgrad, vforce);
+  else compose<Smoothing<WendlandC2>>(c, density, gradient, force, vgrad, vforce);
 }
 
 }  // namespace
 
 Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
-  if (c.adaptive_h) compose_kernel<AdaptiveH>(c, adaptive_density_, adaptive_gradient_, adaptive_force_);
-  else compose_kernel<FixedH>(c, density_pass_, gradient_pass_, force_pass_);
+  if (c.adaptive_h)
+    compose_kernel<AdaptiveH>(c, adaptive_density_, adaptive_gradient_, adaptive_force_, adaptive_viscous_gradient_,
+                              adaptive_viscous_force_);
+  else compose_kernel<FixedH>(c, density_pass_, gradient_pass_, force_pass_, viscous_gradient_, viscous_force_);
+}
+
+void Hydro::compute_viscous(Particles& p, const NeighbourGrid& grid) {
+  if (cfg_.adaptive_h) {
+    levels_.build(p, cfg_.domain);  // from the h of the last density pass: exact
+    adaptive_viscous_gradient_(p, levels_, visc_, nullptr);
+    adaptive_viscous_force_(p, levels_, visc_, nullptr);
+    return;
+  }
+  viscous_gradient_(p, grid, visc_, nullptr);
+  viscous_force_(p, grid, visc_, nullptr);
 }
 
 void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {

@@ -20,6 +20,7 @@ HydroConfig HydroConfig::from_scene(const Scene& s) {
   c.physical_viscosity = s.physical_viscosity &&
                          (s.viscosity_law == ViscosityLaw::kConstant ? (s.nu > 0 || s.zeta_v > 0)
                                                                      : (s.alpha_ss > 0 || s.zeta_v > 0));
+  c.viscous_split = c.physical_viscosity && s.viscous_integrator == ViscousIntegrator::kRKL2;
   c.viscosity_law = s.viscosity_law;
   c.alpha_ss = s.alpha_ss;
   c.nu = s.nu;

@@ -9,6 +9,8 @@ template <class S, class Terms>
 void force_pass(Particles& p, const typename S::Search& search, const S& s, ViscousState& vs,
                 const HydroConfig& c, const ActiveSet* active) {
   const std::size_t n = active ? active->size() : p.size();
+  if constexpr (!Terms::kPressure)
+    for (auto* v : {&vs.ax, &vs.ay, &vs.az, &vs.du}) v->resize(p.size());
 #pragma omp parallel for schedule(dynamic, S::kChunk)
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = active ? (*active)[k] : k;
@@ -42,12 +44,16 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
           vsig_max = std::max(vsig_max, v_sig);
         }
       }
-      if (c.limiter) lim.visit(p, j, c.courant * g.h_j(), v_sig);
+      if (Terms::kPressure && c.limiter) lim.visit(p, j, c.courant * g.h_j(), v_sig);
       if constexpr (Terms::kPressure) add_pressure(g, kin, own, p, j, eta, approaching, sums);
       if constexpr (Terms::kPhysicalViscosity) add_stress(g, kin, Si, vs, j, sums);
     });
-    if (c.limiter) p.tick_neighbour[i] = lim.shortest;
-    store_forces<Terms::kPhysicalViscosity>(p, vs, c, i, ci.h, sums, vsig_max);
+    if constexpr (Terms::kPressure) {
+      if (c.limiter) p.tick_neighbour[i] = lim.shortest;
+      store_forces<Terms::kPhysicalViscosity>(p, vs, c, i, ci.h, sums, vsig_max);
+    } else {
+      store_viscous_rates(vs, i, sums);
+    }
   }
 }
 

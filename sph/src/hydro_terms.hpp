@@ -193,4 +193,13 @@ inline void store_forces(Particles& p, const ViscousState& vs, const HydroConfig
   p.dt_limit[i] = dt;
 }
 
+// The physical-viscosity part alone (split viscosity): its accelerations and
+// heating rate, into the viscous state; the hydro's fields are not touched.
+inline void store_viscous_rates(ViscousState& vs, std::size_t i, const ForceSums& s) {
+  vs.ax[i] = s.ax;
+  vs.ay[i] = s.ay;
+  vs.az[i] = s.az;
+  vs.du[i] = s.du;
+}
+
 }  // namespace sphdisc::hydro_detail

@@ -305,6 +305,8 @@ Scene parse_scene(const std::string& text, const std::string& source,
   s.alpha_ss = r.number("viscosity", "alpha_ss", 0.0, R{0, 10});
   s.nu = r.number("viscosity", "nu", 0.0, R{0, 1e6});
   s.zeta_v = r.number("viscosity", "zeta_v", 0.0, R{0, 1e6});
+  s.viscous_integrator = r.choice("viscosity", "integrator", "explicit", {"explicit", "rkl2"}) == "rkl2"
+                             ? ViscousIntegrator::kRKL2 : ViscousIntegrator::kExplicit;
   if (s.physical_viscosity && s.viscosity_law == ViscosityLaw::kShakuraSunyaev && s.frame == Frame::kNone)
     r.fail("viscosity", "law", "shakura_sunyaev needs a central mass ([physics] frame binary or point_mass)");
 

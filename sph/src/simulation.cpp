@@ -216,6 +216,8 @@ double Simulation::step(double t_stop) {
   double dt = std::min(dt_next_, t_stop - time_);
   if (!(dt > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(dt) + " at t = " + std::to_string(time_));
   const double half = 0.5 * dt;
+  // Split viscosity: Strang's P(dt/2) H(dt) P(dt/2) (super_time_stepping.cpp).
+  viscous_substep(half);
   // Kick (half): v_{n+1/2}, eps_{n+1/2}.
   p_.vhx = p_.vx;
   p_.vhy = p_.vy;
@@ -259,6 +261,7 @@ double Simulation::step(double t_stop) {
   close_step(false);
   compute_forces();
   close_step(true);
+  viscous_substep(half);
   ++steps_;
   return dt;
 }

@@ -105,3 +105,14 @@ TEST(Scene, OverridesAreValidatedLikeTheFile) {
   EXPECT_NE(error_of("", {"sph.nonsense=1"}).find("[sph] nonsense: unknown key"), std::string::npos);
   EXPECT_NE(error_of("", {"justtext"}).find("expected section.key=value"), std::string::npos);
 }
+
+TEST(Scene, ViscousIntegrator) {
+  // Explicit by default; "rkl2" splits the viscosity off; anything else is one
+  // line naming the file, the key and the choices.
+  EXPECT_EQ(parse_scene("", "a.toml").viscous_integrator, ViscousIntegrator::kExplicit);
+  EXPECT_EQ(parse_scene("[viscosity]\nintegrator = \"rkl2\"\n", "a.toml").viscous_integrator, ViscousIntegrator::kRKL2);
+  const std::string e = error_of("[viscosity]\nintegrator = \"implicit\"\n");
+  EXPECT_NE(e.find("bad.toml"), std::string::npos) << e;
+  EXPECT_NE(e.find("integrator"), std::string::npos) << e;
+  EXPECT_NE(e.find("rkl2"), std::string::npos) << e;
+}

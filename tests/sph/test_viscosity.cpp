@@ -5,8 +5,11 @@
 // kinetic energy lost.
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "sphdisc/analytic.hpp"
 #include "sphdisc/scene.hpp"
@@ -141,6 +144,142 @@ TEST(Viscosity, HeatingEqualsKineticEnergyLost) {
   EXPECT_NEAR(heat, lost, 1e-3 * lost);
 }
 
+// ---- Split viscosity, RKL2 super-time-stepping -----------------------------
+namespace {
+// The shear wave run with overrides: its decay rate over [0, T], the energy
+// changes, and the steps and RKL2 stages taken.
+struct ShearRun {
+  double rate = 0, lost = 0, heat = 0, amplitude = 0;
+  std::size_t steps = 0;
+  std::uint64_t stages = 0;
+  double dt_explicit = 0;  // C_v h^2 / nu
+};
+ShearRun shear_run(const std::vector<std::string>& overrides, double T) {
+  Scene s = load_scene(kScenes + "shear-decay.toml", overrides);
+  Simulation sim(s);
+  const double L = s.box_max[0] - s.box_min[0], k = 2 * M_PI / L;
+  auto amplitude = [&]() {
+    const auto& p = sim.particles();
+    double a = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) a += p.vy[i] * std::sin(k * (p.x[i] - s.box_min[0]));
+    return 2 * a / p.size();
+  };
+  const double a0 = amplitude();
+  const Energies e0 = sim.energies();
+  sim.advance_to(T);
+  const Energies e1 = sim.energies();
+  ShearRun r;
+  r.amplitude = amplitude();
+  r.rate = std::log(a0 / r.amplitude) / T;
+  r.lost = e0.kinetic - e1.kinetic;
+  r.heat = e1.thermal - e0.thermal;
+  r.steps = sim.steps();
+  r.stages = sim.viscous_stages();
+  r.dt_explicit = s.viscous_factor * s.h * s.h / s.nu;
+  return r;
+}
+const std::string kRKL2 = "viscosity.integrator=\"rkl2\"";
+}  // namespace
+
+TEST(Viscosity, Rkl2StageCountFromTheStabilityBound) {
+  // (s^2 + s - 2) / 4 >= dt / dt_par with the least such s (MBA14): s = 2 up to
+  // ratio 1, 3 up to 2.5, 4 up to 4.5; 30 needs s = 11 (ratio 32.5), not 10 (27).
+  EXPECT_EQ(rkl2_stages(0.5), 2);
+  EXPECT_EQ(rkl2_stages(1.0), 2);
+  EXPECT_EQ(rkl2_stages(1.01), 3);
+  EXPECT_EQ(rkl2_stages(2.5), 3);
+  EXPECT_EQ(rkl2_stages(4.5), 4);
+  EXPECT_EQ(rkl2_stages(30.0), 11);
+}
+
+TEST(Viscosity, Rkl2ShearWaveDecaysAtNuKSquaredAboveTheExplicitLimit) {
+  // The hydro step of this box is Courant-limited at 0.3 h / c_s = 0.19 once
+  // max_dt allows it: 13x the explicit viscous step 0.25 h^2 / nu = 0.0144,
+  // and max_dt = 0.45 at Courant 0.9 gives 31x. The decay rate must stay
+  // within the explicit test's 5% of nu k^2, and the run must really take
+  // steps that long (a split that fell back to short steps, or an integrator
+  // that ignored the viscous terms, fails).
+  for (const auto& [courant, max_dt] : {std::pair{"0.3", "0.2"}, std::pair{"0.9", "0.45"}}) {
+    const ShearRun r = shear_run({kRKL2, std::string("time.courant=") + courant, std::string("time.max_dt=") + max_dt},
+                                 1.0);
+    const double expected = 0.01 * 4 * M_PI * M_PI;
+    const double dt = 1.0 / r.steps;
+    std::printf("rkl2 shear wave: %zu steps (dt %.3f = %.1f x explicit), %llu stages, rate %.5f, nu k^2 %.5f (%+.2f%%)\n",
+                r.steps, dt, dt / r.dt_explicit, static_cast<unsigned long long>(r.stages), r.rate, expected,
+                100 * (r.rate / expected - 1));
+    EXPECT_GT(dt, 10 * r.dt_explicit);
+    EXPECT_NEAR(r.rate, expected, 0.05 * expected);
+  }
+}
+
+TEST(Viscosity, Rkl2IsSecondOrderInTheStep) {
+  // Fixed steps dt = max_dt (Courant 0.9 allows 0.57) of 0.2 and 0.05 against
+  // a reference at 0.0125, stage counts chosen as in use (s = 5 and 3). The
+  // amplitude error must fall ~16x (dt^2) over the 4x in dt; bounds [10, 45],
+  // orders 1.66 to 2.75: first order (4x) fails, and so would an error that
+  // vanished (a test that compares a run with itself). The RKL2 stability
+  // polynomial alone predicts 2.8e-7 at dt 0.2 for this mode
+  // (docs/verification.md); the split run's error must be of that size
+  // (bounds [0.3, 1.5] of it).
+  auto amp = [&](double dt) {
+    char a[64];
+    std::snprintf(a, sizeof a, "time.max_dt=%.6g", dt);
+    const ShearRun r = shear_run({kRKL2, "time.courant=0.9", a}, 1.0);
+    EXPECT_NEAR(1.0 / r.steps, dt, 1e-9) << "steps not uniform";
+    return r.amplitude;
+  };
+  const double ref = amp(0.0125);
+  const double e1 = std::abs(amp(0.2) - ref), e3 = std::abs(amp(0.05) - ref);
+  std::printf("rkl2 shear-wave amplitude error at dt 0.2 / 0.05: %.3e / %.3e (ratio %.1f, order %.2f)\n", e1, e3,
+              e1 / e3, std::log(e1 / e3) / std::log(4.0));
+  EXPECT_GT(e1 / e3, 10.0);
+  EXPECT_LT(e1 / e3, 45.0);
+  EXPECT_GT(e1 / 2.85e-7, 0.3);
+  EXPECT_LT(e1 / 2.85e-7, 1.5);
+}
+
+TEST(Viscosity, Rkl2HeatingEqualsKineticEnergyLost) {
+  // The split conserves the pair-wise energy of Eq. 22 up to the truncation
+  // error of RKL2 and the leapfrog, second order in the step. The explicit
+  // test's bound, 1e-3 of the kinetic energy lost, at 13x the explicit step
+  // (measured 2.4e-4), and the error must fall at least 8x at a quarter of the
+  // step (dt^2: 16x; measured 13x). A heating left out or counted twice fails
+  // by 100%.
+  const ShearRun coarse = shear_run({kRKL2, "time.max_dt=0.2"}, 0.5);
+  const ShearRun fine = shear_run({kRKL2, "time.max_dt=0.05"}, 0.5);
+  const double ec = coarse.heat / coarse.lost - 1, ef = fine.heat / fine.lost - 1;
+  std::printf("rkl2: heat gained / kinetic energy lost - 1 = %+.2e at dt 0.19, %+.2e at dt 0.05\n", ec, ef);
+  ASSERT_GT(coarse.lost, 0.1 * 0.5 * 0.01 * 0.01 * 0.5);  // a decayed wave: 10% of the initial kinetic energy
+  EXPECT_LT(std::abs(ec), 1e-3);
+  EXPECT_LT(std::abs(ef), std::abs(ec) / 8);
+}
+
+TEST(Viscosity, Rkl2OneAndTwoThreadsBitwiseIdentical) {
+  // Every RKL2 stage is a per-particle update over the passes' gathers: no
+  // reduction whose order depends on the threads (the stage count's minimum is
+  // exact). Shear wave at 13x the explicit step, fixed h, then the ring
+  // (adaptive h, AV on).
+  auto state = [&](int threads, const std::string& scene, const std::vector<std::string>& o, double t) {
+    omp_set_num_threads(threads);
+    Simulation sim(load_scene(kScenes + scene, o));
+    sim.advance_to(t);
+    omp_set_num_threads(1);
+    const Particles& p = sim.particles();
+    std::vector<double> v;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (double x : {p.x[i], p.vx[i], p.vy[i], p.internal_energy[i]}) v.push_back(x);
+    return v;
+  };
+  for (const auto& [scene, o, t] :
+       {std::tuple{std::string("shear-decay.toml"), std::vector<std::string>{kRKL2, "time.max_dt=0.2"}, 0.4},
+        std::tuple{std::string("viscous-ring.toml"),
+                   std::vector<std::string>{kRKL2, "sph.h=0.036", "initial.spacing=0.03"}, 0.15}}) {
+    const auto one = state(1, scene, o, t), two = state(2, scene, o, t);
+    ASSERT_EQ(one.size(), two.size()) << scene;
+    EXPECT_TRUE(one == two) << scene;
+  }
+}
+
 // ---- Spreading ring (Lynden-Bell & Pringle 1974) ---------------------------
 namespace {
 // The ring's cumulative mass fraction F(R) = M(<R)/M at dimensionless time tau
@@ -260,6 +399,18 @@ TEST(Viscosity, RingSpreadsAsLyndenBellPringle) {
   // rms ~0.03; measured 0.032 at every time).
   EXPECT_NEAR(f.tau_s, 0.016, 0.0016);
   EXPECT_LT(f.worst_rms, 0.04);
+  // The same with the split viscosity ([viscosity] integrator = "rkl2"),
+  // within the same bounds. The ring's step is set by the orbit
+  // (0.25 sqrt(h / |a|) ~ 0.05), 1/60 of the viscous limit C_v h^2 / nu = 3.2
+  // at this rung: RKL2 runs at s = 2, and this checks the split, not long
+  // steps (the shear wave does those).
+  const RingFit split = fit_ring({kCoarse[0], kCoarse[1], kRKL2});
+  const double split_physical = (split.nu - av.nu) / 1e-4;
+  std::printf("ring, spacing 0.03, rkl2: nu_fit / nu %.3f, physical part %.3f\n", split.nu / 1e-4, split_physical);
+  EXPECT_GT(split_physical, 1.13);
+  EXPECT_LT(split_physical, 1.39);
+  EXPECT_NEAR(split.tau_s, 0.016, 0.0016);
+  EXPECT_LT(split.worst_rms, 0.04);
 }
 
 TEST(Viscosity, InviscidRingDoesNotSpread) {

@@ -53,6 +53,10 @@ struct HydroConfig {
   double xi = 0.01 * 0.005 * 0.005;  // absolute (code units of length^2)
   bool artificial_viscosity = true;
   bool physical_viscosity = false;
+  // Physical viscosity split off the hydro step ([viscosity] integrator =
+  // "rkl2"): compute() leaves it out (no stress pass, no term, no C_v h^2/nu
+  // limit) and compute_viscous() evaluates it alone.
+  bool viscous_split = false;
   ViscosityLaw viscosity_law = ViscosityLaw::kShakuraSunyaev;
   double alpha_ss = 0, nu = 0, zeta_v = 0;
   double central_mass = 1.0;  // M1 for the Shakura-Sunyaev H
@@ -91,6 +95,9 @@ struct ViscousState {
   // Stress t_i / rho_i^2 (symmetric: xx, yy, zz, xy, xz, yz), Eqs. 16, 19.
   std::vector<double> sxx, syy, szz, sxy, sxz, syz;
   std::vector<double> nu;  // kinematic viscosity
+  // Split viscosity only (Hydro::compute_viscous): the viscous accelerations
+  // (Eq. 20) and heating rate of each particle.
+  std::vector<double> ax, ay, az, du;
   void resize(std::size_t n);
 };
 
@@ -112,6 +119,13 @@ class Hydro {
   void compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active = nullptr);
   // Density and equation of state only.
   void compute_density(Particles& p, const NeighbourGrid& grid);
+  // Split viscosity (config().viscous_split): the stress of every particle
+  // from its current p.vx.., then the physical-viscosity accelerations and
+  // heating alone into viscous().ax, .ay, .az, .du (the parabolic operator of
+  // a super-time-stepping stage). Densities, sound speeds (hence the
+  // alpha-law nu) and h are those of the last compute(); `grid` must be built
+  // on the current positions (fixed h; adaptive h bins by h itself).
+  void compute_viscous(Particles& p, const NeighbourGrid& grid);
   const HydroConfig& config() const { return cfg_; }
   const ViscousState& viscous() const { return visc_; }
   // The floors that bound in the last compute() or compute_density().
@@ -134,10 +148,12 @@ class Hydro {
   HydroFloors floors_;
   DensityPassOn<NeighbourGrid> density_pass_;
   PassOn<NeighbourGrid> gradient_pass_, force_pass_;
+  PassOn<NeighbourGrid> viscous_gradient_, viscous_force_;  // split viscosity
   // Adaptive h: the same three passes over the levels of h.
   LevelGrid levels_;
   DensityPassOn<LevelGrid> adaptive_density_;
   PassOn<LevelGrid> adaptive_gradient_, adaptive_force_;
+  PassOn<LevelGrid> adaptive_viscous_gradient_, adaptive_viscous_force_;
 };
 
 }  // namespace sphdisc

@@ -23,6 +23,10 @@ enum class Frame {
 enum class InitialSetup { kNone, kSod, kShearWave, kRing, kLattice };
 
 enum class ViscosityLaw { kShakuraSunyaev, kConstant };
+// How the physical-viscosity terms are integrated: inside the hydro step, which
+// the viscous limit C_v h^2 / nu then bounds, or split off and super-time-stepped
+// (RKL2, Meyer, Balsara & Aslam 2014; docs/physics.md).
+enum class ViscousIntegrator { kExplicit, kRKL2 };
 
 // Where the L1 injectors sit (docs/physics.md, Boundaries): the paper's few
 // injectors on a cap distance_h x h inside L1 (stream width and mass flux
@@ -84,6 +88,7 @@ struct Scene {
   double alpha_ss = 0.0;
   double nu = 0.0;       // constant law, code units
   double zeta_v = 0.0;   // bulk viscosity coefficient (code units)
+  ViscousIntegrator viscous_integrator = ViscousIntegrator::kExplicit;
 
   // [boundaries]
   double accretion_radius_h = 4.0;

@@ -89,6 +89,11 @@ struct SimulationState {
   ClampCounts clamps;
 };
 
+// The stage count s of RKL2 for a step `ratio` times the explicit parabolic
+// step: the least s >= 2 with (s^2 + s - 2) / 4 >= ratio (Meyer, Balsara &
+// Aslam 2014).
+int rkl2_stages(double ratio);
+
 // Lays down the particles of the scene's [initial] setup (none: empty).
 Particles make_initial_particles(const Scene& s, const Units& u);
 
@@ -135,6 +140,10 @@ class Simulation {
   // it. For runners that must stop a case that would otherwise only slow down
   // (a time-step that shrinks on many particles at once with block steps).
   void set_update_limit(std::uint64_t n) { update_limit_ = n; }
+  // Split viscosity ([viscosity] integrator = "rkl2"): RKL2 stages taken since
+  // this Simulation was made (each one viscous evaluation of all particles,
+  // also counted in particle_updates()).
+  std::uint64_t viscous_stages() const { return viscous_stages_; }
   // Which limit sets particle i's time-step: "Courant", "viscous" (C_v h^2/nu),
   // "force" (C_f sqrt(h/|a|)) or "energy" (C_u eps/|deps/dt|).
   std::string step_limiter(std::size_t i) const;
@@ -157,6 +166,9 @@ class Simulation {
   void wake_up(std::uint64_t now, double tick_dt);  // the limiter's wake-up (block_steps.cpp)
   void add_hydro_clamps();           // the hydro's floor counts of its last compute()
   void drift(double dt);             // all particles with their half-step velocities
+  // Split viscosity: velocities and thermal energies advanced over tau by the
+  // viscous terms alone, RKL2 (super_time_stepping.cpp); no-op otherwise.
+  void viscous_substep(double tau);
   void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
             const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
             std::vector<double>& vz) const;
@@ -181,6 +193,7 @@ class Simulation {
   std::uint64_t particle_updates_ = 0;
   std::uint64_t update_limit_ = 0;
   std::uint64_t particle_drifts_ = 0;
+  std::uint64_t viscous_stages_ = 0;
   void check_update_limit() const;
   bool coriolis_ = false;
 };

@@ -1,0 +1,98 @@
+// Split physical viscosity ([viscosity] integrator = "rkl2"): the viscous
+// terms of Eq. 20 and their heating are taken out of the hydro step and
+// integrated as their own operator P, by the second-order Runge-Kutta-Legendre
+// super-time-stepping scheme RKL2 (Meyer, Balsara & Aslam 2014, MNRAS 438,
+// 2748, Sect. 2.2). The hydro step H then has no viscous limit C_v h^2 / nu,
+// and one step is Strang's P(dt/2) H(dt) P(dt/2), second order overall
+// (docs/physics.md). P changes velocities and thermal energies only: the
+// positions, densities, sound speeds and h of the last force time are held,
+// so nu of the alpha law (alpha_ss c_s H, with c_s and r_xy frozen) is fixed
+// during P and P is the linear parabolic operator the RKL2 stability bound is
+// derived for. With block steps P acts on all particles at the big step's
+// synchronisation points (step_block): the stress couples every particle to
+// its neighbours, and an inactive particle's velocity is a prediction.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "sphdisc/simulation.hpp"
+
+namespace sphdisc {
+
+int rkl2_stages(double ratio) {
+  // Stability of the s-stage RKL2 (MBA14 Eq. 17): dt_par >= dt / ((s^2 + s - 2) / 4),
+  // dt_par the explicit (forward Euler) step; s >= 2 (s = 1 has no w_1).
+  if (!(ratio > 1)) return 2;
+  return std::max(2, static_cast<int>(std::ceil(0.5 * (std::sqrt(9.0 + 16.0 * ratio) - 1.0) - 1e-12)));
+}
+
+void Simulation::viscous_substep(double tau) {
+  auto& p = p_;
+  const std::size_t n = p.size();
+  if (!hydro_.config().viscous_split || n == 0 || !(tau > 0)) return;
+  if (!hydro_.adaptive_h()) grid_.build(p, hydro_.support_radius(), domain_);
+  const ViscousState& vs = hydro_.viscous();
+  // Y_0 and M(Y_0): the stress, viscous accelerations and heating at the start.
+  hydro_.compute_viscous(p, grid_);
+  // The explicit step of the stiffest particle, C_v h^2 / nu, sets the stages.
+  double dt_par = std::numeric_limits<double>::max();
+#pragma omp parallel for reduction(min : dt_par) schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    if (vs.nu[i] > 0)
+      dt_par = std::min(dt_par, scene_.viscous_factor * p.smoothing_length[i] * p.smoothing_length[i] / vs.nu[i]);
+  const int s = rkl2_stages(tau / dt_par);
+  viscous_stages_ += static_cast<std::uint64_t>(s);
+  particle_updates_ += static_cast<std::uint64_t>(s) * n;
+
+  // MBA14 Eqs. 16: b_j = (j^2 + j - 2) / (2 j (j + 1)) for j >= 2, b_0 = b_1 = b_2 = 1/3,
+  // a_j = 1 - b_j, w_1 = 4 / (s^2 + s - 2).
+  auto b = [](int j) { return j < 2 ? 1.0 / 3.0 : (j * j + j - 2.0) / (2.0 * j * (j + 1.0)); };
+  const double w1 = 4.0 / (s * s + s - 2.0);
+  const std::vector<double> y0x = p.vx, y0y = p.vy, y0z = p.vz, y0u = p.internal_energy;
+  const std::vector<double> m0x = vs.ax, m0y = vs.ay, m0z = vs.az, m0u = vs.du;
+  std::vector<double> y2x = y0x, y2y = y0y, y2z = y0z, y2u = y0u;  // Y_{j-2}, Y_0 for j = 2
+  // Y_1 = Y_0 + mu~_1 tau M(Y_0), mu~_1 = b_1 w_1.
+  {
+    const double mt = b(1) * w1 * tau;
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      p.vx[i] += mt * m0x[i];
+      p.vy[i] += mt * m0y[i];
+      p.vz[i] += mt * m0z[i];
+      p.internal_energy[i] += mt * m0u[i];
+    }
+  }
+  // Y_j = mu_j Y_{j-1} + nu_j Y_{j-2} + (1 - mu_j - nu_j) Y_0 + mu~_j tau M(Y_{j-1})
+  //       + gamma~_j tau M(Y_0), with mu_j = (2j - 1) b_j / (j b_{j-1}),
+  // nu_j = -(j - 1) b_j / (j b_{j-2}), mu~_j = mu_j w_1, gamma~_j = -a_{j-1} mu~_j.
+  for (int j = 2; j <= s; ++j) {
+    hydro_.compute_viscous(p, grid_);
+    const double mu = (2.0 * j - 1.0) / j * b(j) / b(j - 1);
+    const double nu = -(j - 1.0) / j * b(j) / b(j - 2);
+    const double c0 = 1.0 - mu - nu;
+    const double mt = mu * w1 * tau, gt = -(1.0 - b(j - 1)) * mu * w1 * tau;
+    auto stage = [&](double& y1, double& y2, double y0, double m1, double m0) {
+      const double y = mu * y1 + nu * y2 + c0 * y0 + mt * m1 + gt * m0;
+      y2 = y1;
+      y1 = y;
+    };
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      stage(p.vx[i], y2x[i], y0x[i], vs.ax[i], m0x[i]);
+      stage(p.vy[i], y2y[i], y0y[i], vs.ay[i], m0y[i]);
+      stage(p.vz[i], y2z[i], y0z[i], vs.az[i], m0z[i]);
+      stage(p.internal_energy[i], y2u[i], y0u[i], vs.du[i], m0u[i]);
+    }
+  }
+  // The floor of the hydro's energy update (Simulation::step), counted with it.
+  std::uint64_t floored = 0;
+#pragma omp parallel for reduction(+ : floored) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double floor = 1e-3 * y0u[i];
+    floored += p.internal_energy[i] < floor;
+    p.internal_energy[i] = std::max(p.internal_energy[i], floor);
+  }
+  clamps_.energy_floor += floored;
+}
+
+}  // namespace sphdisc
