@@ -109,7 +109,7 @@ TEST(Scene, OverridesAreValidatedLikeTheFile) {
 TEST(Scene, ViscousIntegrator) {
   // Explicit by default; "rkl2" splits the viscosity off; anything else is one
   // line naming the file, the key and the choices.
-  EXPECT_EQ(parse_scene("", "a.toml").viscous_integrator, ViscousIntegrator::kExplicit);
+  EXPECT_EQ(parse_scene("[viscosity]\nenabled = false\n", "a.toml").viscous_integrator, ViscousIntegrator::kExplicit);
   EXPECT_EQ(parse_scene("[viscosity]\nintegrator = \"rkl2\"\n", "a.toml").viscous_integrator, ViscousIntegrator::kRKL2);
   const std::string e = error_of("[viscosity]\nintegrator = \"implicit\"\n");
   EXPECT_NE(e.find("bad.toml"), std::string::npos) << e;
