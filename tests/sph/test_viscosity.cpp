@@ -219,7 +219,7 @@ TEST(Viscosity, Rkl2IsSecondOrderInTheStep) {
   // orders 1.66 to 2.75: first order (4x) fails, and so would an error that
   // vanished (a test that compares a run with itself). The RKL2 stability
   // polynomial alone predicts 2.8e-7 at dt 0.2 for this mode
-  // (docs/verification.md); the split run's error must be of that size
+  // (docs/physics.md); the split run's error must be of that size
   // (bounds [0.3, 1.5] of it).
   auto amp = [&](double dt) {
     char a[64];
