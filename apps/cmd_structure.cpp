@@ -13,6 +13,7 @@
 #include "sphdisc/files.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/observe/structure.hpp"
+#include "sphdisc/snapshot_layout.hpp"
 
 namespace {
 namespace fs = std::filesystem;
@@ -45,11 +46,11 @@ Model measure(const std::string& path, const std::optional<double>& alpha, const
   if (alpha) {
     a = *alpha;
     m.alpha_source = "--alpha-ss";
-  } else if (std::string on; read_snapshot_parameter_text(path, "viscosity.enabled", on) &&
+  } else if (std::string on; read_snapshot_parameter_text(path, sphdisc::layout::kParamViscosityEnabled, on) &&
                                (on == "false" || on == "0")) {
     a = 0;  // physical viscosity off: the inviscid model, whatever alpha_ss says
     m.alpha_source = "the snapshot's /Parameters (viscosity.enabled = " + on + ")";
-  } else if (read_snapshot_parameter(path, "alpha_ss", a)) {
+  } else if (read_snapshot_parameter(path, sphdisc::layout::kParamAlphaSs, a)) {
     m.alpha_source = "the snapshot's /Parameters";
   } else {
     a = 0;

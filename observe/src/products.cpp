@@ -10,6 +10,7 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/observe/quicklook.hpp"
+#include "sphdisc/snapshot_layout.hpp"
 
 namespace sphdisc::observe {
 namespace {
@@ -243,7 +244,7 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
   meta.k2_kms = res.k2_kms;
   meta.gamma_kms = obs.gamma_kms;
   meta.snapshot = std::filesystem::path(snap.source).filename().string();
-  const auto scene_it = snap.parameters.find("scene_file");
+  const auto scene_it = snap.parameters.find(layout::kParamSceneFile);
   meta.scene = !cfg.scene.empty() ? cfg.scene
                : scene_it != snap.parameters.end() ? scene_it->second
                                                    : meta.snapshot;
@@ -265,7 +266,7 @@ ObserveResult run_products(const Snapshot& snap, const ObserveConfig& cfg,
     double v_start = cfg.stream_v_start_kms;
     if (v_start < 0) {
       v_start = 0;
-      const auto it = snap.parameters.find("injection.velocity_kms");
+      const auto it = snap.parameters.find(layout::kParamInjectionVelocity);
       if (it != snap.parameters.end()) {
         char* end = nullptr;
         const double v = std::strtod(it->second.c_str(), &end);

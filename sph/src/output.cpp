@@ -127,7 +127,7 @@ void write_snapshot(const std::string& path, const Simulation& sim) {
       const h5::Handle parameters = f.group(f.id(), layout::kParameters);
       const hid_t par = parameters.id();
       for (const auto& [k, v] : s.flat) f.attribute(par, k.c_str(), v);
-      f.attribute(par, "scene_file", s.source);
+      f.attribute(par, layout::kParamSceneFile, s.source);
       f.attribute(par, "code_version", std::string(kVersion));
       f.attribute(par, "git_revision", std::string(kGitRevision));
       if (!current_run_id().empty()) f.attribute(par, "run_id", current_run_id());

@@ -13,6 +13,7 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/scene_keys.hpp"
+#include "sphdisc/snapshot_layout.hpp"
 
 using namespace sphdisc;
 
@@ -255,5 +256,17 @@ TEST(Scene, RecordReadsBackAsTheSameScene) {
               s.flat.size())
         << e.path();
     EXPECT_EQ(back.foreign_toml, s.foreign_toml) << e.path();
+  }
+}
+
+// The /Parameters names that readers of snapshots look up (snapshot_layout.hpp)
+// are keys of the table, so renaming a key cannot silently orphan a reader.
+TEST(Scene, ParametersReadersLookUpTableKeys) {
+  for (const char* name : layout::kReadSceneKeys) {
+    const std::string n = name;
+    const auto dot = n.find('.');
+    ASSERT_NE(dot, std::string::npos) << n;
+    EXPECT_NE(find_scene_key(n.substr(0, dot), n.substr(dot + 1)), nullptr) << n;
+    EXPECT_EQ(parse_scene("[physics]\n", "x.toml").flat.count(n), 1u) << n << " is always recorded";
   }
 }

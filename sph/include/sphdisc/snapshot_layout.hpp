@@ -30,6 +30,15 @@ inline constexpr const char* kUnitLength = "UnitLength_in_cm";
 inline constexpr const char* kUnitMass = "UnitMass_in_g";
 inline constexpr const char* kUnitVelocity = "UnitVelocity_in_cm_per_s";
 
+// /Parameters: the scene's record (section.key -> text, the scene key table,
+// scene_keys.hpp) and the run's provenance. The names readers look up; each
+// scene key among them is checked against the table by a test.
+inline constexpr const char* kParamSceneFile = "scene_file";
+inline constexpr const char* kParamInjectionVelocity = "injection.velocity_kms";
+inline constexpr const char* kParamViscosityEnabled = "viscosity.enabled";
+inline constexpr const char* kParamAlphaSs = "viscosity.alpha_ss";
+inline constexpr const char* kReadSceneKeys[] = {kParamInjectionVelocity, kParamViscosityEnabled, kParamAlphaSs};
+
 // /PartType0 datasets
 inline constexpr const char* kCoordinates = "Coordinates";     // N x 3
 inline constexpr const char* kVelocities = "Velocities";       // N x 3, co-rotating frame
