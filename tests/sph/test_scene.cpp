@@ -97,6 +97,9 @@ TEST(Scene, BadValuesAreRefusedNamingFileAndKey) {
       {"[injection]\nlayout = \"nozzle\"\ndensity = -1\n", "[injection] density: expected a number in (0, "},
       {"[injection]\nlayout = \"nozzle\"\naperture_deg = 1\n", "[injection] nozzle_radius: the nozzle's cap"},
       {"[injection]\nlayout = \"nozzle\"\nnozzle_radius = 0.1\n[sph]\nh = 1e-5\n", "injectors at [sph] h = 1e-05 (at most 1e6)"},
+      {"[boundaries]\nbox_min = [0, 0]\n", "[boundaries] box_min: expected 3 numbers"},
+      {"[boundaries]\nbox_max = [1, 1, 1, 1]\n", "[boundaries] box_max: expected 3 numbers"},
+      {"[boundaries]\nperiodic = [true]\n", "[boundaries] periodic: expected an array of 3 booleans"},
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);
