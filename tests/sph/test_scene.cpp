@@ -13,6 +13,7 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/scene_keys.hpp"
+#include "sphdisc/snapshot_layout.hpp"
 
 using namespace sphdisc;
 
@@ -96,6 +97,9 @@ TEST(Scene, BadValuesAreRefusedNamingFileAndKey) {
       {"[injection]\nlayout = \"nozzle\"\ndensity = -1\n", "[injection] density: expected a number in (0, "},
       {"[injection]\nlayout = \"nozzle\"\naperture_deg = 1\n", "[injection] nozzle_radius: the nozzle's cap"},
       {"[injection]\nlayout = \"nozzle\"\nnozzle_radius = 0.1\n[sph]\nh = 1e-5\n", "injectors at [sph] h = 1e-05 (at most 1e6)"},
+      {"[boundaries]\nbox_min = [0, 0]\n", "[boundaries] box_min: expected 3 numbers"},
+      {"[boundaries]\nbox_max = [1, 1, 1, 1]\n", "[boundaries] box_max: expected 3 numbers"},
+      {"[boundaries]\nperiodic = [true]\n", "[boundaries] periodic: expected an array of 3 booleans"},
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);
@@ -255,6 +259,18 @@ TEST(Scene, RecordReadsBackAsTheSameScene) {
               s.flat.size())
         << e.path();
     EXPECT_EQ(back.foreign_toml, s.foreign_toml) << e.path();
+  }
+}
+
+// The /Parameters names that readers of snapshots look up (snapshot_layout.hpp)
+// are keys of the table, so renaming a key cannot silently orphan a reader.
+TEST(Scene, ParametersReadersLookUpTableKeys) {
+  for (const char* name : layout::kReadSceneKeys) {
+    const std::string n = name;
+    const auto dot = n.find('.');
+    ASSERT_NE(dot, std::string::npos) << n;
+    EXPECT_NE(find_scene_key(n.substr(0, dot), n.substr(dot + 1)), nullptr) << n;
+    EXPECT_EQ(parse_scene("[physics]\n", "x.toml").flat.count(n), 1u) << n << " is always recorded";
   }
 }
 
