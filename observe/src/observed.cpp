@@ -1,25 +1,21 @@
-// Observed trailed spectra in (FITS or ASCII list), continuum normalisation, phase binning.
+// Observed trailed spectra: continuum normalisation onto a common velocity
+// grid, phase checks, phase binning; the readers are observed_ascii.cpp and
+// observed_fits.cpp.
 #include "sphdisc/observe/observed.hpp"
-
-#include <fitsio.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <cctype>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
-#include "fits_file.hpp"
+#include "observed_raw.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
 
 namespace sphdisc::observe {
 namespace fs = std::filesystem;
+using detail::RawSpectrum;
 
 double doppler_velocity_kms(double lambda, double lambda0) {
   const double r2 = (lambda / lambda0) * (lambda / lambda0);
@@ -37,14 +33,6 @@ std::string fmt(double v, int prec = 6) {
   std::snprintf(buf, sizeof buf, "%.*g", prec, v);
   return buf;
 }
-
-// One spectrum before normalisation: x is wavelength (Angstrom) or velocity (km/s), ascending.
-struct RawSpectrum {
-  std::string name;   // list entry or "row k"
-  std::string where;  // "file" or "file:line" for messages
-  std::vector<double> x, f;
-  double phase = 0, width = 0;
-};
 
 // Puts x in ascending order (reversing a descending one); a non-monotonic axis is an error.
 void make_ascending(RawSpectrum& s) {
@@ -83,8 +71,12 @@ double eval_polynomial(const Eigen::VectorXd& c, double v) {
 }
 
 // Normalises and rebins the raw spectra onto the common grid.
-ObservedSpectra process(std::vector<RawSpectrum> raws, bool wavelength_axis, double lambda0,
-                        const ObservedOptions& o, const std::string& source) {
+}  // namespace
+
+namespace detail {
+
+ObservedSpectra normalise_raw_spectra(std::vector<RawSpectrum> raws, bool wavelength_axis, double lambda0,
+                                      const ObservedOptions& o, const std::string& source) {
   if (raws.empty()) throw InputError(source + ": no spectra");
   if (!(o.v_max_kms > 0)) throw InputError("velocity range: v_max must be > 0 km/s");
   if (o.continuum_order < 0 || o.continuum_order > 5)
@@ -229,77 +221,7 @@ ObservedSpectra process(std::vector<RawSpectrum> raws, bool wavelength_axis, dou
   return out;
 }
 
-// Splits a line into whitespace-separated fields, dropping a '#' comment.
-std::vector<std::string> fields(const std::string& line) {
-  std::string l = line.substr(0, line.find('#'));
-  std::istringstream is(l);
-  std::vector<std::string> out;
-  for (std::string w; is >> w;) out.push_back(w);
-  return out;
-}
-
-bool parse_double(const std::string& s, double& v) {
-  errno = 0;
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return end != s.c_str() && *end == '\0' && errno != ERANGE;
-}
-
-RawSpectrum read_ascii_spectrum(const fs::path& file, const std::string& name,
-                                const std::string& listed_at) {
-  std::ifstream in(file);
-  if (!in)
-    throw InputError(listed_at + ": spectrum file '" + name + "' not found (looked for " +
-                     file.string() + ")");
-  RawSpectrum s;
-  s.name = name;
-  s.where = file.string();
-  std::string line;
-  for (std::size_t ln = 1; std::getline(in, line); ++ln) {
-    const auto w = fields(line);
-    if (w.empty()) continue;
-    double x, f;
-    const std::string at = file.string() + ":" + std::to_string(ln);
-    if (w.size() < 2 || !parse_double(w[0], x) || !parse_double(w[1], f))
-      throw InputError(at + ": expected two numbers (wavelength in Angstrom, flux), got '" +
-                       line + "'");
-    if (!std::isfinite(x)) throw InputError(at + ": wavelength is not finite");
-    if (!std::isfinite(f))
-      throw InputError(at + ": flux is " + w[1] +
-                       "; NaN or infinite fluxes are not accepted (remove or interpolate the "
-                       "bad pixels)");
-    s.x.push_back(x);
-    s.f.push_back(f);
-  }
-  if (s.x.size() < 2) throw InputError(file.string() + ": fewer than 2 data lines");
-  return s;
-}
-
-std::string upper(std::string s) {
-  for (auto& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return s;
-}
-
-// Linear WCS axis `n` (1-based) of length len: value of pixel j (0-based).
-std::vector<double> linear_axis(const FitsFile& F, int n, long len, const std::string& hdu) {
-  const std::string sn = std::to_string(n);
-  double crval = 0, cdelt = 0, crpix = 1;
-  const auto key = [&F](const std::string& k, double& v) {
-    return F.read_key(k.c_str(), v) == FitsFile::Key::kOk;
-  };
-  if (!key("CRVAL" + sn, crval))
-    throw InputError(F.path() + " " + hdu + ": CRVAL" + sn + " missing (expected a linear axis " + sn + ")");
-  if (!key("CDELT" + sn, cdelt) && !key("CD" + sn + "_" + sn, cdelt))
-    throw InputError(F.path() + " " + hdu + ": CDELT" + sn + " (or CD" + sn + "_" + sn +
-                     ") missing (expected a linear axis " + sn + ")");
-  key("CRPIX" + sn, crpix);
-  if (cdelt == 0) throw InputError(F.path() + " " + hdu + ": CDELT" + sn + " is 0");
-  std::vector<double> x(len);
-  for (long j = 0; j < len; ++j) x[j] = crval + (j + 1 - crpix) * cdelt;
-  return x;
-}
-
-}  // namespace
+}  // namespace detail
 
 void check_phase_sequence(const std::vector<double>& phases,
                           const std::vector<std::string>& where) {
@@ -360,149 +282,6 @@ std::vector<double> rebin_linear(const std::vector<double>& x, const std::vector
   }
   return out;
 }
-
-ObservedSpectra read_observed_ascii(const std::string& list_path, const ObservedOptions& o) {
-  std::ifstream in(list_path);
-  if (!in) throw InputError(list_path + ": list file not found or unreadable");
-  if (!(o.rest_wavelength_A > 0))
-    throw InputError(list_path + ": no rest wavelength (an ASCII set carries none; give "
-                     "--rest-wavelength in Angstrom, e.g. 6562.8 for H-alpha)");
-  const fs::path dir = fs::path(list_path).parent_path();
-  std::vector<RawSpectrum> raws;
-  std::string line;
-  for (std::size_t ln = 1; std::getline(in, line); ++ln) {
-    const auto w = fields(line);
-    if (w.empty()) continue;
-    const std::string at = list_path + ":" + std::to_string(ln);
-    double phase = 0, width = 0;
-    if (w.size() < 2 || !parse_double(w[1], phase))
-      throw InputError(at + ": expected 'spectrum-file phase [phase-width]', got '" + line + "'");
-    if (w.size() >= 3 && (!parse_double(w[2], width) || !(width >= 0) || width >= 1))
-      throw InputError(at + ": phase width '" + w[2] + "' must be a number in [0, 1)");
-    const fs::path file = fs::path(w[0]).is_absolute() ? fs::path(w[0]) : dir / w[0];
-    RawSpectrum s = read_ascii_spectrum(file, w[0], at);
-    s.phase = phase;
-    s.width = width;
-    s.where = at + " (" + w[0] + ")";
-    raws.push_back(std::move(s));
-  }
-  if (raws.empty()) throw InputError(list_path + ": the list names no spectra");
-  return process(std::move(raws), true, o.rest_wavelength_A, o, list_path);
-}
-
-ObservedSpectra read_observed_fits(const std::string& path, const ObservedOptions& o) {
-  const FitsFile F = FitsFile::open(path, FitsFile::Syntax::kExtended, "cannot open as FITS");
-  auto fail = [&path](const std::string& what, int status) {
-    throw InputError(path + ": " + what + " (" + fits_message(status) + ")");
-  };
-  int st = 0;
-  // The first 2D image HDU holds the spectra.
-  int image_hdu = 0, unreadable = 0;
-  for (const auto& [h, naxis] : F.image_hdus(&unreadable, &st))
-    if (naxis == 2) {
-      image_hdu = h;
-      break;
-    }
-  if (!image_hdu && unreadable) fail("cannot read HDU " + std::to_string(unreadable), st);
-  st = 0;
-  if (!image_hdu)
-    throw InputError(path + ": no 2D image HDU (expected spectra as an image, axis 1 wavelength "
-                     "or velocity, axis 2 phase)");
-  long naxes[2] = {0, 0};
-  F.move_to(image_hdu);
-  fits_get_img_size(F.get(), 2, naxes, &st);
-  const std::string hdu = "HDU " + std::to_string(image_hdu);
-  std::string ctype1, cunit1, ctype2;
-  F.read_key("CTYPE1", ctype1);
-  F.read_key("CUNIT1", cunit1);
-  F.read_key("CTYPE2", ctype2);
-  ctype1 = upper(ctype1);
-  const std::string head = ctype1.substr(0, 4);
-  bool wavelength_axis;
-  double xscale = 1;
-  if (head == "WAVE" || head == "AWAV" || head == "LAMB") {
-    wavelength_axis = true;
-    const std::string u = upper(cunit1);
-    if (u.empty() || u == "ANGSTROM" || u == "A") xscale = 1;
-    else if (u == "NM") xscale = 10;
-    else if (u == "UM") xscale = 1e4;
-    else if (u == "M") xscale = 1e10;
-    else throw InputError(path + " " + hdu + ": CUNIT1 '" + cunit1 + "' (expected Angstrom, nm, um or m)");
-  } else if (head == "VELO" || head == "VRAD" || head == "VOPT") {
-    wavelength_axis = false;
-    const std::string u = upper(cunit1);
-    if (u.empty() || u == "KM/S" || u == "KM S-1") xscale = 1;
-    else if (u == "M/S" || u == "M S-1") xscale = 1e-3;
-    else throw InputError(path + " " + hdu + ": CUNIT1 '" + cunit1 + "' (expected km/s or m/s)");
-  } else {
-    throw InputError(path + " " + hdu + ": CTYPE1 '" + ctype1 +
-                     "' (expected a linear wavelength axis WAVE/AWAV or velocity axis VELO/VRAD)");
-  }
-  std::vector<double> x = linear_axis(F, 1, naxes[0], hdu);
-  for (auto& v : x) v *= xscale;
-  double lambda0 = o.rest_wavelength_A;
-  double restwav = 0;
-  if (!(lambda0 > 0) &&
-      (F.read_key("RESTWAV", restwav) == FitsFile::Key::kOk ||
-       F.read_key("RESTWAVE", restwav) == FitsFile::Key::kOk) &&
-      restwav > 0)
-    lambda0 = restwav < 1e-3 ? restwav * 1e10 : restwav;  // the WCS standard's unit is metres
-  if (wavelength_axis && !(lambda0 > 0))
-    throw InputError(path + ": no rest wavelength (no RESTWAV keyword in " + hdu +
-                     "; give --rest-wavelength in Angstrom)");
-  std::vector<double> flux(static_cast<std::size_t>(naxes[0]) * naxes[1]);
-  long fpix[2] = {1, 1};
-  int anynul = 0;
-  double nulval = std::nan("");
-  if (fits_read_pix(F.get(), TDOUBLE, fpix, flux.size(), &nulval, flux.data(), &anynul, &st))
-    fail(hdu + ": cannot read the image", st);
-  // Phases: the PHASES table, else a linear PHASE axis 2.
-  std::vector<double> phase, width(naxes[1], 0.0);
-  st = 0;
-  if (F.move_to_table("PHASES")) {
-    long nrows = 0;
-    fits_get_num_rows(F.get(), &nrows, &st);
-    if (nrows != naxes[1])
-      throw InputError(path + " PHASES: " + std::to_string(nrows) + " rows for " +
-                       std::to_string(naxes[1]) + " spectra (expected one phase per image row)");
-    int col = 0;
-    if (fits_get_colnum(F.get(), CASEINSEN, const_cast<char*>("PHASE"), &col, &st))
-      fail("PHASES: column PHASE missing", st);
-    phase.resize(nrows);
-    if (fits_read_col(F.get(), TDOUBLE, col, 1, 1, nrows, &nulval, phase.data(), &anynul, &st))
-      fail("PHASES: cannot read column PHASE", st);
-    for (const char* wname : {"PHASE_WIDTH", "WIDTH", "EXPWIDTH"}) {
-      int wc = 0, s2 = 0;
-      if (!fits_get_colnum(F.get(), CASEINSEN, const_cast<char*>(wname), &wc, &s2)) {
-        fits_read_col(F.get(), TDOUBLE, wc, 1, 1, nrows, &nulval, width.data(), &anynul, &s2);
-        break;
-      }
-    }
-  } else {
-    F.move_to(image_hdu);
-    if (upper(ctype2).substr(0, 5) != "PHASE")
-      throw InputError(path + ": no PHASES binary table and CTYPE2 is '" + ctype2 +
-                       "' (expected a PHASES table with column PHASE, or a linear PHASE axis 2)");
-    phase = linear_axis(F, 2, naxes[1], hdu);
-  }
-  std::vector<RawSpectrum> raws(naxes[1]);
-  for (long k = 0; k < naxes[1]; ++k) {
-    auto& s = raws[k];
-    s.name = "row " + std::to_string(k + 1);
-    s.where = path + " " + hdu + " row " + std::to_string(k + 1);
-    s.x = x;
-    s.f.assign(flux.begin() + k * naxes[0], flux.begin() + (k + 1) * naxes[0]);
-    for (long j = 0; j < naxes[0]; ++j)
-      if (!std::isfinite(s.f[j]))
-        throw InputError(s.where + " pixel " + std::to_string(j + 1) +
-                         ": flux is NaN or infinite (NaN fluxes are not accepted; remove or "
-                         "interpolate the bad pixels)");
-    s.phase = phase[k];
-    s.width = width[k];
-  }
-  return process(std::move(raws), wavelength_axis, lambda0, o, path);
-}
-
 ObservedSpectra read_observed(const std::string& path, const ObservedOptions& o) {
   if (!fs::exists(path)) throw InputError(path + ": file not found");
   return sniff_file_kind(path) == FileKind::kFits ? read_observed_fits(path, o)
