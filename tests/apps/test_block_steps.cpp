@@ -6,6 +6,7 @@
 #include <chrono>
 #include <filesystem>
 
+#include "common/scratch.hpp"
 #include "sphdisc/observe/line_profiles.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/observe/structure.hpp"
@@ -22,7 +23,7 @@ struct SteppingRun {
 };
 
 SteppingRun run(const std::string& stepping) {
-  const std::string dir = (std::filesystem::temp_directory_path() / ("sphdisc-steps-" + stepping)).string();
+  const std::string dir = test::scratch_path("steps-" + stepping).string();
   std::filesystem::remove_all(dir);
   const Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
                              // A nozzle of 7 injectors at h = 0.01 (the default's is one): the

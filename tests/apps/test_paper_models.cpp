@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "common/scratch.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/observe/structure.hpp"
 #include "sphdisc/output.hpp"
@@ -20,7 +21,7 @@ struct Model {
 };
 
 Model run_model(const std::string& name) {
-  const std::string dir = (std::filesystem::temp_directory_path() / ("sphdisc-paper-" + name)).string();
+  const std::string dir = test::scratch_path("paper-" + name).string();
   std::filesystem::remove_all(dir);
   const Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/lanzafame2003-" + name + ".toml",
                              {"sph.h=0.01", "boundaries.accretion_radius_h=2", "time.end=8",

@@ -7,20 +7,18 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "common/process.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/observe/structure.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-int sh(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int sh(const std::string& cmd) { return test::shell(cmd).rc; }
 }  // namespace
 
 TEST(Pipeline, DefaultSceneEndToEnd) {
-  const fs::path out = fs::temp_directory_path() / "sphdisc-pipeline-test";
+  const fs::path out = test::scratch_path("pipeline");
   fs::remove_all(out);
   // t = 4: the stream has circularised into a ring/disc (~600 particles).
   ASSERT_EQ(sh(std::string(SPHDISC_BINARY) + " pipeline --out " + out.string() +

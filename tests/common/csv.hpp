@@ -17,4 +17,16 @@ inline std::vector<std::vector<std::string>> read_csv(const std::filesystem::pat
   return rows;
 }
 
+// The rows after the header, every cell read as a number.
+inline std::vector<std::vector<double>> read_csv_numbers(const std::filesystem::path& p) {
+  const sphdisc::CsvTable t = sphdisc::read_csv(p.string());
+  std::vector<std::vector<double>> rows;
+  for (const auto& cells : t.rows) {
+    std::vector<double> r;
+    for (const auto& c : cells) r.push_back(std::stod(c));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
 }  // namespace test

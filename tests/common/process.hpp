@@ -1,12 +1,14 @@
 #pragma once
-// Runs the real sphdisc binary (SPHDISC_BINARY) as a child process, for tests
-// that check exit codes, stderr and what a killed run leaves behind.
+// Runs programs (the real sphdisc binary, SPHDISC_BINARY, and the tools the
+// tests check files with) as child processes, for tests that check exit codes,
+// stdout, stderr and what a killed run leaves behind.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -14,7 +16,9 @@
 #include <thread>
 #include <vector>
 
-namespace sphdisc::test {
+#include "common/scratch.hpp"
+
+namespace test {
 
 struct Child {
   pid_t pid = -1;
@@ -97,4 +101,31 @@ inline Result run(const std::vector<std::string>& args, const std::string& log_s
   return r;
 }
 
-}  // namespace sphdisc::test
+enum class Streams {
+  kSeparate,  // Result::out is stdout, Result::err stderr
+  kMerged,    // Result::out holds both, in the order they were written
+};
+
+// `cmd` through /bin/sh, its output captured in the scratch folder: the exit
+// code as a shell reports it (128 + signal when killed).
+inline Result shell(const std::string& cmd, Streams streams = Streams::kSeparate) {
+  static int calls = 0;
+  const std::string stem = scratch_path("shell_" + std::to_string(calls++)).string();
+  const bool merged = streams == Streams::kMerged;
+  const std::string full =
+      "(" + cmd + ") >'" + stem + ".out' 2>" + (merged ? std::string("&1") : "'" + stem + ".err'");
+  Result r;
+  r.rc = decode(std::system(full.c_str()));
+  r.out = slurp(stem + ".out");
+  if (!merged) r.err = slurp(stem + ".err");
+  std::remove((stem + ".out").c_str());
+  std::remove((stem + ".err").c_str());
+  return r;
+}
+
+// The sphdisc binary with `args` (a shell word list), as shell() runs it.
+inline Result run_sphdisc(const std::string& args, Streams streams = Streams::kSeparate) {
+  return shell(std::string(SPHDISC_BINARY) + " " + args, streams);
+}
+
+}  // namespace test

@@ -11,6 +11,8 @@
 #include <random>
 #include <sstream>
 
+#include "common/fits_check.hpp"
+#include "common/process.hpp"
 #include "observe_builders.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/compare.hpp"
@@ -25,11 +27,8 @@ using namespace sphdisc::observe;
 namespace {
 constexpr double kTwoPi = 6.283185307179586;
 
-fs::path tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("sphdisc_compare_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return d / name;
-}
+using test::Result;
+fs::path tmp(const std::string& name) { return test::scratch_path(name); }
 
 std::vector<double> phases(int n) {
   std::vector<double> p;
@@ -63,27 +62,10 @@ double peak(const TrailedSpectra& t) {
   return m;
 }
 
-struct Result {
-  int rc;
-  std::string out;
-};
-Result shell(const std::string& cmd) {
-  const fs::path o = tmp("shell.txt");
-  const int st = std::system((cmd + " >" + o.string() + " 2>&1").c_str());
-  std::ifstream f(o);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
+Result shell(const std::string& cmd) { return test::shell(cmd, test::Streams::kMerged); }
 void expect_valid_fits(const std::vector<std::string>& files) {
   for (const auto& f : files) {
-    if (f.size() < 5 || f.substr(f.size() - 5) != ".fits") continue;
-    const Result r = shell("fitsverify " + f);
-    EXPECT_NE(r.out.find("Verification found 0 warning(s) and 0 error(s)"), std::string::npos)
-        << f << "\n" << r.out;
-    const Result a = shell(std::string("/usr/bin/python3 ") + SPHDISC_SOURCE_DIR +
-                           "/tests/observe/check_fits_astropy.py " + f);
-    EXPECT_EQ(a.rc, 0) << a.out;
+    if (f.size() >= 5 && f.substr(f.size() - 5) == ".fits") test::expect_valid_fits(f);
   }
 }
 

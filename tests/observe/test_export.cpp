@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "common/png.hpp"
+#include "common/process.hpp"
 #include "snapshot_fixture.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 
@@ -20,47 +21,19 @@ namespace fs = std::filesystem;
 using namespace sphdisc;
 
 namespace {
-fs::path work_dir() {
-  static const fs::path d = [] {
-    const fs::path p = fs::temp_directory_path() / ("sphdisc_export_" + std::to_string(getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
+fs::path work_dir() { return ::test::scratch_root(); }
 
-// Each test process removes its folder at the end.
-struct RemoveWorkDir : ::testing::Environment {
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(work_dir(), ec);
-  }
-};
-const auto* const kRemoveWorkDir = ::testing::AddGlobalTestEnvironment(new RemoveWorkDir);
-
-struct Result {
-  int rc;
-  std::string out;
-};
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using ::test::Result;
+using ::test::slurp;
 // Runs `cmd` in `dir` with stdin from /dev/null (splash would otherwise wait
 // for keys), stdout and stderr together.
 Result shell(const std::string& cmd, const fs::path& dir = work_dir()) {
-  const fs::path o = dir / "shell.txt";
-  const std::string full = "cd " + dir.string() + " && OMP_NUM_THREADS=1 " + cmd + " </dev/null >" +
-                           o.string() + " 2>&1";
-  const int st = std::system(full.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(o)};
+  return ::test::shell("cd '" + dir.string() + "' && OMP_NUM_THREADS=1 " + cmd + " </dev/null",
+                       ::test::Streams::kMerged);
 }
 Result run_sphdisc(const std::string& args) { return shell(std::string(SPHDISC_BINARY) + " " + args); }
 
-bool have_splash() { return std::system("command -v splash >/dev/null 2>&1") == 0; }
+bool have_splash() { return ::test::shell("command -v splash").rc == 0; }
 
 struct PixelMap {
   int nx = 0, ny = 0;

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/csv.hpp"
+#include "common/scratch.hpp"
 #include "observe_builders.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/products.hpp"
@@ -132,7 +134,7 @@ TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
   c.products = ObserveProducts{false, false, false, false, false, false, false};
   c.products.line_profiles = true;
   c.velocity_bins = 64;
-  const auto dir = std::filesystem::temp_directory_path() / "sphdisc_observe_config_test";
+  const auto dir = test::scratch_path("config");
   std::filesystem::remove_all(dir);
   const ObserveResult r = run_products(s, c, dir.string());
   ASSERT_EQ(r.files.size(), 2u);
@@ -147,9 +149,7 @@ TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
 // The snapshot's /Parameters set the defaults a scene would: the overlay stream
 // leaves L1 at the simulated injection speed, and the scene is recorded.
 TEST(ObserveConfig, SnapshotParametersSetStreamSpeedAndScene) {
-  const auto dir = std::filesystem::temp_directory_path() / "sphdisc_observe_params_test";
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const auto dir = test::scratch("params");
   const auto path = (dir / "snap.h5").string();
   obstest::write_snapshot_h5(path, obstest::constructed_disc(1.0, 500, 1e4), "",
                              {{"injection.velocity_kms", "130"}, {"scene_file", "scenes/x.toml"}});
@@ -159,12 +159,10 @@ TEST(ObserveConfig, SnapshotParametersSetStreamSpeedAndScene) {
   c.observer.inclination_deg = 60;
   c.products = ObserveProducts{false, false, false, false, true, false, false};
   run_products(s, c, (dir / "out").string());
-  std::ifstream csv(dir / "out" / "overlays.csv");
-  std::string line;
   double vx = 0;
-  while (std::getline(csv, line))
-    if (line.rfind("stream_ballistic,", 0) == 0) {
-      vx = std::stod(line.substr(17));
+  for (const auto& row : test::read_csv(dir / "out" / "overlays.csv"))
+    if (row.size() > 1 && row[0] == "stream_ballistic") {
+      vx = std::stod(row[1]);
       break;
     }
   // The first stream point is the start: v_rot = (-130 km/s, 0) at L1 (less

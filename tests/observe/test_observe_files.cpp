@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "common/csv.hpp"
+#include "common/fits_check.hpp"
+#include "common/process.hpp"
 #include <hdf5.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -24,32 +26,12 @@ namespace fs = std::filesystem;
 using namespace sphdisc;
 
 namespace {
-fs::path work_dir() {
-  static const fs::path d = fs::temp_directory_path() / ("sphdisc_observe_files_" + std::to_string(getpid()));
-  return d;
-}
+fs::path work_dir() { return test::scratch_path("work"); }
 
-struct Result {
-  int rc;
-  std::string out, err;
-};
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-Result run(const std::string& args) {
-  const fs::path o = work_dir() / "stdout.txt", e = work_dir() / "stderr.txt";
-  const std::string cmd = std::string(SPHDISC_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
-  const int st = std::system(cmd.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(o), slurp(e)};
-}
-Result shell(const std::string& cmd) {
-  const fs::path o = work_dir() / "shell.txt";
-  const int st = std::system((cmd + " >" + o.string() + " 2>&1").c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(o), ""};
-}
+using test::Result;
+using test::slurp;
+Result run(const std::string& args) { return test::run_sphdisc(args); }
+Result shell(const std::string& cmd) { return test::shell(cmd, test::Streams::kMerged); }
 int lines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';
@@ -113,11 +95,7 @@ TEST_F(ObserveFiles, EveryFitsPassesFitsverify) {
                 (work_dir() / "tomogram.fits").string()).rc, 0);
   std::vector<fs::path> files{work_dir() / "tomogram.fits"};
   for (const auto& f : kFits) files.push_back(out() / f);
-  for (const auto& f : files) {
-    const Result r = shell("fitsverify " + f.string());
-    EXPECT_NE(r.out.find("Verification found 0 warning(s) and 0 error(s)"), std::string::npos)
-        << f << "\n" << r.out;
-  }
+  for (const auto& f : files) test::expect_fitsverify_clean(f.string());
 }
 
 TEST_F(ObserveFiles, EveryFitsOpensInAstropyWithWcs) {

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <random>
 
+#include "common/scratch.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fits_io.hpp"
 #include "sphdisc/observe/observed.hpp"
@@ -23,11 +24,7 @@ namespace {
 constexpr double kLambda0 = 6562.8;
 constexpr double kTwoPi = 6.283185307179586;
 
-fs::path tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("sphdisc_observed_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return d / name;
-}
+fs::path tmp(const std::string& name) { return test::scratch_path(name); }
 
 double continuum(double lambda) {
   const double x = lambda - kLambda0;

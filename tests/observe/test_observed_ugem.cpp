@@ -13,6 +13,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/fits_check.hpp"
+#include "common/process.hpp"
 #include "sphdisc/observe/compare.hpp"
 #include "sphdisc/observe/mem.hpp"
 #include "sphdisc/observe/observed.hpp"
@@ -63,18 +65,8 @@ double mean_near(const DopplerMap& m, double vx, double vy, double r) {
   return s / n;
 }
 
-struct Result {
-  int rc;
-  std::string out;
-};
-Result shell(const std::string& cmd, const fs::path& dir) {
-  const fs::path o = dir / "shell.txt";
-  const int st = std::system((cmd + " >" + o.string() + " 2>&1").c_str());
-  std::ifstream f(o);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
-}
+using test::Result;
+Result shell(const std::string& cmd) { return test::shell(cmd, test::Streams::kMerged); }
 }  // namespace
 
 // The list reads: 28 spectra in time order (two wraps through phase 0), exposure widths 0.0393,
@@ -163,13 +155,11 @@ TEST(UGem, FbpAndMemShowRingAndSecondary) {
 // predicted spectra to the data correlates at r > 0.9, and the fitted systemic velocity is that
 // of the map (36 km/s) within 5 km/s.
 TEST(UGem, TomogramAndCompareCommands) {
-  const fs::path dir = fs::temp_directory_path() / ("sphdisc_ugem_" + std::to_string(getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = test::scratch("ugem");
   const std::string bin = SPHDISC_BINARY;
   const std::string map = (dir / "ugem_mem.fits").string();
   Result r = shell(bin + " tomogram " + kList + " --method mem --rest-wavelength 6562.8 --gamma 36" +
-                       " --q 0.35 --k1 107 --inclination 70 --pixels 32 --target-chi2 2.6 --out " + map,
-                   dir);
+                       " --q 0.35 --k1 107 --inclination 70 --pixels 32 --target-chi2 2.6 --out " + map);
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_NE(r.out.find("MEM converged"), std::string::npos) << r.out;
   const std::string pred = (dir / "ugem_mem_predicted.fits").string();
@@ -178,8 +168,7 @@ TEST(UGem, TomogramAndCompareCommands) {
     EXPECT_TRUE(fs::exists(f)) << f;
   const fs::path cmp = dir / "cmp";
   r = shell(bin + " compare " + pred + " " + kList + " --rest-wavelength 6562.8 --dv 75 --out " +
-                cmp.string(),
-            dir);
+                cmp.string());
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto pc = r.out.find("\"correlation\": ");
   ASSERT_NE(pc, std::string::npos) << r.out;
@@ -187,26 +176,18 @@ TEST(UGem, TomogramAndCompareCommands) {
   const auto pg = r.out.find("\"gamma_kms\": ");
   ASSERT_NE(pg, std::string::npos);
   EXPECT_NEAR(std::stod(r.out.substr(pg + 13)), 36.0, 5.0) << r.out;
-  for (const auto& f : {map, pred, data, (cmp / "residual.fits").string()}) {
-    const Result v = shell("fitsverify " + f, dir);
-    EXPECT_NE(v.out.find("Verification found 0 warning(s) and 0 error(s)"), std::string::npos)
-        << f << "\n" << v.out;
-    const Result a = shell(std::string("/usr/bin/python3 ") + SPHDISC_SOURCE_DIR +
-                               "/tests/observe/check_fits_astropy.py " + f,
-                           dir);
-    EXPECT_EQ(a.rc, 0) << a.out;
-  }
+  for (const auto& f : {map, pred, data, (cmp / "residual.fits").string()}) test::expect_valid_fits(f);
   // The JSON summaries parse, and MEM's says it converged on its target.
   for (const auto& j : {(dir / "ugem_mem.json").string(), (cmp / "compare.json").string()}) {
     const Result p = shell("/usr/bin/python3 -c \"import json,sys; d=json.load(open(sys.argv[1])); "
-                           "print(d.get('mem', {}).get('converged'), d['chi2_reduced'])\" " + j, dir);
+                           "print(d.get('mem', {}).get('converged'), d['chi2_reduced'])\" " + j);
     EXPECT_EQ(p.rc, 0) << j << "\n" << p.out;
     if (j.find("ugem_mem.json") != std::string::npos) EXPECT_EQ(p.out.rfind("True", 0), 0u) << p.out;
   }
   // The bad-input path through the command: no rest wavelength for an ASCII set is one clear
   // error with exit code 2 and no map written.
   const std::string none = (dir / "none.fits").string();
-  r = shell(bin + " tomogram " + kList + " --method fbp --out " + none, dir);
+  r = shell(bin + " tomogram " + kList + " --method fbp --out " + none);
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.out.find("no rest wavelength"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(none));

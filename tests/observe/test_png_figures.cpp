@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/png.hpp"
+#include "common/process.hpp"
 #include "observe_builders.hpp"
 #include "sphdisc/observe/quicklook.hpp"
 
@@ -22,17 +23,9 @@ using namespace sphdisc;
 
 namespace {
 
-fs::path work_dir() {
-  static const fs::path d = fs::temp_directory_path() / ("sphdisc_png_" + std::to_string(getpid()));
-  return d;
-}
+fs::path work_dir() { return test::scratch_path("work"); }
 
-int run(const std::string& args) {
-  const std::string cmd = std::string(SPHDISC_BINARY) + " " + args + " > " +
-                          (work_dir() / "log.txt").string() + " 2>&1";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+int run(const std::string& args) { return test::run_sphdisc(args).rc; }
 
 // Pixels not white in the outermost `w` rows and columns: text clipped by
 // the page's edge (a title too wide, an axis label below the page) leaves
@@ -122,9 +115,10 @@ TEST_F(PngFigures, UnwritablePathIsOneErrorAndNoFile) {
   // nothing left.
   std::ofstream(work_dir() / "not_a_dir") << "x";
   const fs::path bad = work_dir() / "not_a_dir" / "t.png";
-  EXPECT_NE(run("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " + bad.string()), 0);
-  std::ifstream log(work_dir() / "log.txt");
-  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  const auto r = test::run_sphdisc("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " +
+                                   bad.string(), test::Streams::kMerged);
+  EXPECT_NE(r.rc, 0);
+  const std::string& text = r.out;
   EXPECT_NE(text.find((work_dir() / "not_a_dir").string()), std::string::npos) << text;
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
   EXPECT_EQ(text.find("PLPLOT"), std::string::npos) << text;

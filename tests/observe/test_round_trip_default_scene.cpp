@@ -5,6 +5,7 @@
 // make. A simulation that fails fails the test (the main job must run).
 #include <gtest/gtest.h>
 
+#include "common/process.hpp"
 #include "sphdisc/observe/compare.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
@@ -51,12 +52,9 @@ DopplerMap smooth(const DopplerMap& m, double sigma) {
 
 TEST(RoundTrip, DefaultSceneModelMapVersusFbp) {
   const std::string scene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
-  const fs::path dir = fs::temp_directory_path() / ("sphdisc_round_trip_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  const std::string cmd = std::string(SPHDISC_BINARY) + " simulate " + scene + " --out " +
-                          (dir / "sim").string() + " --quiet >" + (dir.string() + ".log") + " 2>&1";
-  const int st = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "sphdisc simulate failed: " << cmd;
+  const fs::path dir = test::scratch("round_trip");
+  const auto sim = test::run_sphdisc("simulate " + scene + " --out " + (dir / "sim").string() + " --quiet");
+  ASSERT_EQ(sim.rc, 0) << "sphdisc simulate failed: " << sim.err;
   std::vector<fs::path> snaps;
   for (const auto& e : fs::directory_iterator(dir / "sim"))
     if (e.path().extension() == ".h5") snaps.push_back(e.path());
@@ -88,6 +86,4 @@ TEST(RoundTrip, DefaultSceneModelMapVersusFbp) {
   // particles only raise them).
   EXPECT_GT(raw, 0.6);
   EXPECT_GT(at2, 0.8);
-  fs::remove_all(dir);
-  fs::remove(dir.string() + ".log");
 }

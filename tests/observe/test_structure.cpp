@@ -9,6 +9,7 @@
 #include <fstream>
 #include <numbers>
 
+#include "common/scratch.hpp"
 #include "observe/snapshot_fixture.hpp"
 #include "observe/structure_builders.hpp"
 #include "sphdisc/error.hpp"
@@ -212,7 +213,7 @@ TEST(Structure, ThinDiscOfKnownThickness) {
   SnapshotBuilder b;
   const double u = b.u_of_temperature(1e5);
   std::vector<double> g(N);
-  for (int j = 0; j < N; ++j) g[j] = test::normal_quantile((j + 0.5) / N);
+  for (int j = 0; j < N; ++j) g[j] = sphdisc::test::normal_quantile((j + 0.5) / N);
   for (int k = 0; k < 5; ++k) {
     const double rxy = 0.1 + 0.03 * k;
     for (int j = 0; j < N; ++j) b.add_kepler(rxy, 2 * kPi * ((j * 37) % N + 0.5) / N, hr * rxy * g[j], u);
@@ -220,7 +221,7 @@ TEST(Structure, ThinDiscOfKnownThickness) {
   const auto pm = measure_particles(b.s);
   const auto r = measure_structure(b.s, pm);
   EXPECT_EQ(r.n_disc, r.n_total);  // e = (1 - cos theta)/cos theta < 0.02 here
-  const double exact = std::atan(hr * test::normal_quantile(0.95)) * kDeg;
+  const double exact = std::atan(hr * sphdisc::test::normal_quantile(0.95)) * kDeg;
   // Sampling at quantiles: the empirical 90% point of |g| is Phi^-1(0.95 - 0.5/N),
   // lower by 0.5/(N phi(1.645)) in g, i.e. 0.0069 deg here. Allow 1.5 times that.
   const double phi95 = std::exp(-0.5 * 1.6448536 * 1.6448536) / std::sqrt(2 * kPi);
@@ -349,19 +350,8 @@ TEST(Structure, EmptyDiscGivesNaNNotACrash) {
 }
 
 namespace {
-std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("sphdisc_structure_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
+std::string temp_path(const std::string& name) { return ::test::scratch_path(name).string(); }
 void write_text(const std::string& p, const std::string& t) { std::ofstream(p) << t; }
-struct CleanUp : ::testing::Environment {
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(std::filesystem::path(temp_path("x")).parent_path(), ec);
-  }
-};
-const auto* const kCleanUp = ::testing::AddGlobalTestEnvironment(new CleanUp);
 }  // namespace
 
 TEST(Structure, DiagnosticsCsvByHeaderName) {
@@ -417,13 +407,13 @@ TEST(Structure, AlphaSsFromSnapshotParameters) {
   SnapshotBuilder b;
   b.add_kepler(0.2, 0, 0, 1e-3);
   const auto p1 = temp_path("alpha_num.h5"), p2 = temp_path("alpha_text.h5"), p3 = temp_path("alpha_none.h5");
-  test::TestParameters num, text;
+  sphdisc::test::TestParameters num, text;
   num.numbers["viscosity.alpha_ss"] = 1.0;
   text.texts["viscosity.alpha_ss"] = " 0.25 ";
   text.texts["viscosity.law"] = "alpha";
-  test::write_test_snapshot(p1, b.s, num);
-  test::write_test_snapshot(p2, b.s, text);
-  test::write_test_snapshot(p3, b.s);
+  sphdisc::test::write_test_snapshot(p1, b.s, num);
+  sphdisc::test::write_test_snapshot(p2, b.s, text);
+  sphdisc::test::write_test_snapshot(p3, b.s);
   double a = -1;
   EXPECT_TRUE(read_snapshot_parameter(p1, "alpha_ss", a));
   EXPECT_EQ(a, 1.0);

@@ -12,6 +12,8 @@
 #include <numbers>
 #include <sstream>
 
+#include "common/csv.hpp"
+#include "common/process.hpp"
 #include "observe/snapshot_fixture.hpp"
 #include "observe/structure_builders.hpp"
 
@@ -21,11 +23,7 @@ using sphdisc::test::SnapshotBuilder;
 namespace {
 constexpr double kPi = std::numbers::pi;
 
-fs::path work_dir() {
-  const auto d = fs::temp_directory_path() / ("sphdisc_structure_app_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path work_dir() { return ::test::scratch_root(); }
 
 // A Keplerian annulus r_in..r_out with a Gaussian vertical profile of H/r = hr
 // (quantile-sampled), temperature T.
@@ -53,37 +51,19 @@ void write_diagnostics(const fs::path& p, double rate) {
 }
 
 int run(const std::string& args, std::string* err = nullptr) {
-  const auto errf = work_dir() / "stderr.txt";
-  const std::string cmd = std::string(SPHDISC_BINARY) + " structure " + args + " > /dev/null 2> " + errf.string();
-  const int st = std::system(cmd.c_str());
-  if (err) {
-    std::ifstream in(errf);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *err = ss.str();
-  }
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  const auto r = ::test::run_sphdisc("structure " + args);
+  if (err) *err = r.err;
+  return r.rc;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using ::test::slurp;
 
 // key -> the cells after it, from a CSV whose first column is a key.
 std::map<std::string, std::vector<std::string>> keyed(const fs::path& p) {
   std::map<std::string, std::vector<std::string>> m;
-  std::istringstream in(slurp(p));
-  std::string line;
-  while (std::getline(in, line) && line.rfind("#", 0) == 0) {
-  }  // the "# sphdisc run" line, then the header
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string c;
-    std::istringstream ls(line);
-    while (std::getline(ls, c, ',')) cells.push_back(c);
+  auto rows = ::test::read_csv(p);
+  for (std::size_t i = 1; i < rows.size(); ++i) {  // after the header
+    auto& cells = rows[i];
     if (cells.empty()) continue;
     const std::string k = cells[0];
     cells.erase(cells.begin());
@@ -96,14 +76,6 @@ double val(const std::map<std::string, std::vector<std::string>>& m, const std::
   if (it == m.end() || it->second.size() <= col) ADD_FAILURE() << "no " << k;
   return it == m.end() || it->second.size() <= col ? NAN : std::stod(it->second[col]);
 }
-// Removes this process's scratch directory after the tests.
-struct CleanUp : ::testing::Environment {
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(work_dir(), ec);
-  }
-};
-const auto* const kCleanUp = ::testing::AddGlobalTestEnvironment(new CleanUp);
 }  // namespace
 
 TEST(StructureApp, WritesCsvAndSummaryAndComparesTwoModels) {

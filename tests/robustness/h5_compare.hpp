@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace sphdisc::test {
+namespace test {
 
 namespace detail {
 
@@ -96,4 +96,4 @@ inline std::size_t h5_item_count(const std::string& a) {
   return detail::read_all(a, err).items.size();
 }
 
-}  // namespace sphdisc::test
+}  // namespace test

@@ -15,7 +15,7 @@
 #include <fstream>
 #include <functional>
 
-#include "robustness/process.hpp"
+#include "common/process.hpp"
 
 namespace fs = std::filesystem;
 
@@ -24,15 +24,7 @@ namespace {
 const std::string kSphdisc = SPHDISC_BINARY;
 const std::string kScene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
 
-fs::path root() {
-  static const fs::path p = [] {
-    const fs::path r = fs::temp_directory_path() / ("sphdisc_bad_" + std::to_string(getpid()));
-    fs::remove_all(r);
-    fs::create_directories(r);
-    return r;
-  }();
-  return p;
-}
+fs::path root() { return test::scratch_root(); }
 
 void write(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary) << text;
@@ -79,7 +71,7 @@ frame = "binary"
 fs::path good_snapshot() {
   static const fs::path snap = [] {
     const fs::path dir = root() / "good_run";
-    const auto r = sphdisc::test::run({kSphdisc, "simulate", kScene, "--out", dir.string(), "--quiet",
+    const auto r = test::run({kSphdisc, "simulate", kScene, "--out", dir.string(), "--quiet",
                                        "--set", "time.end=1.5", "--checkpoint-wall", "0"},
                                       (root() / "good_run").string());
     EXPECT_EQ(r.rc, 0) << r.err;
@@ -347,7 +339,7 @@ std::vector<Case> cases() {
        {"unit.fits", "CUNIT1"}},
       {"fits_checksum_mismatch", [](auto& d, auto& o) {
          // A product of our own (CHECKSUM/DATASUM set), one data byte changed.
-         const auto r = sphdisc::test::run({kSphdisc, "observe", good_snapshot().string(), "--out", (d / "obs").string(),
+         const auto r = test::run({kSphdisc, "observe", good_snapshot().string(), "--out", (d / "obs").string(),
                                             "--bins", "32", "--n-phases", "8", "--products", "trailed_spectra"},
                                            (d / "obs").string());
          EXPECT_EQ(r.rc, 0) << r.err;
@@ -405,7 +397,7 @@ TEST_P(BadInput, OneLineDocumentedCodeNoOutput) {
   const fs::path out = dir / "out";
   std::vector<std::string> args = c.make(dir, out);
   args.insert(args.begin(), kSphdisc);
-  const auto r = sphdisc::test::run(args, (root() / (c.name + ".log")).string());
+  const auto r = test::run(args, (root() / (c.name + ".log")).string());
   EXPECT_EQ(r.rc, c.rc) << r.err;
   ASSERT_FALSE(r.err.empty());
   EXPECT_EQ(r.err.back(), '\n');
@@ -430,12 +422,5 @@ TEST(BadInputTable, HasAtLeastThirtyDistinctCases) {
   for (const auto& x : c) names.insert(x.name);
   EXPECT_EQ(names.size(), c.size());
 }
-
-struct CleanScratch : ::testing::Environment {
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed()) fs::remove_all(root());
-  }
-};
-const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
 
 }  // namespace

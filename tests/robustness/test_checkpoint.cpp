@@ -14,7 +14,7 @@
 #include <random>
 
 #include "robustness/h5_compare.hpp"
-#include "robustness/process.hpp"
+#include "common/process.hpp"
 #include "sphdisc/checkpoint.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/output.hpp"
@@ -27,12 +27,7 @@ namespace {
 
 const std::string kScene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sphdisc_ckpt_" + std::to_string(getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+using test::scratch;
 
 // The default scene, short: about 2 s of one core; the stream has reached the
 // primary and particles are being accreted, so all boundary paths run.
@@ -75,6 +70,24 @@ const auto* const kOneThread = ::testing::AddGlobalTestEnvironment(new OneThread
 
 Scene small_scene() {
   return load_scene(kScene, {"time.end=1", "time.snapshot_interval=0"});
+}
+
+// Checkpoints `a` into `dir`, rebuilds a second Simulation of `scene` from the
+// file, then steps both `steps` times: every step and every particle field
+// identical, and the accreted count too.
+void expect_restored_steps_identically(Simulation& a, const Scene& scene, const fs::path& dir, int steps) {
+  const std::string path = (dir / "c.h5").string();
+  write_checkpoint(path, a, RunLoopState{}, SceneSource{kScene, test::slurp(kScene), {}});
+  const Checkpoint c = read_checkpoint(path);
+  Simulation b(scene, c.particles, c.state);
+  for (int k = 0; k < steps; ++k) {
+    ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
+  }
+  const Particles &pa = a.particles(), &pb = b.particles();
+#define SPHDISC_EXPECT_FIELD(type, name, ...) EXPECT_EQ(pa.name, pb.name) << #name;
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
+#undef SPHDISC_EXPECT_FIELD
+  EXPECT_EQ(a.counts().accreted, b.counts().accreted);
 }
 
 }  // namespace
@@ -132,18 +145,7 @@ TEST(Checkpoint, RestoredSimulationStepsIdentically) {
   const Scene scene = small_scene();
   Simulation a(scene);
   for (int k = 0; k < 37; ++k) a.step(10.0);  // mid-way between two reorders
-  const std::string path = (dir / "c.h5").string();
-  write_checkpoint(path, a, RunLoopState{}, SceneSource{kScene, test::slurp(kScene), {}});
-  const Checkpoint c = read_checkpoint(path);
-  Simulation b(scene, c.particles, c.state);
-  for (int k = 0; k < 150; ++k) {
-    ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
-  }
-  const Particles &pa = a.particles(), &pb = b.particles();
-#define SPHDISC_EXPECT_FIELD(type, name, ...) EXPECT_EQ(pa.name, pb.name) << #name;
-  SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
-#undef SPHDISC_EXPECT_FIELD
-  EXPECT_EQ(a.counts().accreted, b.counts().accreted);
+  expect_restored_steps_identically(a, scene, dir, 150);
   EXPECT_GT(a.counts().injected, 0u);
 }
 
@@ -155,18 +157,9 @@ TEST(Checkpoint, RestoredAdaptiveHSimulationStepsIdentically) {
                                           "sph.target_neighbours=12"});
   Simulation a(scene);
   for (int k = 0; k < 37; ++k) a.step(10.0);
-  const std::string path = (dir / "c.h5").string();
-  write_checkpoint(path, a, RunLoopState{}, SceneSource{kScene, test::slurp(kScene), {}});
-  const Checkpoint c = read_checkpoint(path);
-  Simulation b(scene, c.particles, c.state);
-  for (int k = 0; k < 100; ++k) {
-    ASSERT_EQ(a.step(10.0), b.step(10.0)) << "step " << k;
-  }
-  const Particles &pa = a.particles(), &pb = b.particles();
-#define SPHDISC_EXPECT_FIELD(type, name, ...) EXPECT_EQ(pa.name, pb.name) << #name;
-  SPHDISC_PARTICLE_FIELDS(SPHDISC_EXPECT_FIELD)
-#undef SPHDISC_EXPECT_FIELD
+  expect_restored_steps_identically(a, scene, dir, 100);
   // h really varies, so the test exercises the adaptive state.
+  const auto& pa = a.particles();
   const auto [lo, hi] = std::minmax_element(pa.smoothing_length.begin(), pa.smoothing_length.end());
   EXPECT_GT(*hi, 2.0 * *lo);
 }
@@ -327,14 +320,3 @@ TEST(Checkpoint, ResumeOfADirectoryWithoutCheckpointsIsBadInput) {
   EXPECT_NE(r.err.find(dir.string()), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("no checkpoint"), std::string::npos) << r.err;
 }
-
-namespace {
-// Scratch directories go when the suite ends (kept if a test failed, to look at).
-struct CleanScratch : ::testing::Environment {
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed())
-      fs::remove_all(fs::temp_directory_path() / ("sphdisc_ckpt_" + std::to_string(getpid())));
-  }
-};
-const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
-}  // namespace

@@ -7,7 +7,7 @@
 #include <limits>
 #include <omp.h>
 
-#include "robustness/process.hpp"
+#include "common/process.hpp"
 #include "sphdisc/checkpoint.hpp"
 #include "sphdisc/health.hpp"
 #include "sphdisc/output.hpp"
@@ -20,12 +20,7 @@ namespace {
 
 const std::string kScene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sphdisc_health_" + std::to_string(getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+using test::scratch;
 
 Scene short_scene(std::vector<std::string> extra = {}) {
   // Global steps: the run-health test counts steps (block steps count big steps).
@@ -148,7 +143,7 @@ TEST(Health, ParticleCeilingStopsTheRun) {
 
 TEST(Health, MemoryEstimateIsPrintedAndATooLargeSceneIsRefused) {
   const fs::path logs = scratch("logs_mem");
-  const fs::path out = fs::temp_directory_path() / ("sphdisc_health_" + std::to_string(getpid())) / "mem_out";
+  const fs::path out = test::scratch_path("mem_out");
   auto r = test::run({SPHDISC_BINARY, "simulate", kScene, "--out", (out / "small").string(), "--quiet",
                       "--set", "time.end=0.1"},
                      (logs / "ok").string());
@@ -226,13 +221,3 @@ TEST(Outputs, FullDiskLeavesEarlierOutputsIntact) {
     EXPECT_LE(fs::file_size(e.path()), limit) << e.path();
   }
 }
-
-namespace {
-struct CleanScratch : ::testing::Environment {
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed())
-      fs::remove_all(fs::temp_directory_path() / ("sphdisc_health_" + std::to_string(getpid())));
-  }
-};
-const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
-}  // namespace

@@ -22,7 +22,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "robustness/process.hpp"
+#include "common/process.hpp"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -33,26 +33,12 @@ const std::string kBin = SPHDISC_BINARY;
 const std::string kSod = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml";
 const std::string kDefault = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
 
-fs::path root() {
-  static const fs::path p = [] {
-    const fs::path r = fs::temp_directory_path() / ("sphdisc_lock_" + std::to_string(getpid()));
-    fs::remove_all(r);
-    fs::create_directories(r);
-    return r;
-  }();
-  return p;
-}
-fs::path scratch(const std::string& name) {
-  const fs::path p = root() / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+using test::scratch;
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 bool has(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
 
-json record(const fs::path& dir) { return json::parse(sphdisc::test::slurp((dir / "run.json").string())); }
+json record(const fs::path& dir) { return json::parse(test::slurp((dir / "run.json").string())); }
 
 // The Sod tube, short (a few tenths of a second of one core): snapshots 000-002.
 std::vector<std::string> sod(const fs::path& out, std::vector<std::string> extra = {}) {
@@ -78,25 +64,25 @@ bool has_checkpoint(const fs::path& dir) {
 
 // Waits until `child` holds the lock (its pid in the lock file) and, with
 // `checkpoint`, has written a checkpoint; then freezes it with SIGSTOP.
-void stop_when_holding(const sphdisc::test::Child& child, const fs::path& lock, bool checkpoint) {
+void stop_when_holding(const test::Child& child, const fs::path& lock, bool checkpoint) {
   const std::string want = "pid=" + std::to_string(child.pid) + "\n";
   for (int i = 0; i < 20000; ++i) {
-    const bool holding = sphdisc::test::slurp(lock.string()).rfind(want, 0) == 0;
+    const bool holding = test::slurp(lock.string()).rfind(want, 0) == 0;
     if (holding && (!checkpoint || has_checkpoint(lock.parent_path()))) {
       kill(child.pid, SIGSTOP);
       return;
     }
     int rc = 0;
-    ASSERT_FALSE(sphdisc::test::exited(child, &rc)) << "exited early with " << rc << ": "
-                                                    << sphdisc::test::slurp(child.err_file);
+    ASSERT_FALSE(test::exited(child, &rc)) << "exited early with " << rc << ": "
+                                                    << test::slurp(child.err_file);
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   FAIL() << "the run never took its lock " << lock;
 }
 
-void kill_and_reap(const sphdisc::test::Child& child) {
+void kill_and_reap(const test::Child& child) {
   kill(child.pid, SIGKILL);
-  EXPECT_EQ(sphdisc::test::wait_for(child), 128 + SIGKILL);
+  EXPECT_EQ(test::wait_for(child), 128 + SIGKILL);
 }
 
 // This process holds `lock` as sphdisc does (flock, its pid in the file).
@@ -144,11 +130,11 @@ struct Inputs {
 const Inputs& inputs() {
   static const Inputs in = [] {
     const fs::path d = scratch("inputs");
-    auto r = sphdisc::test::run({kBin, "simulate", kDefault, "--out", (d / "sim").string(), "--quiet", "--set",
+    auto r = test::run({kBin, "simulate", kDefault, "--out", (d / "sim").string(), "--quiet", "--set",
                                  "time.end=1.5", "--checkpoint-wall", "0"},
                                 (d / "sim").string());
     EXPECT_EQ(r.rc, 0) << r.err;
-    r = sphdisc::test::run({kBin, "observe", (d / "sim" / "snapshot_000.h5").string(), "--out", (d / "obs").string(),
+    r = test::run({kBin, "observe", (d / "sim" / "snapshot_000.h5").string(), "--out", (d / "obs").string(),
                             "--bins", "32", "--n-phases", "8", "--products", "trailed_spectra,doppler_map"},
                            (d / "obs").string());
     EXPECT_EQ(r.rc, 0) << r.err;
@@ -161,23 +147,23 @@ const Inputs& inputs() {
 
 TEST(OutputLock, SecondWriterIsRefusedWhileTheFirstRunsAndAStaleLockIsTakenOver) {
   const fs::path dir = scratch("concurrent") / "out", logs = scratch("concurrent_logs");
-  const auto a = sphdisc::test::spawn(long_sod(dir), 1, (logs / "a").string());
+  const auto a = test::spawn(long_sod(dir), 1, (logs / "a").string());
   stop_when_holding(a, dir / ".sphdisc.lock", true);
   // A second simulate, another scene value, the same folder: refused at once.
-  auto b = sphdisc::test::run(sod(dir, {"--set", "sph.h=0.02"}), (logs / "b").string());
+  auto b = test::run(sod(dir, {"--set", "sph.h=0.02"}), (logs / "b").string());
   EXPECT_EQ(b.rc, 3) << b.err;
   EXPECT_EQ(lines(b.err), 1) << b.err;
   EXPECT_TRUE(has(b.err, dir.string() + ": in use by sphdisc simulate (pid " + std::to_string(a.pid))) << b.err;
   // --overwrite does not break a lock, and --resume takes it like any writer.
-  b = sphdisc::test::run(sod(dir, {"--overwrite"}), (logs / "b2").string());
+  b = test::run(sod(dir, {"--overwrite"}), (logs / "b2").string());
   EXPECT_EQ(b.rc, 3) << b.err;
   EXPECT_TRUE(has(b.err, "in use")) << b.err;
-  b = sphdisc::test::run({kBin, "simulate", "--resume", dir.string(), "--quiet"}, (logs / "b3").string());
+  b = test::run({kBin, "simulate", "--resume", dir.string(), "--quiet"}, (logs / "b3").string());
   EXPECT_EQ(b.rc, 3) << b.err;
   EXPECT_EQ(lines(b.err), 1) << b.err;
   EXPECT_TRUE(has(b.err, "in use by sphdisc simulate (pid " + std::to_string(a.pid))) << b.err;
   // Other commands too.
-  b = sphdisc::test::run({kBin, "observe", inputs().snapshot.string(), "--out", dir.string()}, (logs / "b4").string());
+  b = test::run({kBin, "observe", inputs().snapshot.string(), "--out", dir.string()}, (logs / "b4").string());
   EXPECT_EQ(b.rc, 3) << b.err;
   EXPECT_TRUE(has(b.err, "in use by sphdisc simulate")) << b.err;
   const std::string id = record(dir)["run_id"];
@@ -185,7 +171,7 @@ TEST(OutputLock, SecondWriterIsRefusedWhileTheFirstRunsAndAStaleLockIsTakenOver)
   // kill -9: the kernel drops the flock. The folder holds an unfinished run:
   // a new run is refused (naming it and the way on), --resume takes over.
   kill_and_reap(a);
-  b = sphdisc::test::run(sod(dir), (logs / "c").string());
+  b = test::run(sod(dir), (logs / "c").string());
   EXPECT_EQ(b.rc, 3) << b.err;
   EXPECT_EQ(lines(b.err), 1) << b.err;
   for (const std::string& w : std::vector<std::string>{dir.string() + ": holds the outputs of run " + id, "sphdisc simulate of " + kSod,
@@ -196,12 +182,12 @@ TEST(OutputLock, SecondWriterIsRefusedWhileTheFirstRunsAndAStaleLockIsTakenOver)
 TEST(OutputLock, ResumeTakesOverTheLockOfAKilledRunAndKeepsItsRunId) {
   const fs::path dir = scratch("stale") / "out", logs = scratch("stale_logs");
   // Killed after its first checkpoint.
-  const auto a = sphdisc::test::spawn(long_sod(dir), 1, (logs / "a").string());
+  const auto a = test::spawn(long_sod(dir), 1, (logs / "a").string());
   stop_when_holding(a, dir / ".sphdisc.lock", true);
   kill_and_reap(a);
   const std::string id = record(dir)["run_id"];
   EXPECT_EQ(record(dir)["status"], "running");  // as the killed process left it
-  const auto r = sphdisc::test::run({kBin, "simulate", "--resume", dir.string(), "--quiet", "--checkpoint-wall", "0"},
+  const auto r = test::run({kBin, "simulate", "--resume", dir.string(), "--quiet", "--checkpoint-wall", "0"},
                                     (logs / "b").string());
   ASSERT_EQ(r.rc, 0) << r.err;
   const json m = record(dir);
@@ -210,7 +196,7 @@ TEST(OutputLock, ResumeTakesOverTheLockOfAKilledRunAndKeepsItsRunId) {
   EXPECT_EQ(m["resumed"].size(), 1u);
   EXPECT_EQ(h5_parameter(dir / "snapshot_003.h5", "run_id"), id);  // written after the resume
   // Finished now: a new run is refused without --resume on offer.
-  const auto c = sphdisc::test::run(sod(dir), (logs / "c").string());
+  const auto c = test::run(sod(dir), (logs / "c").string());
   EXPECT_EQ(c.rc, 3) << c.err;
   EXPECT_TRUE(has(c.err, "finished")) << c.err;
   EXPECT_FALSE(has(c.err, "--resume")) << c.err;
@@ -223,10 +209,10 @@ TEST(OutputLock, TwoWritersStartedTogetherOneWinsEitherOrder) {
     // Round 0 starts A first, round 1 B first; whichever takes the lock runs.
     auto a_args = sod(dir), b_args = sod(dir, {"--set", "sph.h=0.02"});
     if (round) std::swap(a_args, b_args);
-    const auto a = sphdisc::test::spawn(a_args, 1, (logs / ("a" + std::to_string(round))).string());
-    const auto b = sphdisc::test::spawn(b_args, 1, (logs / ("b" + std::to_string(round))).string());
-    const int ra = sphdisc::test::wait_for(a), rb = sphdisc::test::wait_for(b);
-    const std::string ea = sphdisc::test::slurp(a.err_file), eb = sphdisc::test::slurp(b.err_file);
+    const auto a = test::spawn(a_args, 1, (logs / ("a" + std::to_string(round))).string());
+    const auto b = test::spawn(b_args, 1, (logs / ("b" + std::to_string(round))).string());
+    const int ra = test::wait_for(a), rb = test::wait_for(b);
+    const std::string ea = test::slurp(a.err_file), eb = test::slurp(b.err_file);
     // One exits 0; the other is refused (in use, or, if it came after the
     // winner finished, because the folder holds the winner's run).
     ASSERT_TRUE((ra == 0 && rb == 3) || (ra == 3 && rb == 0)) << ra << " " << ea << " | " << rb << " " << eb;
@@ -246,23 +232,23 @@ TEST(OutputLock, TwoWritersStartedTogetherOneWinsEitherOrder) {
 
 TEST(OutputLock, OverwriteRefusedThenReplacesTheRunAsAWhole) {
   const fs::path dir = scratch("overwrite") / "out", logs = scratch("overwrite_logs");
-  ASSERT_EQ(sphdisc::test::run(sod(dir), (logs / "a").string()).rc, 0);
+  ASSERT_EQ(test::run(sod(dir), (logs / "a").string()).rc, 0);
   const std::string first = record(dir)["run_id"];
-  EXPECT_EQ(sphdisc::test::slurp((dir / "diagnostics.csv").string()).rfind("# sphdisc run " + first + "\n", 0), 0u);
-  const auto before = sphdisc::test::slurp((dir / "diagnostics.csv").string());
+  EXPECT_EQ(test::slurp((dir / "diagnostics.csv").string()).rfind("# sphdisc run " + first + "\n", 0), 0u);
+  const auto before = test::slurp((dir / "diagnostics.csv").string());
 
   // The previous command again: refused, nothing touched.
-  auto r = sphdisc::test::run(sod(dir, {"--set", "time.end=0.01"}), (logs / "b").string());
+  auto r = test::run(sod(dir, {"--set", "time.end=0.01"}), (logs / "b").string());
   EXPECT_EQ(r.rc, 3) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   for (const std::string& w : std::vector<std::string>{"holds the outputs of run " + first, "sphdisc simulate of " + kSod, "started ",
                                "finished ", "--overwrite", "another --out"})
     EXPECT_TRUE(has(r.err, w)) << w << " in: " << r.err;
-  EXPECT_EQ(sphdisc::test::slurp((dir / "diagnostics.csv").string()), before);
+  EXPECT_EQ(test::slurp((dir / "diagnostics.csv").string()), before);
 
   // --overwrite: a shorter run (snapshot 000 only); the longer run's later ones must not survive.
   ASSERT_TRUE(fs::exists(dir / "snapshot_002.h5"));
-  r = sphdisc::test::run(sod(dir, {"--set", "time.end=0.01", "--overwrite"}), (logs / "c").string());
+  r = test::run(sod(dir, {"--set", "time.end=0.01", "--overwrite"}), (logs / "c").string());
   ASSERT_EQ(r.rc, 0) << r.err;
   const std::string second = record(dir)["run_id"];
   EXPECT_NE(second, first);
@@ -270,39 +256,39 @@ TEST(OutputLock, OverwriteRefusedThenReplacesTheRunAsAWhole) {
   EXPECT_FALSE(fs::exists(dir / "snapshot_001.h5"));
   EXPECT_FALSE(fs::exists(dir / "snapshot_002.h5"));
   EXPECT_EQ(h5_parameter(dir / "snapshot_000.h5", "run_id"), second);
-  EXPECT_EQ(sphdisc::test::slurp((dir / "diagnostics.csv").string()).rfind("# sphdisc run " + second + "\n", 0), 0u);
+  EXPECT_EQ(test::slurp((dir / "diagnostics.csv").string()).rfind("# sphdisc run " + second + "\n", 0), 0u);
   for (const auto& e : fs::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().rfind(".replaced-", 0), std::string::npos) << e.path();
 }
 
 TEST(OutputLock, OverwriteThatFailsBeforeWritingPutsTheOldRunBack) {
   const fs::path dir = scratch("restore") / "out", logs = scratch("restore_logs");
-  ASSERT_EQ(sphdisc::test::run(sod(dir), (logs / "a").string()).rc, 0);
-  const auto before = sphdisc::test::slurp((dir / "run.json").string());
+  ASSERT_EQ(test::run(sod(dir), (logs / "a").string()).rc, 0);
+  const auto before = test::slurp((dir / "run.json").string());
   std::set<std::string> names;
   for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
   // observe --overwrite of a snapshot that is not there: claimed, then bad input.
-  const auto r = sphdisc::test::run({kBin, "observe", (dir / "none.h5").string(), "--out", dir.string(), "--overwrite"},
+  const auto r = test::run({kBin, "observe", (dir / "none.h5").string(), "--out", dir.string(), "--overwrite"},
                                     (logs / "b").string());
   EXPECT_EQ(r.rc, 2) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   std::set<std::string> after;
   for (const auto& e : fs::directory_iterator(dir)) after.insert(e.path().filename().string());
   EXPECT_EQ(after, names);
-  EXPECT_EQ(sphdisc::test::slurp((dir / "run.json").string()), before);
+  EXPECT_EQ(test::slurp((dir / "run.json").string()), before);
 }
 
 TEST(OutputLock, FilesNoRunRecordedAreNeverReplaced) {
   const fs::path dir = scratch("foreign"), logs = scratch("foreign_logs");
   std::ofstream(dir / "notes.txt") << "mine\n";
   for (const bool overwrite : {false, true}) {
-    const auto r = sphdisc::test::run(sod(dir, overwrite ? std::vector<std::string>{"--overwrite"} : std::vector<std::string>{}),
+    const auto r = test::run(sod(dir, overwrite ? std::vector<std::string>{"--overwrite"} : std::vector<std::string>{}),
                                       (logs / "a").string());
     EXPECT_EQ(r.rc, 3) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_TRUE(has(r.err, "no sphdisc run recorded (e.g. notes.txt)")) << r.err;
   }
-  EXPECT_EQ(sphdisc::test::slurp((dir / "notes.txt").string()), "mine\n");
+  EXPECT_EQ(test::slurp((dir / "notes.txt").string()), "mine\n");
   EXPECT_FALSE(fs::exists(dir / "run.json"));
 }
 
@@ -354,7 +340,7 @@ TEST_P(EachCommand, RefusedWhileLockedAndOverAnotherRunOverwriteAccepted) {
   {
     // Locked by another process (this one): refused, exit 3, naming its pid.
     HeldLock held(lock);
-    const auto r = sphdisc::test::run(c.args(out), (logs / "locked").string());
+    const auto r = test::run(c.args(out), (logs / "locked").string());
     EXPECT_EQ(r.rc, 3) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_TRUE(has(r.err, out.string() + ": in use by sphdisc test (pid " + std::to_string(getpid()))) << r.err;
@@ -363,42 +349,35 @@ TEST_P(EachCommand, RefusedWhileLockedAndOverAnotherRunOverwriteAccepted) {
   if (!c.run_it) {
     // A run recorded there: refused before any work, naming it.
     fake_finished_run(out, c.name);
-    const auto r = sphdisc::test::run(c.args(out), (logs / "recorded").string());
+    const auto r = test::run(c.args(out), (logs / "recorded").string());
     EXPECT_EQ(r.rc, 3) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
     for (const std::string& w : std::vector<std::string>{"holds the outputs of run 20260101T000000Z-1-abcd", "sphdisc " + c.name + " of old-scene.toml",
                                  "finished 2026-01-01 01:00:00 UTC", "--overwrite"})
       EXPECT_TRUE(has(r.err, w)) << w << " in: " << r.err;
-    EXPECT_EQ(sphdisc::test::slurp((out / "result.csv").string()), "old\n");
+    EXPECT_EQ(test::slurp((out / "result.csv").string()), "old\n");
     return;
   }
   // Free: runs. Again: refused, output untouched. --overwrite: replaced.
-  auto r = sphdisc::test::run(c.args(out), (logs / "first").string());
+  auto r = test::run(c.args(out), (logs / "first").string());
   ASSERT_EQ(r.rc, 0) << r.err;
   const fs::path product = c.folder ? out / "run.json" : out;
-  const auto before = sphdisc::test::slurp(product.string());
-  r = sphdisc::test::run(c.args(out), (logs / "again").string());
+  const auto before = test::slurp(product.string());
+  r = test::run(c.args(out), (logs / "again").string());
   EXPECT_EQ(r.rc, 3) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_TRUE(has(r.err, c.folder ? "holds the outputs of run " : "exists (written by run ")) << r.err;
   EXPECT_TRUE(has(r.err, "sphdisc " + c.name + " of ")) << r.err;
   EXPECT_TRUE(has(r.err, "--overwrite")) << r.err;
-  EXPECT_EQ(sphdisc::test::slurp(product.string()), before);
+  EXPECT_EQ(test::slurp(product.string()), before);
   auto args = c.args(out);
   args.push_back("--overwrite");
-  r = sphdisc::test::run(args, (logs / "overwrite").string());
+  r = test::run(args, (logs / "overwrite").string());
   ASSERT_EQ(r.rc, 0) << r.err;
-  if (c.names_run) EXPECT_NE(sphdisc::test::slurp(product.string()), before);
+  if (c.names_run) EXPECT_NE(test::slurp(product.string()), before);
 }
 
 INSTANTIATE_TEST_SUITE_P(All, EachCommand, ::testing::ValuesIn(commands()),
                          [](const auto& info) { return info.param.name; });
-
-struct CleanScratch : ::testing::Environment {
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed()) fs::remove_all(root());
-  }
-};
-const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
 
 }  // namespace

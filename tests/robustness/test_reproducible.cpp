@@ -19,19 +19,15 @@
 #include <sstream>
 
 #include "robustness/h5_compare.hpp"
-#include "robustness/process.hpp"
+#include "common/csv.hpp"
+#include "common/process.hpp"
 
 namespace fs = std::filesystem;
 using namespace sphdisc;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sphdisc_repro_" + std::to_string(getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+using test::scratch;
 
 // The default scene to t = 4 (the stream hits the accretion radius; about
 // 400 particles, 1900 steps): a couple of seconds. Its nozzle widened to 7
@@ -49,20 +45,7 @@ void run_with_threads(const fs::path& out, int threads, const std::vector<std::s
   ASSERT_EQ(r.rc, 0) << r.err;
 }
 
-std::vector<std::vector<double>> csv(const fs::path& p) {
-  std::vector<std::vector<double>> rows;
-  std::istringstream in(test::slurp_without_comments(p.string()));
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<double> r;
-    std::stringstream ls(line);
-    std::string cell;
-    while (std::getline(ls, cell, ',')) r.push_back(std::stod(cell));
-    rows.push_back(r);
-  }
-  return rows;
-}
+std::vector<std::vector<double>> csv(const fs::path& p) { return test::read_csv_numbers(p); }
 
 void expect_same_snapshots(const fs::path& a, const fs::path& b) {
   for (const char* name : {"snapshot_000.h5", "snapshot_001.h5", "snapshot_002.h5", "snapshot_003.h5"}) {
@@ -111,13 +94,3 @@ TEST(Reproducible, OneAndTwoThreadsAgreeWithAdaptiveH) {
   run_with_threads(b, 2, adaptive);
   expect_same_snapshots(a, b);
 }
-
-namespace {
-struct CleanScratch : ::testing::Environment {
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed())
-      fs::remove_all(fs::temp_directory_path() / ("sphdisc_repro_" + std::to_string(getpid())));
-  }
-};
-const auto* const kCleanScratch = ::testing::AddGlobalTestEnvironment(new CleanScratch);
-}  // namespace

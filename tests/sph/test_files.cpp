@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/process.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
 #include "sphdisc/internal/h5.hpp"
@@ -19,22 +20,8 @@ using namespace sphdisc;
 
 namespace {
 
-fs::path work_dir() {
-  static const fs::path d = [] {
-    const fs::path p = fs::temp_directory_path() / ("sphdisc_files_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+fs::path work_dir() { return test::scratch_root(); }
+using test::slurp;
 
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 

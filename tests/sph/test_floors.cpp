@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <string>
 
+#include "common/scratch.hpp"
 #include "common/csv.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("sphdisc_test_floors_" + name + "_" + std::to_string(::getpid()));
+  const fs::path d = test::scratch_path(name);
   fs::remove_all(d);
   return d;
 }

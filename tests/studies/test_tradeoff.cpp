@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/csv.hpp"
-#include <sys/wait.h>
+#include "common/process.hpp"
 
 #include <algorithm>
 #include <unistd.h>
@@ -55,7 +55,7 @@ TEST(Tradeoff, LadderShapes) {
 TEST(Tradeoff, RefusesThePaperLayoutUnlessAskedFor) {
   // Its h rungs would compare streams of different width and mass flux.
   const std::string paper = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/lanzafame2003-inviscid.toml";
-  const fs::path out = fs::temp_directory_path() / ("sphdisc_tradeoff_paper_" + std::to_string(getpid()));
+  const fs::path out = test::scratch_path("paper");
   try {
     run_tradeoff(paper, TradeoffOptions{}, out.string());
     ADD_FAILURE() << "a paper-layout scene was laddered";
@@ -81,12 +81,10 @@ TEST(Tradeoff, Measures) {
 }
 
 TEST(Tradeoff, QuickLadderEndToEnd) {
-  const fs::path out = fs::temp_directory_path() / ("sphdisc_tradeoff_" + std::to_string(getpid()));
-  fs::remove_all(out);
-  const std::string cmd = std::string(SPHDISC_BINARY) + " tradeoff " + SPHDISC_SOURCE_DIR +
-                          "/data/scenes/default.toml --out " + out.string() +
-                          " --ladder quick --end 2 --set sph.h=0.02 --quiet > " + (out.string() + ".log") + " 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const fs::path out = test::scratch_path("quick");
+  const auto run = test::run_sphdisc(std::string("tradeoff ") + SPHDISC_SOURCE_DIR + "/data/scenes/default.toml --out " +
+                                     out.string() + " --ladder quick --end 2 --set sph.h=0.02 --quiet");
+  ASSERT_EQ(run.rc, 0) << run.err;
   const auto rows = read_csv(out / "tradeoff.csv");
   ASSERT_EQ(rows.size(), 8u);  // header + 7 runs
   const auto& head = rows[0];
@@ -122,22 +120,17 @@ TEST(Tradeoff, QuickLadderEndToEnd) {
   EXPECT_FALSE(fs::exists(out / "runs"));
   // The table reads back: the plot is re-drawn from it, and a damaged table is
   // refused with one line naming the file and line.
-  const std::string replot = std::string(SPHDISC_BINARY) + " tradeoff --replot " + (out / "tradeoff.csv").string() +
-                             " --out " + (out / "again.png").string() + " > /dev/null 2>&1";
-  EXPECT_EQ(std::system(replot.c_str()), 0) << replot;
+  const auto replot =
+      test::run_sphdisc("tradeoff --replot " + (out / "tradeoff.csv").string() + " --out " + (out / "again.png").string());
+  EXPECT_EQ(replot.rc, 0) << replot.err;
   EXPECT_TRUE(fs::exists(out / "again.png"));
   {
     std::ofstream bad(out / "bad.csv");
     bad << "name,h,courant,kernel,stepping,wall_s,error,pareto\nx,0.01,0.3,m4,block,abc,0,1\n";
   }
-  const std::string refuse = std::string(SPHDISC_BINARY) + " tradeoff --replot " + (out / "bad.csv").string() +
-                             " --out " + (out / "bad.png").string() + " > " + (out / "bad.log").string() + " 2>&1";
-  const int rc = std::system(refuse.c_str());
-  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << rc;
-  std::ifstream log(out / "bad.log");
-  std::string msg((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-  EXPECT_NE(msg.find("bad.csv: line 2: column wall_s: expected a number"), std::string::npos) << msg;
+  const auto refuse =
+      test::run_sphdisc("tradeoff --replot " + (out / "bad.csv").string() + " --out " + (out / "bad.png").string());
+  EXPECT_EQ(refuse.rc, 2);
+  EXPECT_NE(refuse.err.find("bad.csv: line 2: column wall_s: expected a number"), std::string::npos) << refuse.err;
   EXPECT_FALSE(fs::exists(out / "bad.png"));
-  fs::remove_all(out);
-  fs::remove(out.string() + ".log");
 }
