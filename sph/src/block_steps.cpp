@@ -104,12 +104,7 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt) {
   }
   clamps_.limiter_wakeups += woken;
   if (woken == 0) return;
-  for (int k = 0; k < 3; ++k) {
-    if (!domain_.periodic[k]) continue;
-    auto& c = k == 0 ? p.x : k == 1 ? p.y : p.z;
-    const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
-    for (std::size_t i = 0; i < n; ++i) c[i] -= len * std::floor((c[i] - lo) / len);
-  }
+  wrap_periodic();
 }
 
 double Simulation::step_block(double t_stop) {

@@ -272,6 +272,11 @@ void Simulation::drift(double dt) {
     p_.y[i] += dt * p_.vhy[i];
     p_.z[i] += dt * p_.vhz[i];
   }
+  wrap_periodic();
+}
+
+void Simulation::wrap_periodic() {
+  const std::size_t n = p_.size();
   for (int k = 0; k < 3; ++k) {
     if (!domain_.periodic[k]) continue;
     auto& c = k == 0 ? p_.x : k == 1 ? p_.y : p_.z;

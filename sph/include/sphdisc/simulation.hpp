@@ -157,6 +157,7 @@ class Simulation {
   void wake_up(std::uint64_t now, double tick_dt);  // the limiter's wake-up (block_steps.cpp)
   void add_hydro_clamps();           // the hydro's floor counts of its last compute()
   void drift(double dt);             // all particles with their half-step velocities
+  void wrap_periodic();              // positions back into the box along its periodic axes
   void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
             const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
             std::vector<double>& vz) const;
