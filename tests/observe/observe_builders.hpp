@@ -1,9 +1,7 @@
 #pragma once
 // Test helpers for the observables tests: snapshots whose synthetic
-// observations are known analytically, built in memory, and a minimal HDF5
-// writer of the snapshot layout (docs/conventions.md "Files") for the app tests.
-#include <hdf5.h>
-
+// observations are known analytically, built in memory, and written as
+// snapshot files (snapshot_fixture.hpp) for the app tests.
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -12,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "observe/snapshot_fixture.hpp"
 #include "sphdisc/observe/snapshot.hpp"
 #include "sphdisc/snapshot_layout.hpp"
 #include "sphdisc/units.hpp"
@@ -88,68 +87,15 @@ inline observe::Snapshot constructed_disc(double q, int n, double T_K, unsigned 
   return s;
 }
 
-// Writes s in the snapshot layout; `skip` names a /PartType0 dataset to leave
-// out (to make a malformed file).
+// Writes s in the snapshot layout (the one test writer, snapshot_fixture.hpp),
+// `parameters` as text attributes of /Parameters; `skip` names a /PartType0
+// dataset to leave out (to make a malformed file).
 inline void write_snapshot_h5(const std::string& path, const observe::Snapshot& s,
                               const std::string& skip = "",
                               const std::map<std::string, std::string>& parameters = {}) {
-  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw std::runtime_error("cannot create " + path);
-  auto attr = [](hid_t obj, const char* name, std::vector<double> v) {
-    const hsize_t n = v.size();
-    const hid_t sp = H5Screate_simple(1, &n, nullptr);
-    const hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_DOUBLE, v.data());
-    H5Aclose(a);
-    H5Sclose(sp);
-  };
-  const std::size_t n = s.size();
-  const hid_t h = H5Gcreate2(f, layout::kHeader, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  attr(h, layout::kTime, {s.time});
-  attr(h, layout::kNumPartThisFile, {double(n), 0, 0, 0, 0, 0});
-  attr(h, layout::kNumPartTotal, {double(n), 0, 0, 0, 0, 0});
-  attr(h, layout::kMassRatio, {s.q});
-  attr(h, layout::kGamma, {s.gamma});
-  H5Gclose(h);
-  const hid_t u = H5Gcreate2(f, layout::kUnits, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  attr(u, layout::kUnitLength, {s.unit_length_cm});
-  attr(u, layout::kUnitMass, {s.unit_mass_g});
-  attr(u, layout::kUnitVelocity, {s.unit_velocity_cms});
-  H5Gclose(u);
-  const hid_t p = H5Gcreate2(f, layout::kParameters, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  for (const auto& [k, v] : parameters) {  // fixed-length strings, as sphdisc writes them
-    const hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, v.size() + 1);
-    const hid_t sp = H5Screate(H5S_SCALAR);
-    const hid_t a = H5Acreate2(p, k.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, t, v.c_str());
-    H5Aclose(a);
-    H5Sclose(sp);
-    H5Tclose(t);
-  }
-  H5Gclose(p);
-  const hid_t g = H5Gcreate2(f, layout::kGas, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  auto data = [&](const char* name, const std::vector<double>& v, std::size_t cols) {
-    if (skip == name) return;
-    const hsize_t dims[2] = {n, cols};
-    const hid_t sp = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
-    const hid_t d = H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Dclose(d);
-    H5Sclose(sp);
-  };
-  std::vector<double> xyz(3 * n), vel(3 * n);
-  for (std::size_t i = 0; i < n; ++i) {
-    xyz[3 * i] = s.x[i]; xyz[3 * i + 1] = s.y[i]; xyz[3 * i + 2] = s.z[i];
-    vel[3 * i] = s.vx[i]; vel[3 * i + 1] = s.vy[i]; vel[3 * i + 2] = s.vz[i];
-  }
-  data(layout::kCoordinates, xyz, 3);
-  data(layout::kVelocities, vel, 3);
-  data(layout::kMasses, s.mass, 1);
-  data(layout::kInternalEnergy, s.internal_energy, 1);
-  if (!s.density.empty()) data(layout::kDensity, s.density, 1);
-  H5Gclose(g);
-  H5Fclose(f);
+  sphdisc::test::TestParameters p;
+  p.texts = parameters;
+  sphdisc::test::write_test_snapshot(path, s, p, skip);
 }
 
 }  // namespace sphdisc::obstest

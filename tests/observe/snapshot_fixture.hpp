@@ -8,7 +8,8 @@
 //   sphdisc::test::write_test_snapshot(path, s);
 //
 // Optional datasets (Density, SmoothingLength, ParticleIDs) are written when the
-// snapshot has them. /Parameters gets the numbers and texts given.
+// snapshot has them. /Parameters gets the numbers and texts given. `skip` names
+// a /PartType0 dataset to leave out (to make a malformed file).
 #include <hdf5.h>
 
 #include <array>
@@ -71,7 +72,7 @@ inline void dataset(hid_t g, const char* name, const std::vector<double>& v, std
 // Writes s to path (overwriting). Velocities are written as given: the co-rotating
 // frame, code units, as the layout requires.
 inline void write_test_snapshot(const std::string& path, const observe::Snapshot& s,
-                                const TestParameters& parameters = {}) {
+                                const TestParameters& parameters = {}, const std::string& skip = "") {
   using namespace detail;
   const std::size_t n = s.size();
   const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -101,6 +102,9 @@ inline void write_test_snapshot(const std::string& path, const observe::Snapshot
   H5Gclose(p);
 
   const hid_t g = H5Gcreate2(f, layout::kGas, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const auto data = [&](const char* name, const std::vector<double>& v, std::size_t cols) {
+    if (skip != name) dataset(g, name, v, cols);
+  };
   std::vector<double> xyz(3 * n), vel(3 * n);
   for (std::size_t i = 0; i < n; ++i) {
     xyz[3 * i] = s.x[i];
@@ -110,13 +114,13 @@ inline void write_test_snapshot(const std::string& path, const observe::Snapshot
     vel[3 * i + 1] = s.vy[i];
     vel[3 * i + 2] = s.vz[i];
   }
-  dataset(g, layout::kCoordinates, xyz, 3);
-  dataset(g, layout::kVelocities, vel, 3);
-  dataset(g, layout::kMasses, s.mass, 1);
-  dataset(g, layout::kInternalEnergy, s.internal_energy, 1);
-  if (!s.density.empty()) dataset(g, layout::kDensity, s.density, 1);
-  if (!s.smoothing_length.empty()) dataset(g, layout::kSmoothingLength, s.smoothing_length, 1);
-  if (!s.id.empty()) {
+  data(layout::kCoordinates, xyz, 3);
+  data(layout::kVelocities, vel, 3);
+  data(layout::kMasses, s.mass, 1);
+  data(layout::kInternalEnergy, s.internal_energy, 1);
+  if (!s.density.empty()) data(layout::kDensity, s.density, 1);
+  if (!s.smoothing_length.empty()) data(layout::kSmoothingLength, s.smoothing_length, 1);
+  if (!s.id.empty() && skip != layout::kParticleIDs) {
     const hsize_t dims[1] = {n};
     const hid_t sp = H5Screate_simple(1, dims, nullptr);
     const hid_t d = H5Dcreate2(g, layout::kParticleIDs, H5T_NATIVE_UINT64, sp, H5P_DEFAULT, H5P_DEFAULT,

@@ -134,7 +134,7 @@ TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
   c.products = ObserveProducts{false, false, false, false, false, false, false};
   c.products.line_profiles = true;
   c.velocity_bins = 64;
-  const auto dir = test::scratch_path("config");
+  const auto dir = ::test::scratch_path("config");
   std::filesystem::remove_all(dir);
   const ObserveResult r = run_products(s, c, dir.string());
   ASSERT_EQ(r.files.size(), 2u);
@@ -149,7 +149,7 @@ TEST(ObserveConfig, OnlyRequestedProductsAreComputed) {
 // The snapshot's /Parameters set the defaults a scene would: the overlay stream
 // leaves L1 at the simulated injection speed, and the scene is recorded.
 TEST(ObserveConfig, SnapshotParametersSetStreamSpeedAndScene) {
-  const auto dir = test::scratch("params");
+  const auto dir = ::test::scratch("params");
   const auto path = (dir / "snap.h5").string();
   obstest::write_snapshot_h5(path, obstest::constructed_disc(1.0, 500, 1e4), "",
                              {{"injection.velocity_kms", "130"}, {"scene_file", "scenes/x.toml"}});
@@ -160,7 +160,7 @@ TEST(ObserveConfig, SnapshotParametersSetStreamSpeedAndScene) {
   c.products = ObserveProducts{false, false, false, false, true, false, false};
   run_products(s, c, (dir / "out").string());
   double vx = 0;
-  for (const auto& row : test::read_csv(dir / "out" / "overlays.csv"))
+  for (const auto& row : ::test::read_csv(dir / "out" / "overlays.csv"))
     if (row.size() > 1 && row[0] == "stream_ballistic") {
       vx = std::stod(row[1]);
       break;

@@ -26,18 +26,18 @@ namespace fs = std::filesystem;
 using namespace sphdisc;
 
 namespace {
-fs::path work_dir() { return test::scratch_path("work"); }
+fs::path work_dir() { return ::test::scratch_path("work"); }
 
-using test::Result;
-using test::slurp;
-Result run(const std::string& args) { return test::run_sphdisc(args); }
-Result shell(const std::string& cmd) { return test::shell(cmd, test::Streams::kMerged); }
+using ::test::Result;
+using ::test::slurp;
+Result run(const std::string& args) { return ::test::run_sphdisc(args); }
+Result shell(const std::string& cmd) { return ::test::shell(cmd, ::test::Streams::kMerged); }
 int lines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';
   return n;
 }
-using test::read_csv;
+using ::test::read_csv;
 double number(const std::string& s) {
   std::size_t used = 0;
   const double v = std::stod(s, &used);
@@ -95,7 +95,7 @@ TEST_F(ObserveFiles, EveryFitsPassesFitsverify) {
                 (work_dir() / "tomogram.fits").string()).rc, 0);
   std::vector<fs::path> files{work_dir() / "tomogram.fits"};
   for (const auto& f : kFits) files.push_back(out() / f);
-  for (const auto& f : files) test::expect_fitsverify_clean(f.string());
+  for (const auto& f : files) ::test::expect_fitsverify_clean(f.string());
 }
 
 TEST_F(ObserveFiles, EveryFitsOpensInAstropyWithWcs) {

@@ -23,14 +23,14 @@ using namespace sphdisc;
 
 namespace {
 
-fs::path work_dir() { return test::scratch_path("work"); }
+fs::path work_dir() { return ::test::scratch_path("work"); }
 
-int run(const std::string& args) { return test::run_sphdisc(args).rc; }
+int run(const std::string& args) { return ::test::run_sphdisc(args).rc; }
 
 // Pixels not white in the outermost `w` rows and columns: text clipped by
 // the page's edge (a title too wide, an axis label below the page) leaves
 // its cut strokes there; nothing is drawn that close on purpose.
-std::size_t ink_on_border(const test::Png& png, int w) {
+std::size_t ink_on_border(const ::test::Png& png, int w) {
   std::size_t n = 0;
   for (int y = 0; y < png.height; ++y)
     for (int x = 0; x < png.width; ++x) {
@@ -47,7 +47,7 @@ std::size_t ink_on_border(const test::Png& png, int w) {
 void expect_figure(const fs::path& p, int width, int height, double min_ink) {
   SCOPED_TRACE(p.string());
   ASSERT_TRUE(fs::exists(p));
-  const test::Png png = test::read_png(p);
+  const ::test::Png png = ::test::read_png(p);
   ASSERT_EQ(png.error, "");
   EXPECT_EQ(png.width, width);
   if (height > 0) EXPECT_EQ(png.height, height);
@@ -80,7 +80,7 @@ TEST_F(PngFigures, ObserveWritesEveryFigure) {
   expect_figure(o / "doppler_map_fbp.png", 760, 640, 0.3);
   expect_figure(o / "column_density.png", 760, 660, 0.3);
   expect_figure(o / "disc.png", 760, -1, 0.01);  // height follows the disc's thickness
-  EXPECT_GT(test::read_png(o / "disc.png").height, 760);
+  EXPECT_GT(::test::read_png(o / "disc.png").height, 760);
 }
 
 TEST_F(PngFigures, TomogramAndCompareWriteFigures) {
@@ -115,8 +115,8 @@ TEST_F(PngFigures, UnwritablePathIsOneErrorAndNoFile) {
   // nothing left.
   std::ofstream(work_dir() / "not_a_dir") << "x";
   const fs::path bad = work_dir() / "not_a_dir" / "t.png";
-  const auto r = test::run_sphdisc("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " +
-                                   bad.string(), test::Streams::kMerged);
+  const auto r = ::test::run_sphdisc("tradeoff --replot " + std::string(SPHDISC_SOURCE_DIR) + "/docs/tradeoff.csv --out " +
+                                   bad.string(), ::test::Streams::kMerged);
   EXPECT_NE(r.rc, 0);
   const std::string& text = r.out;
   EXPECT_NE(text.find((work_dir() / "not_a_dir").string()), std::string::npos) << text;
