@@ -169,6 +169,7 @@ class Simulation {
   // Split viscosity: velocities and thermal energies advanced over tau by the
   // viscous terms alone, RKL2 (super_time_stepping.cpp); no-op otherwise.
   void viscous_substep(double tau);
+  void wrap_periodic();              // positions back into the box along its periodic axes
   void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
             const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
             std::vector<double>& vz) const;
