@@ -209,6 +209,10 @@ const std::vector<SceneKey> kKeys = {
     number<&S::alpha_ss>("viscosity", "alpha_ss", 0.0, closed(0, 10), "", "Shakura-Sunyaev parameter"),
     number<&S::nu>("viscosity", "nu", 0.0, closed(0, 1e6), "d12 v0", "constant kinematic viscosity"),
     number<&S::zeta_v>("viscosity", "zeta_v", 0.0, closed(0, 1e6), "code units", "bulk viscosity coefficient (Eq. 16)"),
+    choice<&S::viscous_integrator>("viscosity", "integrator", "explicit",
+                                   {opt("explicit", ViscousIntegrator::kExplicit), opt("rkl2", ViscousIntegrator::kRKL2)},
+                                   "explicit: in every force pass, the step bounded by C_v h^2 / nu; rkl2: split off and "
+                                   "super-time-stepped, no viscous step limit (docs/physics.md, docs/tradeoff.md)"),
     // [boundaries]
     number<&S::accretion_radius_h>("boundaries", "accretion_radius_h", 4.0, closed(0, 1e6), "h", "accretion radius"),
     number<&S::outer_radius>("boundaries", "outer_radius", 0.6, above(0, 1e6), "d12",
@@ -237,7 +241,7 @@ const std::vector<SceneKey> kKeys = {
     number<&S::courant>("time", "courant", 0.3, above(0, 1), "", "Courant factor of the time-step"),
     number<&S::force_factor>("time", "force_factor", 0.25, above(0, 1), "", "time-step factor on sqrt(h / |a|)"),
     number<&S::energy_factor>("time", "energy_factor", 0.3, above(0, 1), "", "time-step factor on eps / |d eps/dt|"),
-    number<&S::viscous_factor>("time", "viscous_factor", 0.25, above(0, 1), "", "time-step factor on h^2 / nu"),
+    number<&S::viscous_factor>("time", "viscous_factor", 0.25, above(0, 1), "", "time-step factor on h^2 / nu (integrator rkl2: sets the RKL2 stage count instead)"),
     number<&S::max_dt>("time", "max_dt", 0.05, above(0, 1e9), "code", "largest step"),
     integer<&S::reorder_every>("time", "reorder_every", 25, 0, 1000000,
                                "steps between cell-order sorts of the arrays (0: never)"),
