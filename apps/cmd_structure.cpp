@@ -68,6 +68,8 @@ Model measure(const std::string& path, const std::optional<double>& alpha, const
   }
   m.particles = measure_particles(m.snapshot, o);
   m.result = measure_structure(m.snapshot, m.particles, o);
+  // alpha_steady needs the mean accretion rate.
+  if (m.history) measure_transport(m.snapshot, m.particles, o, m.result, &m.accretion);
   return m;
 }
 

@@ -388,6 +388,7 @@ StructureResult measure_structure(const Snapshot& s, const ParticleMeasures& pm,
     if (ab.count > 0) ab.mach_t_std = std::sqrt(ab.mach_t_std / ab.count);
   for (int sh = 0; sh < o.shells; ++sh)
     r.shells[sh].mach_t_mean = r.shells[sh].count ? r.shells[sh].mach_t_mean / shell_mass[sh] : nan;
+  measure_transport(s, pm, o, r);  // effective alpha and spiral arms (structure_transport.cpp)
   return r;
 }
 

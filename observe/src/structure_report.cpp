@@ -89,6 +89,25 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
     std::snprintf(lab, sizeof lab, "mean M_t, shell %.2f-%.2f (Fig. 9)", r.shells[k].r_lo, r.shells[k].r_hi);
     add(key, lab, r.shells[k].mach_t_mean);
   }
+  {
+    const auto& t = r.transport_summary;
+    add("bulk_r_lo", "bulk: inner edge of the bins between the radii enclosing 10% and 90% of disc mass (d12)",
+        t.bulk_r_lo);
+    add("bulk_r_hi", "bulk: outer edge of those bins (d12)", t.bulk_r_hi);
+    add("alpha_eff", "effective alpha_ss from the torque balance of the measured flows, bulk mean", t.alpha_eff);
+    add("alpha_steady", "effective alpha_ss of a steady disc fed at the mean accretion rate, bulk mean",
+        t.alpha_steady);
+    add("alpha_reynolds", "Reynolds-stress alpha <dv_r dv_phi> / <c_s^2>, bulk mean", t.alpha_reynolds);
+    add("alpha_av_estimate", "artificial viscosity's alpha_ss, continuum estimate (2 alpha/gamma) h / (10 H), bulk mean",
+        t.alpha_av_estimate);
+    add("av_alpha", "alpha of Eq. 12 used for that estimate (0: artificial viscosity off)", r.av_alpha);
+    add("smoothing_h", "smoothing length h used for that estimate (d12)", r.smoothing_h);
+    add("aspect_ratio", "H / r = c_s / v_K, bulk mean", t.aspect_ratio);
+    add("fourier_a2", "m = 2 Fourier amplitude of the surface density, bulk mean", t.fourier_a2);
+    add("pitch_bins", "bins with a significant m = 2 amplitude used for the pitch angle", static_cast<double>(t.pitch_bins));
+    add("phase2_slope_deg", "d (m = 2 phase) / d ln r (deg; < 0 trailing)", t.phase2_slope_deg);
+    add("pitch_angle_deg", "pitch angle of the m = 2 pattern (deg)", t.pitch_angle_deg);
+  }
   if (a.present) {
     add("accretion_time", "diagnostics row used: time", a.time);
     add("accreted", "particles accreted by then", a.accreted);
@@ -182,6 +201,18 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
            num(sh.mach_t_mean) + "," + num(sh.mach_t_min) + "," + num(sh.mach_t_max) + "\n";
     }
     write_csv("shells.csv", u);
+  }
+  {
+    std::string t = "r_lo,r_hi,r_c,count,surface_density,mass_flux,nu_sigma,nu_eff,sound_speed2,aspect_ratio,"
+                    "alpha_eff,alpha_steady,alpha_reynolds,alpha_av_estimate,fourier_a1,fourier_a2,"
+                    "fourier_phase2_deg\n";
+    for (const auto& b : r.transport)
+      t += num(b.r_lo) + "," + num(b.r_hi) + "," + num(b.r_c) + "," + std::to_string(b.count) + "," +
+           num(b.surface_density) + "," + num(b.mass_flux) + "," + num(b.nu_sigma) + "," + num(b.nu_eff) + "," +
+           num(b.sound_speed2) + "," + num(b.aspect_ratio) + "," + num(b.alpha_eff) + "," +
+           num(b.alpha_steady) + "," + num(b.alpha_reynolds) + "," + num(b.alpha_av_estimate) + "," +
+           num(b.fourier_a1) + "," + num(b.fourier_a2) + "," + num(b.fourier_phase2_deg) + "\n";
+    write_csv("transport.csv", t);
   }
   if (history) {
     std::string t = "time,accreted,accretion_rate,accretion_rate_g_s\n";

@@ -43,6 +43,12 @@ struct StructureOptions {
   int azimuth_bins = 36;           // Fig. 9: bins in azimuth per shell
   double shell_dr = 0.05;          // Fig. 9: shell thickness
   int shells = 6;                  // Fig. 9: 0-0.05, ..., 0.25-0.30
+  // Transport and spiral arms (measure_transport). NaN: from the snapshot's
+  // /Parameters (sph.alpha with physics.artificial_viscosity, sph.h,
+  // boundaries.accretion_radius_h x sph.h), else 0.
+  double av_alpha = std::numeric_limits<double>::quiet_NaN();  // the paper's alpha of Eq. 12
+  double smoothing_h = std::numeric_limits<double>::quiet_NaN();
+  double accretion_radius = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Per-particle quantities about the primary (all particles, code units).
@@ -114,6 +120,38 @@ struct ShellSummary {
   double mach_t_mean = 0, mach_t_min = 0, mach_t_max = 0;
 };
 
+// Angular-momentum transport and the m = 1, 2 Fourier amplitudes of the disc
+// surface density, in the bins of the radial profile (docs/structure.md,
+// "Effective alpha" and "Spiral arms"). Code units.
+struct TransportBin {
+  double r_lo = 0, r_hi = 0, r_c = 0;  // r_c: the bin's centre
+  std::size_t count = 0;
+  double surface_density = 0;   // disc mass / annulus area
+  double mass_flux = 0;         // Mdot(r) = -(1/dr) sum m v_r, inwards positive
+  double nu_sigma = 0;          // nu Sigma from the torque balance (zero torque at r = 0)
+  double nu_eff = 0;            // nu_sigma / Sigma
+  double sound_speed2 = 0;      // mass-weighted <c_s^2>
+  double aspect_ratio = 0;      // H / r = sqrt(<c_s^2>) / v_K (the paper's H, Sect. 3)
+  double alpha_eff = 0;         // nu_eff Omega_K / <c_s^2>
+  double alpha_steady = 0;      // from the mean accretion rate, steady disc (NaN without diagnostics)
+  double alpha_reynolds = 0;    // <dv_r dv_phi> / <c_s^2>
+  double alpha_av_estimate = 0;  // continuum estimate of the artificial viscosity (0 when off)
+  double fourier_a1 = 0, fourier_a2 = 0;  // 2 |sum m e^{-i m phi}| / sum m: delta Sigma / Sigma of a cos(m phi) wave
+  double fourier_phase2_deg = 0;          // azimuth of an m = 2 maximum, [0, 180)
+};
+struct TransportSummary {
+  double bulk_r_lo = 0, bulk_r_hi = 0;  // the bins fully between the radii enclosing 10% and 90% of the disc mass
+  std::size_t bulk_bins = 0;
+  // Mass-weighted means over the bulk bins.
+  double alpha_eff = 0, alpha_steady = 0, alpha_reynolds = 0, alpha_av_estimate = 0, aspect_ratio = 0;
+  double fourier_a2 = 0;
+  // Pitch angle of the m = 2 pattern: least-squares line of the unwrapped phase
+  // against ln r over the bulk bins where A2 > 4 / sqrt(count) (noise: ~1.8 / sqrt(count)).
+  std::size_t pitch_bins = 0;
+  double phase2_slope_deg = 0;  // d phase2 / d ln r (deg); < 0: trailing in this counter-clockwise disc
+  double pitch_angle_deg = 0;   // atan(1 / |d phase2 / d ln r|)
+};
+
 struct StructureResult {
   std::string source;
   double time = 0, q = 1, gamma = 1, alpha_ss = 0;
@@ -146,6 +184,10 @@ struct StructureResult {
 
   std::vector<ShellSummary> shells;
   std::vector<AzimuthBin> azimuth;
+
+  std::vector<TransportBin> transport;
+  TransportSummary transport_summary;
+  double av_alpha = 0, smoothing_h = 0, accretion_radius = 0;  // as used by measure_transport
 };
 
 StructureResult measure_structure(const Snapshot& s, const ParticleMeasures& pm,
@@ -170,6 +212,25 @@ struct AccretionSummary {
   double mean_rate = 0, mean_rate_g_s = 0;  // mean over the window ending at that row
 };
 AccretionSummary summarise_accretion(const AccretionHistory& h, double snapshot_time);
+
+// Fills r.transport and r.transport_summary (structure_transport.cpp); called by
+// measure_structure, and again with the accretion summary for alpha_steady.
+//  * alpha_eff: angular-momentum conservation of a thin Keplerian disc, where
+//    the flows are measured (Pringle 1981): -Mdot dj/dr = dG/dr with
+//    G = -3 pi nu Sigma j and j = sqrt(M1 r), so that with zero torque at the
+//    centre nu Sigma (r) = (1 / (3 pi j)) int_0^r Mdot j' dr'. It holds whether or
+//    not the disc is steady (the d Sigma / dt terms cancel through the
+//    continuity equation). alpha = nu Omega_K / c_s^2 (nu = alpha c_s H).
+//  * alpha_steady: the steady disc fed at the accretion rate,
+//    nu Sigma = Mdot (1 - sqrt(r_in / r)) / (3 pi), r_in the accretion radius.
+//  * alpha_reynolds: the velocity fluctuations' stress, v_phi taken about the
+//    local Keplerian speed.
+//  * alpha_av_estimate: SPH artificial viscosity in the continuum limit,
+//    nu = (1/10) alpha_AV c_s h (Lodato & Price 2010, standard Monaghan form,
+//    M4 kernel, linear term), where the paper's Eq. 14 (1 + eta) form is the
+//    standard form with alpha_AV = 2 alpha / gamma (derivation: docs/structure.md).
+void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const StructureOptions& o,
+                       StructureResult& r, const AccretionSummary* accretion = nullptr);
 
 // Reads a number from the snapshot's /Parameters group whose attribute name is
 // `key` or ends with "." or "/" + key (case-insensitive), numeric or text.

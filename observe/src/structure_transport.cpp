@@ -1,0 +1,199 @@
+// Angular-momentum transport (effective alpha_ss) and the m = 1, 2 Fourier
+// amplitudes of the disc by radius. Definitions: structure.hpp and
+// docs/structure.md.
+#include <cmath>
+#include <complex>
+#include <cstdlib>
+#include <numbers>
+
+#include "sphdisc/observe/structure.hpp"
+#include "sphdisc/roche.hpp"
+
+namespace sphdisc::observe {
+namespace {
+
+// A /Parameters number, or `fallback` where the snapshot has none.
+double parameter(const Snapshot& s, const std::string& key, double fallback) {
+  const auto it = s.parameters.find(key);
+  if (it == s.parameters.end()) return fallback;
+  char* end = nullptr;
+  const double v = std::strtod(it->second.c_str(), &end);
+  return end != it->second.c_str() && std::isfinite(v) ? v : fallback;
+}
+
+bool parameter_false(const Snapshot& s, const std::string& key) {
+  const auto it = s.parameters.find(key);
+  return it != s.parameters.end() && (it->second == "false" || it->second == "0");
+}
+
+}  // namespace
+
+void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const StructureOptions& o,
+                       StructureResult& r, const AccretionSummary* accretion) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double pi = std::numbers::pi;
+  const double m1 = Binary{s.q}.m1();
+  // The paper's alpha of Eq. 12 (0 where artificial viscosity is off), h and r_in.
+  const double h = std::isnan(o.smoothing_h) ? parameter(s, "sph.h", 0.0) : o.smoothing_h;
+  r.smoothing_h = h;
+  r.av_alpha = !std::isnan(o.av_alpha)                          ? o.av_alpha
+               : parameter_false(s, "physics.artificial_viscosity") ? 0.0
+                                                                    : parameter(s, "sph.alpha", 0.0);
+  r.accretion_radius = !std::isnan(o.accretion_radius) ? o.accretion_radius
+                                                       : parameter(s, "boundaries.accretion_radius_h", 0.0) * h;
+
+  const auto nb = static_cast<std::size_t>(std::ceil(o.profile_rmax / o.profile_dr - 1e-9));
+  auto& bins = r.transport;
+  bins.assign(nb, TransportBin{});
+  for (std::size_t k = 0; k < nb; ++k) {
+    bins[k].r_lo = k * o.profile_dr;
+    bins[k].r_hi = std::min((k + 1) * o.profile_dr, o.profile_rmax);
+    bins[k].r_c = 0.5 * (bins[k].r_lo + bins[k].r_hi);
+  }
+  auto bin_of = [&](double rxy) -> std::ptrdiff_t {
+    if (rxy > o.profile_rmax) return -1;
+    return static_cast<std::ptrdiff_t>(std::min(static_cast<std::size_t>(rxy / o.profile_dr), nb - 1));
+  };
+  // First pass: mass, mass flux, <c_s^2>, mean v_r and the mean departure from
+  // Keplerian rotation, Fourier sums. Serial, like measure_structure.
+  std::vector<double> mass(nb, 0.0), vr_mean(nb, 0.0), dvphi_mean(nb, 0.0);
+  std::vector<std::complex<double>> c1(nb), c2(nb);
+  std::vector<double> disc_r, disc_m;
+  double m_all = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) m_all += s.mass[i];
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (pm.cls[i] != ParticleClass::kDisc) continue;
+    disc_r.push_back(pm.r_xy[i]);
+    disc_m.push_back(s.mass[i]);
+    const auto k = bin_of(pm.r_xy[i]);
+    if (k < 0 || !(pm.r_xy[i] > 0)) continue;
+    auto& b = bins[k];
+    const double m = s.mass[i];
+    ++b.count;
+    mass[k] += m;
+    b.mass_flux -= m * pm.v_r[i];
+    b.sound_speed2 += m * pm.sound_speed[i] * pm.sound_speed[i];
+    vr_mean[k] += m * pm.v_r[i];
+    dvphi_mean[k] += m * (pm.v_phi[i] - std::sqrt(m1 / pm.r_xy[i]));
+    c1[k] += m * std::polar(1.0, -pm.phi[i]);
+    c2[k] += m * std::polar(1.0, -2.0 * pm.phi[i]);
+  }
+  for (std::size_t k = 0; k < nb; ++k) {
+    bins[k].mass_flux /= (bins[k].r_hi - bins[k].r_lo);
+    if (mass[k] > 0) {
+      vr_mean[k] /= mass[k];
+      dvphi_mean[k] /= mass[k];
+    }
+  }
+  // Second pass: the Reynolds stress about the bin means.
+  std::vector<double> stress(nb, 0.0);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (pm.cls[i] != ParticleClass::kDisc || !(pm.r_xy[i] > 0)) continue;
+    const auto k = bin_of(pm.r_xy[i]);
+    if (k < 0) continue;
+    const double dvr = pm.v_r[i] - vr_mean[k];
+    const double dvphi = pm.v_phi[i] - std::sqrt(m1 / pm.r_xy[i]) - dvphi_mean[k];
+    stress[k] += s.mass[i] * dvr * dvphi;
+  }
+
+  // Torque balance: int_0^r Mdot j' dr' with j = sqrt(M1 r), the flux taken
+  // constant over each bin: j' integrates to j(r_hi) - j(r_lo).
+  const double mdot_acc = accretion && accretion->present ? accretion->mean_rate * (s.size() ? m_all / s.size() : 0.0)
+                                                          : nan;
+  const double r_in = r.accretion_radius;
+  double torque_integral = 0;  // at the current bin's lower edge
+  for (std::size_t k = 0; k < nb; ++k) {
+    auto& b = bins[k];
+    const double j_lo = std::sqrt(m1 * b.r_lo), j_c = std::sqrt(m1 * b.r_c), j_hi = std::sqrt(m1 * b.r_hi);
+    const double integral_c = torque_integral + b.mass_flux * (j_c - j_lo);
+    torque_integral += b.mass_flux * (j_hi - j_lo);
+    b.surface_density = mass[k] / (pi * (b.r_hi * b.r_hi - b.r_lo * b.r_lo));
+    if (b.count == 0) {
+      b.nu_sigma = b.nu_eff = b.sound_speed2 = b.aspect_ratio = nan;
+      b.alpha_eff = b.alpha_steady = b.alpha_reynolds = b.alpha_av_estimate = nan;
+      b.fourier_a1 = b.fourier_a2 = b.fourier_phase2_deg = nan;
+      continue;
+    }
+    b.sound_speed2 /= mass[k];
+    const double omega = std::sqrt(m1 / (b.r_c * b.r_c * b.r_c));
+    const double vk = omega * b.r_c;
+    b.nu_sigma = integral_c / (3 * pi * j_c);
+    b.nu_eff = b.nu_sigma / b.surface_density;
+    b.alpha_eff = b.nu_eff * omega / b.sound_speed2;
+    const double steady_nu_sigma =
+        b.r_c > r_in ? mdot_acc * (1 - std::sqrt(r_in / b.r_c)) / (3 * pi) : nan;
+    b.alpha_steady = steady_nu_sigma / b.surface_density * omega / b.sound_speed2;
+    b.alpha_reynolds = stress[k] / mass[k] / b.sound_speed2;
+    b.aspect_ratio = std::sqrt(b.sound_speed2) / vk;
+    // nu_AV = (1/10) (2 alpha / gamma) c_s h, and nu = alpha_ss c_s H with H = r c_s / v_K.
+    b.alpha_av_estimate = 0.1 * (2 * r.av_alpha / s.gamma) * h / (b.aspect_ratio * b.r_c);
+    b.fourier_a1 = 2 * std::abs(c1[k]) / mass[k];
+    b.fourier_a2 = 2 * std::abs(c2[k]) / mass[k];
+    // Sigma ~ 1 + A cos(2 (phi - phi_2)) gives sum m e^{-2 i phi} ~ e^{-2 i phi_2}.
+    double ph = -std::arg(c2[k]) / 2 * 180 / pi;
+    if (ph < 0) ph += 180;
+    b.fourier_phase2_deg = ph;
+  }
+
+  // The bulk: bins wholly between the radii enclosing 10% and 90% of the disc mass.
+  auto& t = r.transport_summary;
+  t = TransportSummary{};
+  if (disc_r.empty()) {
+    t.bulk_r_lo = t.bulk_r_hi = t.alpha_eff = t.alpha_steady = t.alpha_reynolds = t.alpha_av_estimate = nan;
+    t.aspect_ratio = t.fourier_a2 = t.phase2_slope_deg = t.pitch_angle_deg = nan;
+    return;
+  }
+  std::vector<std::pair<double, double>> rm(disc_r.size());
+  for (std::size_t i = 0; i < disc_r.size(); ++i) rm[i] = {disc_r[i], disc_m[i]};
+  t.bulk_r_lo = weighted_quantile(rm, 0.1);
+  t.bulk_r_hi = weighted_quantile(rm, 0.9);
+  double wsum = 0;
+  std::vector<double> lnr, phase;
+  for (std::size_t k = 0; k < nb; ++k) {
+    const auto& b = bins[k];
+    if (b.count == 0 || b.r_lo < t.bulk_r_lo || b.r_hi > t.bulk_r_hi) continue;
+    ++t.bulk_bins;
+    const double w = mass[k];
+    wsum += w;
+    t.alpha_eff += w * b.alpha_eff;
+    t.alpha_steady += w * b.alpha_steady;
+    t.alpha_reynolds += w * b.alpha_reynolds;
+    t.alpha_av_estimate += w * b.alpha_av_estimate;
+    t.aspect_ratio += w * b.aspect_ratio;
+    t.fourier_a2 += w * b.fourier_a2;
+    if (b.fourier_a2 > 4 / std::sqrt(static_cast<double>(b.count))) {
+      // Unwrap: the m = 2 phase is defined modulo 180 deg; take the branch
+      // nearest the previous bin's.
+      double ph = b.fourier_phase2_deg;
+      if (!phase.empty()) ph += 180 * std::round((phase.back() - ph) / 180);
+      lnr.push_back(std::log(b.r_c));
+      phase.push_back(ph);
+    }
+  }
+  for (double* v : {&t.alpha_eff, &t.alpha_steady, &t.alpha_reynolds, &t.alpha_av_estimate, &t.aspect_ratio,
+                    &t.fourier_a2})
+    *v = wsum > 0 ? *v / wsum : nan;
+  t.pitch_bins = lnr.size();
+  t.phase2_slope_deg = t.pitch_angle_deg = nan;
+  if (lnr.size() >= 3) {
+    double mx = 0, my = 0;
+    for (std::size_t i = 0; i < lnr.size(); ++i) {
+      mx += lnr[i];
+      my += phase[i];
+    }
+    mx /= lnr.size();
+    my /= lnr.size();
+    double sxx = 0, sxy = 0;
+    for (std::size_t i = 0; i < lnr.size(); ++i) {
+      sxx += (lnr[i] - mx) * (lnr[i] - mx);
+      sxy += (lnr[i] - mx) * (phase[i] - my);
+    }
+    if (sxx > 0) {
+      t.phase2_slope_deg = sxy / sxx;
+      // A logarithmic spiral phi = phi0 + cot(i) ln r: tan i = 1 / |d phi / d ln r| (radians).
+      t.pitch_angle_deg = std::atan(1.0 / std::abs(t.phase2_slope_deg * pi / 180)) * 180 / pi;
+    }
+  }
+}
+
+}  // namespace sphdisc::observe
