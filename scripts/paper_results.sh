@@ -1,0 +1,25 @@
+#!/bin/bash
+# The small files docs/paper.md's figures need, from one run's outputs:
+#   scripts/paper_results.sh RUN_DIR RESULT_DIR [SCENE.toml]
+# RESULT_DIR/structure  sphdisc structure of the last snapshot (per-particle files kept)
+# RESULT_DIR/observe    sphdisc observe of it: line profiles at the scene's three phases,
+#                       the back-projected Doppler map, the overlays (FITS and CSV)
+# RESULT_DIR/diagnostics.csv  the run's diagnostics
+# SCENE: the scene whose [observe] section sets the observer (default: the
+# paper's inviscid scene; both paper scenes have the same [observe]).
+set -euo pipefail
+run=$1 res=$2
+root=$(cd "$(dirname "$0")/.." && pwd)
+scene=${3:-$root/data/scenes/lanzafame2003-inviscid.toml}
+sphdisc=${SPHDISC:-$root/build/apps/sphdisc}
+snap=$(ls "$run"/snapshot_*.h5 | sort | tail -1)
+mkdir -p "$res"
+"$sphdisc" structure "$snap" --out "$res/structure" --overwrite > /dev/null
+"$sphdisc" observe "$snap" --config "$scene" --out "$res/observe" --overwrite \
+  --products line_profiles,doppler_map_fbp,overlays --map-pixels 128 > /dev/null
+# Left out: the trailed spectra behind the map (an intermediate), the per-particle
+# Mach selections (particles.csv holds them) and the folders' locks.
+rm -f "$res/observe/trailed_spectra.fits" "$res/structure/radial_mach_selections.csv" \
+  "$res/structure/.sphdisc.lock" "$res/observe/.sphdisc.lock"
+cp "$run/diagnostics.csv" "$res/diagnostics.csv"
+echo "$res: from $snap"
