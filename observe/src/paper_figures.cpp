@@ -212,7 +212,7 @@ void mach_bands_figure(const std::string& path, const Model& m, double R) {
     f.dots(u, v, kInk);
     lobe(f, m);
     char t[96];
-    std::snprintf(t, sizeof t, "%.2f #(2264) |M#dr#u| %s %.2f, N = %zu", lo[p], p == 3 ? "#(2264)" : "<", hi[p],
+    std::snprintf(t, sizeof t, "%.2f <= |M#dr#u| %s %.2f, N = %zu", lo[p], p == 3 ? "<=" : "<", hi[p],
                   u.size());
     f.axes("x (d#d12#u)", "y (d#d12#u)", t);
   }
@@ -415,11 +415,12 @@ void shells_figure(const std::string& path, const Model& a, const Model& b) {
   const int W = 1200, H = 1500, shells = 6;
   Figure f(path, W, H);
   f.page_title("Fig. 9: tangential Mach number against azimuth in six radial shells");
-  double mt_max = 0;
+  // Up to the 99.5th percentile of both discs (a few particles fly out of range).
+  std::vector<double> mt;
   for (const Model* m : {&a, &b})
     for (std::size_t i = 0; i < m->cls.size(); ++i)
-      if (m->cls[i] == "disc" && m->r_xy[i] <= 0.3) mt_max = std::max(mt_max, m->mach_t[i]);
-  mt_max = std::ceil(mt_max / 5) * 5;
+      if (m->cls[i] == "disc" && m->r_xy[i] <= 0.3) mt.push_back(m->mach_t[i]);
+  const double mt_max = std::max(5.0, std::ceil(plot::quantile(mt, 0.995) / 5) * 5);
   const double panel_h = 0.84 / shells;
   int k = 0;
   for (const Model* m : {&a, &b}) {
@@ -430,11 +431,11 @@ void shells_figure(const std::string& path, const Model& a, const Model& b) {
       select(*m, [&](std::size_t i) {
         return m->cls[i] == "disc" && m->r_xy[i] >= rlo && (s == shells - 1 ? m->r_xy[i] <= rhi : m->r_xy[i] < rhi);
       }, u, v, m->phi_deg, m->mach_t);
-      const double y0 = 0.07 + s * panel_h;
-      f.panel(Box{x0, x0 + 0.36, y0 + 0.01, y0 + panel_h - 0.01}, 0, 360, 0, mt_max);
+      const double y0 = 0.045 + s * panel_h;
+      f.panel(Box{x0, x0 + 0.36, y0 + 0.03, y0 + panel_h - 0.004}, 0, 360, 0, mt_max);
       f.dots(u, v, kInk);
       char t[96];
-      std::snprintf(t, sizeof t, "%.2f #(2264) r#dxy#u %s %.2f, N = %zu", rlo, s == shells - 1 ? "#(2264)" : "<", rhi,
+      std::snprintf(t, sizeof t, "%.2f <= r#dxy#u %s %.2f, N = %zu", rlo, s == shells - 1 ? "<=" : "<", rhi,
                     u.size());
       f.text(8, 0.82 * mt_max, t, kBlack, 0.8);
       f.axes(s == 0 ? "azimuth #gf (deg, from the secondary's direction)" : "", "M#dt#u",
