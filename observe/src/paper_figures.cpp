@@ -345,7 +345,7 @@ void accretion_figure(const std::string& path, const Model& a, const Model& b) {
 
 // Fig. 7: the line at the three phases of the paper.
 void line_figure(const std::string& path, const Model& a, const Model& b) {
-  const int W = 1200, H = 560;
+  const int W = 1200, H = 620;
   Figure f(path, W, H);
   f.page_title("Fig. 7: emission line at three orbital phases");
   int k = 0;
@@ -361,7 +361,7 @@ void line_figure(const std::string& path, const Model& a, const Model& b) {
       }
     const double scale = plot::decade_scale(fmax);
     const double x0 = k == 0 ? 0.10 : 0.60;
-    f.panel(Box{x0, x0 + 0.36, 0.17, 0.84}, v.front(), v.back(), 0, 1.08 * fmax / scale);
+    f.panel(Box{x0, x0 + 0.36, 0.16, 0.80}, v.front(), v.back(), 0, 1.3 * fmax / scale);
     std::vector<LegendEntry> legend;
     int c = 0;
     for (auto& [phase, flux] : curves) {
