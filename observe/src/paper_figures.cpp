@@ -492,26 +492,34 @@ void transport_figure(const std::string& path, const Model& a, const Model& b) {
     f.legend(legend, "tr");
     f.axes("r#dxy#u (d#d12#u)", "#ga#dss#u", m->heading() + ", bins of 30+", true);
     const auto a2 = column(t, "fourier_a2"), a1 = column(t, "fourier_a1");
-    std::vector<double> u, v1, v2, noise;
-    for (std::size_t i = 0; i < rc.size(); ++i)
+    const auto a2s = column(t, "fourier_a2_supersonic"), count_s = column(t, "count_supersonic");
+    std::vector<double> u, v1, v2, noise, us, v2s;
+    for (std::size_t i = 0; i < rc.size(); ++i) {
       if (count[i] >= 30) {
         u.push_back(rc[i]);
         v1.push_back(a1[i]);
         v2.push_back(a2[i]);
         noise.push_back(4 / std::sqrt(count[i]));
       }
-    f.panel(Box{x0, x0 + 0.36, 0.14, 0.43}, 0, rmax, 0, 1.5);
+      if (count_s[i] >= 30) {
+        us.push_back(rc[i]);
+        v2s.push_back(std::min(a2s[i], 1.5));
+      }
+    }
+    f.panel(Box{x0, x0 + 0.36, 0.14, 0.43}, 0, rmax, 0, 1.8);
     f.line(u, v2, plot::series_colour(0), 2.0);
     f.line(u, v1, plot::series_colour(1), 1.5);
+    f.line(us, v2s, plot::series_colour(2), 1.5, true);
     f.line(u, noise, plot::kGrey, 1.0, true);
     char pt[96];
     if (std::isfinite(m->value("pitch_angle_deg")))
       std::snprintf(pt, sizeof pt, "m = 2 (pitch %.0f#(2218) from %.0f bins)", m->value("pitch_angle_deg"),
                     m->value("pitch_bins"));
     else
-      std::snprintf(pt, sizeof pt, "m = 2 (too few significant bins for a pitch)");
+      std::snprintf(pt, sizeof pt, "m = 2 (no pitch: < 3 bins)");
     f.legend({LegendEntry(pt, plot::series_colour(0)), LegendEntry("m = 1", plot::series_colour(1)),
-              LegendEntry("4 / sqrt(N): significance", plot::kGrey, LegendEntry::kDashed)},
+              LegendEntry("m = 2, |M#dr#u| > 1", plot::series_colour(2), LegendEntry::kDashed),
+              LegendEntry("4 / sqrt(N)", plot::kGrey, LegendEntry::kDashed)},
              "tr");
     f.axes("r#dxy#u (d#d12#u)", "Fourier amplitude #gd#gS / #gS", "", true);
     ++k;

@@ -104,6 +104,8 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
     add("smoothing_h", "smoothing length h used for that estimate (d12)", r.smoothing_h);
     add("aspect_ratio", "H / r = c_s / v_K, bulk mean", t.aspect_ratio);
     add("fourier_a2", "m = 2 Fourier amplitude of the surface density, bulk mean", t.fourier_a2);
+    add("fourier_a2_supersonic", "m = 2 Fourier amplitude of the supersonic radial flux (|M_r| > 1), bulk mean",
+        t.fourier_a2_supersonic);
     add("pitch_bins", "bins with a significant m = 2 amplitude used for the pitch angle", static_cast<double>(t.pitch_bins));
     add("phase2_slope_deg", "d (m = 2 phase) / d ln r (deg; < 0 trailing)", t.phase2_slope_deg);
     add("pitch_angle_deg", "pitch angle of the m = 2 pattern (deg)", t.pitch_angle_deg);
@@ -205,13 +207,14 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
   {
     std::string t = "r_lo,r_hi,r_c,count,surface_density,mass_flux,nu_sigma,nu_eff,sound_speed2,aspect_ratio,"
                     "alpha_eff,alpha_steady,alpha_reynolds,alpha_av_estimate,fourier_a1,fourier_a2,"
-                    "fourier_phase2_deg\n";
+                    "fourier_phase2_deg,count_supersonic,fourier_a2_supersonic\n";
     for (const auto& b : r.transport)
       t += num(b.r_lo) + "," + num(b.r_hi) + "," + num(b.r_c) + "," + std::to_string(b.count) + "," +
            num(b.surface_density) + "," + num(b.mass_flux) + "," + num(b.nu_sigma) + "," + num(b.nu_eff) + "," +
            num(b.sound_speed2) + "," + num(b.aspect_ratio) + "," + num(b.alpha_eff) + "," +
            num(b.alpha_steady) + "," + num(b.alpha_reynolds) + "," + num(b.alpha_av_estimate) + "," +
-           num(b.fourier_a1) + "," + num(b.fourier_a2) + "," + num(b.fourier_phase2_deg) + "\n";
+           num(b.fourier_a1) + "," + num(b.fourier_a2) + "," + num(b.fourier_phase2_deg) + "," +
+           std::to_string(b.count_supersonic) + "," + num(b.fourier_a2_supersonic) + "\n";
     write_csv("transport.csv", t);
   }
   if (history) {

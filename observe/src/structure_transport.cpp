@@ -57,7 +57,8 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
   // First pass: mass, mass flux, <c_s^2>, mean v_r and the mean departure from
   // Keplerian rotation, Fourier sums. Serial, like measure_structure.
   std::vector<double> mass(nb, 0.0), vr_mean(nb, 0.0), dvphi_mean(nb, 0.0);
-  std::vector<std::complex<double>> c1(nb), c2(nb);
+  std::vector<std::complex<double>> c1(nb), c2(nb), c2s(nb);
+  std::vector<double> mass_s(nb, 0.0);
   std::vector<double> disc_r, disc_m;
   double m_all = 0;
   for (std::size_t i = 0; i < s.size(); ++i) m_all += s.mass[i];
@@ -77,6 +78,11 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
     dvphi_mean[k] += m * (pm.v_phi[i] - std::sqrt(m1 / pm.r_xy[i]));
     c1[k] += m * std::polar(1.0, -pm.phi[i]);
     c2[k] += m * std::polar(1.0, -2.0 * pm.phi[i]);
+    if (std::abs(pm.mach_r[i]) > 1) {
+      ++b.count_supersonic;
+      mass_s[k] += m;
+      c2s[k] += m * std::polar(1.0, -2.0 * pm.phi[i]);
+    }
   }
   for (std::size_t k = 0; k < nb; ++k) {
     bins[k].mass_flux /= (bins[k].r_hi - bins[k].r_lo);
@@ -111,7 +117,7 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
     if (b.count == 0) {
       b.nu_sigma = b.nu_eff = b.sound_speed2 = b.aspect_ratio = nan;
       b.alpha_eff = b.alpha_steady = b.alpha_reynolds = b.alpha_av_estimate = nan;
-      b.fourier_a1 = b.fourier_a2 = b.fourier_phase2_deg = nan;
+      b.fourier_a1 = b.fourier_a2 = b.fourier_phase2_deg = b.fourier_a2_supersonic = nan;
       continue;
     }
     b.sound_speed2 /= mass[k];
@@ -129,6 +135,7 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
     b.alpha_av_estimate = 0.1 * (2 * r.av_alpha / s.gamma) * h / (b.aspect_ratio * b.r_c);
     b.fourier_a1 = 2 * std::abs(c1[k]) / mass[k];
     b.fourier_a2 = 2 * std::abs(c2[k]) / mass[k];
+    b.fourier_a2_supersonic = mass_s[k] > 0 ? 2 * std::abs(c2s[k]) / mass_s[k] : nan;
     // Sigma ~ 1 + A cos(2 (phi - phi_2)) gives sum m e^{-2 i phi} ~ e^{-2 i phi_2}.
     double ph = -std::arg(c2[k]) / 2 * 180 / pi;
     if (ph < 0) ph += 180;
@@ -140,14 +147,14 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
   t = TransportSummary{};
   if (disc_r.empty()) {
     t.bulk_r_lo = t.bulk_r_hi = t.alpha_eff = t.alpha_steady = t.alpha_reynolds = t.alpha_av_estimate = nan;
-    t.aspect_ratio = t.fourier_a2 = t.phase2_slope_deg = t.pitch_angle_deg = nan;
+    t.aspect_ratio = t.fourier_a2 = t.fourier_a2_supersonic = t.phase2_slope_deg = t.pitch_angle_deg = nan;
     return;
   }
   std::vector<std::pair<double, double>> rm(disc_r.size());
   for (std::size_t i = 0; i < disc_r.size(); ++i) rm[i] = {disc_r[i], disc_m[i]};
   t.bulk_r_lo = weighted_quantile(rm, 0.1);
   t.bulk_r_hi = weighted_quantile(rm, 0.9);
-  double wsum = 0;
+  double wsum = 0, wsum_s = 0;
   std::vector<double> lnr, phase;
   for (std::size_t k = 0; k < nb; ++k) {
     const auto& b = bins[k];
@@ -161,6 +168,10 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
     t.alpha_av_estimate += w * b.alpha_av_estimate;
     t.aspect_ratio += w * b.aspect_ratio;
     t.fourier_a2 += w * b.fourier_a2;
+    if (b.count_supersonic > 0) {
+      t.fourier_a2_supersonic += mass_s[k] * b.fourier_a2_supersonic;
+      wsum_s += mass_s[k];
+    }
     if (b.fourier_a2 > 4 / std::sqrt(static_cast<double>(b.count))) {
       // Unwrap: the m = 2 phase is defined modulo 180 deg; take the branch
       // nearest the previous bin's.
@@ -173,6 +184,7 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
   for (double* v : {&t.alpha_eff, &t.alpha_steady, &t.alpha_reynolds, &t.alpha_av_estimate, &t.aspect_ratio,
                     &t.fourier_a2})
     *v = wsum > 0 ? *v / wsum : nan;
+  t.fourier_a2_supersonic = wsum_s > 0 ? t.fourier_a2_supersonic / wsum_s : nan;
   t.pitch_bins = lnr.size();
   t.phase2_slope_deg = t.pitch_angle_deg = nan;
   if (lnr.size() >= 3) {

@@ -176,10 +176,15 @@ TEST(StructureTransport, LogarithmicTwoArmedSpiral) {
   d.n_phi = 256;
   d.sigma = [](double) { return 1e-3; };
   d.v_r = [](double) { return 0.0; };
-  d.mass_factor = [&](double r, double phi) {
-    return 1 + A * std::cos(2 * (phi - (1 - std::log(r / 0.1) / std::tan(pitch))));
-  };
+  auto wave = [&](double r, double phi) { return std::cos(2 * (phi - (1 - std::log(r / 0.1) / std::tan(pitch)))); };
+  d.mass_factor = [&](double r, double phi) { return 1 + A * wave(r, phi); };
+  // The arms' half of each ring moves out at twice the sound speed: the supersonic
+  // radial flux is the half-wave cos > 0, whose m = 2 amplitude is
+  // 2 int cos (1 + A cos) / int (1 + A cos) over it = 2 (2/pi + A/2) / (1 + 2A/pi).
+  const double c = std::sqrt(1.01 * 0.01 * d.u);
+  d.dv = [&](double r, double phi) { return std::pair{wave(r, phi) > 0 ? 2 * c : 0.0, 0.0}; };
   d.fill(b);
+  const double a2_supersonic = 2 * (2 / kPi + A / 2) / (1 + 2 * A / kPi);
   const auto r = measure(b.s);
   for (const auto& t : r.transport) {
     if (t.r_lo < 0.08 || t.r_hi > 0.25 || t.count == 0) continue;
@@ -187,6 +192,8 @@ TEST(StructureTransport, LogarithmicTwoArmedSpiral) {
     EXPECT_GT(t.fourier_a2, 0.98 * A) << t.r_c;
     EXPECT_LT(t.fourier_a2, 1.0 * A + 1e-9) << t.r_c;
     EXPECT_LT(t.fourier_a1, 1e-6) << t.r_c;
+    EXPECT_NEAR(t.fourier_a2_supersonic, a2_supersonic, 0.02 * a2_supersonic) << t.r_c;
+    EXPECT_NEAR(static_cast<double>(t.count_supersonic) / t.count, 0.5, 0.02) << t.r_c;
   }
   const auto& s = r.transport_summary;
   std::printf("spiral: pitch %.3f deg from %zu bins, bulk A2 %.4f\n", s.pitch_angle_deg, s.pitch_bins, s.fourier_a2);

@@ -138,13 +138,17 @@ struct TransportBin {
   double alpha_av_estimate = 0;  // continuum estimate of the artificial viscosity (0 when off)
   double fourier_a1 = 0, fourier_a2 = 0;  // 2 |sum m e^{-i m phi}| / sum m: delta Sigma / Sigma of a cos(m phi) wave
   double fourier_phase2_deg = 0;          // azimuth of an m = 2 maximum, [0, 180)
+  // The same m = 2 amplitude of the supersonic radial flux alone (|M_r| > 1, Fig. 2), and
+  // its particle count: the paper's spirals show there.
+  std::size_t count_supersonic = 0;
+  double fourier_a2_supersonic = 0;
 };
 struct TransportSummary {
   double bulk_r_lo = 0, bulk_r_hi = 0;  // the bins fully between the radii enclosing 10% and 90% of the disc mass
   std::size_t bulk_bins = 0;
   // Mass-weighted means over the bulk bins.
   double alpha_eff = 0, alpha_steady = 0, alpha_reynolds = 0, alpha_av_estimate = 0, aspect_ratio = 0;
-  double fourier_a2 = 0;
+  double fourier_a2 = 0, fourier_a2_supersonic = 0;
   // Pitch angle of the m = 2 pattern: least-squares line of the unwrapped phase
   // against ln r over the bulk bins where A2 > 4 / sqrt(count) (noise: ~1.8 / sqrt(count)).
   std::size_t pitch_bins = 0;
