@@ -101,7 +101,7 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
     add("alpha_av_estimate", "artificial viscosity's alpha_ss, continuum estimate (2 alpha/gamma) h / (10 H), bulk mean",
         t.alpha_av_estimate);
     add("av_alpha", "alpha of Eq. 12 used for that estimate (0: artificial viscosity off)", r.av_alpha);
-    add("smoothing_h", "smoothing length h used for that estimate (d12)", r.smoothing_h);
+    add("smoothing_h", "the scene's smoothing length h (d12; the estimate takes the particles' own where the snapshot has them)", r.smoothing_h);
     add("aspect_ratio", "H / r = c_s / v_K, bulk mean", t.aspect_ratio);
     add("fourier_a2", "m = 2 Fourier amplitude of the surface density, bulk mean", t.fourier_a2);
     add("fourier_a2_supersonic", "m = 2 Fourier amplitude of the supersonic radial flux (|M_r| > 1), bulk mean",

@@ -59,6 +59,10 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
   std::vector<double> mass(nb, 0.0), vr_mean(nb, 0.0), dvphi_mean(nb, 0.0);
   std::vector<std::complex<double>> c1(nb), c2(nb), c2s(nb);
   std::vector<double> mass_s(nb, 0.0);
+  // Each bin's mass-weighted smoothing length where the snapshot has them (adaptive h),
+  // else the scene's h.
+  const bool have_h = s.smoothing_length.size() == s.size();
+  std::vector<double> h_bin(nb, 0.0);
   std::vector<double> disc_r, disc_m;
   double m_all = 0;
   for (std::size_t i = 0; i < s.size(); ++i) m_all += s.mass[i];
@@ -76,6 +80,7 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
     b.sound_speed2 += m * pm.sound_speed[i] * pm.sound_speed[i];
     vr_mean[k] += m * pm.v_r[i];
     dvphi_mean[k] += m * (pm.v_phi[i] - std::sqrt(m1 / pm.r_xy[i]));
+    if (have_h) h_bin[k] += m * s.smoothing_length[i];
     c1[k] += m * std::polar(1.0, -pm.phi[i]);
     c2[k] += m * std::polar(1.0, -2.0 * pm.phi[i]);
     if (std::abs(pm.mach_r[i]) > 1) {
@@ -132,7 +137,8 @@ void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const Stru
     b.alpha_reynolds = stress[k] / mass[k] / b.sound_speed2;
     b.aspect_ratio = std::sqrt(b.sound_speed2) / vk;
     // nu_AV = (1/10) (2 alpha / gamma) c_s h, and nu = alpha_ss c_s H with H = r c_s / v_K.
-    b.alpha_av_estimate = 0.1 * (2 * r.av_alpha / s.gamma) * h / (b.aspect_ratio * b.r_c);
+    const double hk = have_h && h_bin[k] > 0 ? h_bin[k] / mass[k] : h;
+    b.alpha_av_estimate = 0.1 * (2 * r.av_alpha / s.gamma) * hk / (b.aspect_ratio * b.r_c);
     b.fourier_a1 = 2 * std::abs(c1[k]) / mass[k];
     b.fourier_a2 = 2 * std::abs(c2[k]) / mass[k];
     b.fourier_a2_supersonic = mass_s[k] > 0 ? 2 * std::abs(c2s[k]) / mass_s[k] : nan;

@@ -116,6 +116,14 @@ TEST(StructureTransport, SteadyDiscOfKnownAlpha) {
     if (t.r_lo >= 0.05 && t.r_hi <= 0.29) worst = std::max(worst, std::abs(t.alpha_eff / alpha - 1));
   std::printf("steady disc: alpha_eff worst relative error %.2e over r = 0.05-0.29\n", worst);
   EXPECT_EQ(checked, 24);
+  // With smoothing lengths in the snapshot (adaptive h) the estimate takes the bin's mean:
+  // twice the scene's h, twice the estimate.
+  b.s.smoothing_length.assign(b.s.size(), 0.01);
+  const auto rh = measure(b.s);
+  for (std::size_t k = 0; k < rh.transport.size(); ++k)
+    if (rh.transport[k].count > 0)
+      EXPECT_NEAR(rh.transport[k].alpha_av_estimate, 2 * r.transport[k].alpha_av_estimate,
+                  1e-9 * r.transport[k].alpha_av_estimate);
   EXPECT_GT(r.transport_summary.alpha_eff, 0.98 * alpha);
   EXPECT_LT(r.transport_summary.alpha_eff, 1.02 * alpha);
   EXPECT_TRUE(std::isnan(r.transport_summary.pitch_angle_deg));  // no significant arms

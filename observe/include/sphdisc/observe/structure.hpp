@@ -135,7 +135,8 @@ struct TransportBin {
   double alpha_eff = 0;         // nu_eff Omega_K / <c_s^2>
   double alpha_steady = 0;      // from the mean accretion rate, steady disc (NaN without diagnostics)
   double alpha_reynolds = 0;    // <dv_r dv_phi> / <c_s^2>
-  double alpha_av_estimate = 0;  // continuum estimate of the artificial viscosity (0 when off)
+  double alpha_av_estimate = 0;  // continuum estimate of the artificial viscosity (0 when off), with the
+                                 // bin's mean smoothing length (the scene's h where the snapshot has none)
   double fourier_a1 = 0, fourier_a2 = 0;  // 2 |sum m e^{-i m phi}| / sum m: delta Sigma / Sigma of a cos(m phi) wave
   double fourier_phase2_deg = 0;          // azimuth of an m = 2 maximum, [0, 180)
   // The same m = 2 amplitude of the supersonic radial flux alone (|M_r| > 1, Fig. 2), and
