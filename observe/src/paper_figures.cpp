@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <map>
 
-#include "plot.hpp"
+#include "sphdisc/observe/plot.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
 #include "sphdisc/observe/fits_io.hpp"
