@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/fits_check.hpp"
 #include "common/png.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
@@ -83,9 +84,7 @@ TEST_F(PaperResults, EveryFitsPassesFitsverifyAndAstropy) {
         if (e.path().extension() != ".fits") continue;
         ++n;
         all += " " + e.path().string();
-        const Result v = shell("fitsverify " + e.path().string());
-        EXPECT_NE(v.out.find("Verification found 0 warning(s) and 0 error(s)"), std::string::npos)
-            << e.path() << "\n" << v.out;
+        test::expect_fitsverify_clean(e.path().string());
       }
   EXPECT_GE(n, 12);  // line profiles, map, overlays for each model of two rungs
   const Result a =
