@@ -5,13 +5,18 @@
 //   BM_Scene                  any scene: SPHDISC_BENCH_SCENE=path,
 //                             SPHDISC_BENCH_END=t, SPHDISC_BENCH_SET="k=v;k=v"
 //                             (skipped when SPHDISC_BENCH_SCENE is unset)
+//   BM_Box                    bench/box.toml (the uniform periodic box, 58 neighbours) with n^3
+//                             particles to t = 0.45: fixed h (0) or adaptive h (1)
 // Each runs once (a run is its own repetition); scripts/bench.sh calls it.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -27,12 +32,37 @@ using namespace sphdisc;
 
 namespace {
 
+// Process CPU seconds: on a shared machine the CPU time, not the wall time,
+// is what a run cost (one thread: the thread's time).
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// A 48-bit digest of the final positions, velocities, energies and densities
+// (exact in a double counter): two builds or thread counts whose runs end
+// bitwise alike print the same value.
+double state_hash(const Particles& p) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::vector<double>& v) {
+    for (double x : v) {
+      std::uint64_t b;
+      std::memcpy(&b, &x, sizeof b);
+      h = (h ^ b) * 1099511628211ull;
+    }
+  };
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.internal_energy, &p.density}) mix(*v);
+  return static_cast<double>(h >> 16);
+}
+
 void run(benchmark::State& st, const std::string& path, double end, const std::vector<std::string>& set) {
   std::vector<std::string> ov = set;
   ov.push_back("time.checkpoint_wall_s=0");
   if (end > 0) ov.push_back("time.end=" + std::to_string(end));
   const Scene s = load_scene(path, ov);
   for (auto _ : st) {
+    const double cpu0 = cpu_seconds();
     Simulation sim(s);
     const std::uint64_t u0 = sim.particle_updates();  // the constructor's first forces
     std::size_t n_max = 0;
@@ -53,6 +83,9 @@ void run(benchmark::State& st, const std::string& path, double end, const std::v
     st.counters["block"] = s.block_steps ? 1 : 0;
     st.counters["sim_time"] = s.end_time;
     st.counters["threads"] = omp_get_max_threads();
+    st.counters["state_hash"] = state_hash(sim.particles());
+    st.counters["cpu_s"] = cpu_seconds() - cpu0;
+    st.counters["updates_per_cpu_s"] = updates / (cpu_seconds() - cpu0);
   }
 }
 
@@ -89,8 +122,29 @@ void BM_Scene(benchmark::State& st) {
   st.SetLabel(path);
 }
 
+// Arg 0: particles per side (32: the box file's 32^3), the spacing and h
+// scaled with it; arg 1: 0 fixed h, 1 adaptive h at 57.9 target neighbours
+// (h = 1.2 spacing, the fixed run's h).
+void BM_Box(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const double spacing = 1.0 / n;
+  std::ostringstream sp, h;
+  sp.precision(17);
+  h.precision(17);
+  sp << "initial.spacing=" << spacing;
+  h << "sph.h=" << 1.2 * spacing;
+  std::vector<std::string> set = {sp.str(), h.str()};
+  if (st.range(1)) {
+    set.push_back("sph.smoothing=\"adaptive\"");
+    set.push_back("sph.target_neighbours=57.9");
+  }
+  run(st, std::string(SPHDISC_SOURCE_DIR) + "/bench/box.toml", -1.0, set);
+  st.SetLabel(std::to_string(n) + "^3 box, " + (st.range(1) ? "adaptive h" : "fixed h"));
+}
+
 }  // namespace
 
+BENCHMARK(BM_Box)->ArgsProduct({{22, 32, 46}, {0, 1}})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_DefaultSceneOneOrbit)->Args({0, 0})->Args({1, 0})->Args({1, 12})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_Scene)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK_MAIN();

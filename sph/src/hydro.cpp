@@ -66,7 +66,8 @@ void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
     adaptive_density_(p, levels_, nullptr, floors_);
     return;
   }
-  density_pass_(p, grid, nullptr, floors_);
+  list_.reset(p.size());
+  density_pass_(p, ListedGrid{grid, list_}, nullptr, floors_);
 }
 
 void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active) {
@@ -82,12 +83,16 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
     adaptive_force_(p, levels_, visc_, active);
     return;
   }
-  density_pass_(p, grid, active, floors_);
+  // The density pass records the neighbour lists the other two read (the
+  // inactive particles of a block substep, which it skips, are scanned).
+  const ListedGrid g{grid, list_};
+  list_.reset(p.size());
+  density_pass_(p, g, active, floors_);
   // The stress of every particle is recomputed (from its current, predicted
   // velocity): active particles need their inactive neighbours' stresses, and
   // per-index state would not survive the removals between block substeps.
-  if (gradient_pass_) gradient_pass_(p, grid, visc_, nullptr);
-  force_pass_(p, grid, visc_, active);
+  if (gradient_pass_) gradient_pass_(p, g, visc_, nullptr);
+  force_pass_(p, g, visc_, active);
 }
 
 double Hydro::kernel_w(double r) const {

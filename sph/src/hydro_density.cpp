@@ -17,14 +17,14 @@ struct FloorCounts {
   std::uint64_t& omega, & h_max, & h_min;
 };
 
-// Eq. 11 at the one h.
+// Eq. 11 at the one h, over i's neighbours as the scan finds them, recorded
+// for the later passes of this evaluation.
 template <class K>
-double solve_density(const FixedH<K>& s, Particles& p, const NeighbourGrid& grid, const HydroConfig&, std::size_t i,
+double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, const HydroConfig&, std::size_t i,
                      FloorCounts) {
+  g.list.record(g.grid, p, i);
   double rho = p.mass[i] * s.W.W(0.0);
-  grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i, [&](std::size_t j, double, double, double, double r2) {
-    rho += p.mass[j] * s.W.W(std::sqrt(r2));
-  });
+  g.list.for_each(i, [&](std::size_t j, double, double, double, double r2) { rho += p.mass[j] * s.W.W(std::sqrt(r2)); });
   return rho;
 }
 

@@ -2,8 +2,9 @@
 // Internal to the hydro passes: the smoothing policy a pass is instantiated
 // with. It names the neighbour search, the kernel at a particle's h and the
 // kernel gradient of a pair:
-//   FixedH<K>     the paper's one h: a grid of cells 2h wide and one
-//                 symmetric gradient grad_i W(r_ij, h) per pair;
+//   FixedH<K>     the paper's one h: a grid of cells 2h wide, scanned once
+//                 per evaluation into neighbour lists, and one symmetric
+//                 gradient grad_i W(r_ij, h) per pair;
 //   AdaptiveH<K>  h_i per particle ("grad-h" SPH, docs/physics.md): the
 //                 levels of h and the gradients at h_i and at h_j.
 // Fixed h is the special case h_i = h_j = h, Omega = 1; it keeps its one
@@ -48,7 +49,7 @@ struct GradHPair {
 template <class K>
 struct FixedH {
   using KernelType = K;
-  using Search = NeighbourGrid;
+  using Search = ListedGrid;
   using Pair = SymmetricPair;
   static constexpr int kChunk = 256;  // OpenMP dynamic chunk of the particle loops
 
@@ -57,10 +58,13 @@ struct FixedH {
   explicit FixedH(const HydroConfig& c) : W(c.h, c.dimensions), xi(c.xi) {}
 
   Centre centre(const Particles&, std::size_t) const { return {W.h, W.inv_h}; }
-  // Every j != i inside i's support (the gather sums).
+  // Every j != i inside i's support (the gather sums): from i's list where
+  // the density pass recorded one, else by a scan (the same pairs in the same
+  // order either way).
   template <class F>
   void gather(const Search& s, const Particles& p, std::size_t i, const Centre&, F&& f) const {
-    s.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i, f);
+    if (s.list.has(i)) s.list.for_each(i, f);
+    else s.grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i, f);
   }
   // Every j != i inside either support: with one h, the same.
   template <class F>

@@ -1,7 +1,10 @@
 #include "sphdisc/neighbours.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <limits>
+#include <stdexcept>
 
 namespace sphdisc {
 
@@ -141,6 +144,28 @@ void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
   for (std::size_t c = 0; c < ncell; ++c)
     for (std::size_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s)
       cell_support_[c] = std::max(cell_support_[c], support_per_h * p.smoothing_length[order_[s]]);
+}
+
+void NeighbourList::reset(std::size_t n) {
+  // Indices are stored in 32 bits ([sph] max_particles is at most 2e9).
+  if (n >= kNone) throw std::length_error("NeighbourList: more than 2^32 - 1 particles");
+  where_.assign(n, Where{});
+  buffers_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+  for (PairBuffer& b : buffers_) b.used = 0;
+}
+
+void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::size_t i) {
+  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+  PairBuffer& b = buffers_[t];
+  const std::size_t start = b.used;
+  grid.collect(p, i, b);
+  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b.used - start)};
+}
+
+std::size_t NeighbourList::pairs() const {
+  std::size_t n = 0;
+  for (const PairBuffer& b : buffers_) n += b.used;
+  return n;
 }
 
 }  // namespace sphdisc

@@ -132,8 +132,10 @@ class Hydro {
   HydroConfig cfg_;
   ViscousState visc_;
   HydroFloors floors_;
-  DensityPassOn<NeighbourGrid> density_pass_;
-  PassOn<NeighbourGrid> gradient_pass_, force_pass_;
+  // Fixed h: the passes over the caller's grid and the lists the density pass records.
+  NeighbourList list_;
+  DensityPassOn<ListedGrid> density_pass_;
+  PassOn<ListedGrid> gradient_pass_, force_pass_;
   // Adaptive h: the same three passes over the levels of h.
   LevelGrid levels_;
   DensityPassOn<LevelGrid> adaptive_density_;

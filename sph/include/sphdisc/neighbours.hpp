@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "sphdisc/particles.hpp"
@@ -16,6 +17,26 @@ struct Domain {
   int dimensions = 3;
   bool periodic[3] = {false, false, false};
   double box_min[3] = {0, 0, 0}, box_max[3] = {1, 1, 1};
+};
+
+// One thread's store of neighbour pairs (NeighbourList): j and r_i - r_j,
+// |r_i - r_j|^2 as the grid scan computed them, structure of arrays. The
+// arrays are kept at their grown length and `used` marks the filled part, so
+// that a scan can write every candidate and keep only the neighbours (no
+// branch per candidate).
+struct PairBuffer {
+  std::vector<std::uint32_t> j;
+  std::vector<double> dx, dy, dz, r2;
+  std::size_t used = 0;
+  void ensure(std::size_t more) {
+    if (used + more <= j.size()) return;
+    const std::size_t n = std::max(2 * j.size(), used + more + 1024);
+    j.resize(n);
+    dx.resize(n);
+    dy.resize(n);
+    dz.resize(n);
+    r2.resize(n);
+  }
 };
 
 class NeighbourGrid {
@@ -31,6 +52,10 @@ class NeighbourGrid {
   template <class F>
   void for_each_neighbour(const Particles& p, double xi, double yi, double zi, std::size_t skip,
                           F&& f) const;
+
+  // The neighbours for_each_neighbour would visit, in its order and with its
+  // (dx, dy, dz, r2), appended to `out` (particle i's own position, skip = i).
+  void collect(const Particles& p, std::size_t i, PairBuffer& out) const;
 
   // The same for any search radius (variable h): visits as many rings of
   // cells as `radius` needs, every cell at most once.
@@ -85,6 +110,39 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
   // neighbour; no cell is pruned by distance (the fixed-h loops stay as cheap
   // as a plain 3^d scan).
   scan<false>(p, xi, yi, zi, radius_, skip, [](std::size_t, double, double) { return true; }, f, 1);
+}
+
+inline void NeighbourGrid::collect(const Particles& p, std::size_t i, PairBuffer& out) const {
+  const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
+  const double r2max = radius_ * radius_;
+  // The cells of for_each_neighbour in its order; each cell's candidates are
+  // all written and the index advanced only for a neighbour, with the same
+  // expressions as scan's per-particle test (so the same pairs and values).
+  scan<false>(p, xi, yi, zi, radius_, i,
+              [&](std::size_t cell, double, double) {
+                const std::size_t b = cell_start_[cell], e = cell_start_[cell + 1];
+                out.ensure(e - b);
+                std::size_t n = out.used;
+                std::uint32_t* oj = out.j.data();
+                double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
+                for (std::size_t s = b; s < e; ++s) {
+                  const std::size_t j = order_[s];
+                  double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
+                  if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
+                  if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
+                  if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+                  const double r2 = dx * dx + dy * dy + dz * dz;
+                  oj[n] = static_cast<std::uint32_t>(j);
+                  ox[n] = dx;
+                  oy[n] = dy;
+                  oz[n] = dz;
+                  o2[n] = r2;
+                  n += static_cast<std::size_t>((r2 < r2max) & (j != i));
+                }
+                out.used = n;
+                return false;  // the cell is done: scan's own particle loop is skipped
+              },
+              [](std::size_t, double, double, double, double) {}, 1);
 }
 
 template <class F>
@@ -194,6 +252,50 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
     }
   }
 }
+
+// The neighbours of each particle as one fixed-h grid scan found them, in the
+// scan's order with the scan's separations: recorded by the first pass of a
+// force evaluation (the density) and read by the later ones (velocity
+// gradient, forces) at the same positions, so that each pair is searched
+// once per evaluation. Every sum over a list adds the same terms in the same
+// order as over the scan, so results are bitwise those of scanning again.
+// Each thread appends to its own buffer; a list does not depend on which
+// thread recorded it (1 and 2 threads give the same sums).
+class NeighbourList {
+ public:
+  // Forgets every list (keeping the buffers' memory) for n particles.
+  void reset(std::size_t n);
+  bool has(std::size_t i) const { return where_[i].count != kNone; }
+  // Records i's neighbours (grid.collect) into the calling thread's buffer.
+  void record(const NeighbourGrid& grid, const Particles& p, std::size_t i);
+  // f(j, dx, dy, dz, r2) over i's recorded neighbours, in the scan's order.
+  template <class F>
+  void for_each(std::size_t i, F&& f) const {
+    const Where w = where_[i];
+    const PairBuffer& b = buffers_[w.thread];
+    const std::uint32_t* j = b.j.data() + w.start;
+    const double *dx = b.dx.data() + w.start, *dy = b.dy.data() + w.start, *dz = b.dz.data() + w.start,
+                 *r2 = b.r2.data() + w.start;
+    for (std::uint32_t k = 0; k < w.count; ++k) f(static_cast<std::size_t>(j[k]), dx[k], dy[k], dz[k], r2[k]);
+  }
+  std::size_t pairs() const;  // recorded in all
+
+ private:
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  struct Where {
+    std::size_t start = 0;
+    std::uint32_t thread = 0, count = kNone;
+  };
+  std::vector<Where> where_;
+  std::vector<PairBuffer> buffers_;
+};
+
+// A fixed-h grid with the lists its first pass records (what the fixed-h
+// passes search).
+struct ListedGrid {
+  const NeighbourGrid& grid;
+  NeighbourList& list;
+};
 
 // Neighbour search for variable smoothing lengths. Gather sums (r < 2 h_i) use
 // one grid over all particles with cells as wide as the 90th-percentile support. The
