@@ -63,7 +63,8 @@ void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
   floors_ = {};
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);
-    adaptive_density_(p, levels_, nullptr, floors_);
+    list_.reset(p.size());
+    adaptive_density_(p, ListedLevels{levels_, list_}, nullptr, floors_);
     return;
   }
   list_.reset(p.size());
@@ -77,10 +78,12 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
     // pass has moved h, each level's support is refreshed so the pair search
     // stays exact.
     levels_.build(p, cfg_.domain);
-    adaptive_density_(p, levels_, active, floors_);
+    const ListedLevels g{levels_, list_};
+    list_.reset(p.size());
+    adaptive_density_(p, g, active, floors_);
     levels_.update_support(p);
-    if (adaptive_gradient_) adaptive_gradient_(p, levels_, visc_, nullptr);
-    adaptive_force_(p, levels_, visc_, active);
+    if (adaptive_gradient_) adaptive_gradient_(p, g, visc_, nullptr);
+    adaptive_force_(p, g, visc_, active);
     return;
   }
   // The density pass records the neighbour lists the other two read (the

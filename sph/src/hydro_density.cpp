@@ -41,7 +41,7 @@ std::vector<std::pair<double, double>>& candidates_scratch() {
 // A particle whose root lies beyond [h_min, h_max] keeps the bound (Omega = 1).
 // Stores h_i and Omega_i; returns rho_i.
 template <class K>
-double solve_density(const AdaptiveH<K>& s, Particles& p, const LevelGrid& levels, const HydroConfig& c,
+double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g, const HydroConfig& c,
                      std::size_t i, FloorCounts floors) {
   const KernelOfH<K>& W = s.W;
   const int d = c.dimensions;
@@ -53,16 +53,22 @@ double solve_density(const AdaptiveH<K>& s, Particles& p, const LevelGrid& level
   bool capped = false;
   // Candidates within a radius a little beyond the support are gathered
   // once and reused by the iterations (gathered again only if h outgrows it).
+  // The last gather is kept as i's list for the later passes (their radius
+  // 2 h_i is within it), unless the grid wraps at its radius.
   auto& cand = candidates_scratch();
+  PairBuffer& buf = g.list.buffer();
+  const std::size_t start = buf.used;
+  bool keep = false;
   double gathered = 0;
   for (int iter = 0; iter < 100; ++iter) {
     if (K::kSupport * h > gathered) {
       gathered = std::min(1.1 * K::kSupport * h, K::kSupport * c.h_max * (1 + 1e-12));
       gathered = std::max(gathered, K::kSupport * h);
+      buf.used = start;
+      g.levels.all().collect_within(p, i, gathered, buf);
+      keep = !g.levels.all().wraps(gathered);
       cand.clear();
-      levels.gather(p, p.x[i], p.y[i], p.z[i], gathered, i, [&](std::size_t j, double, double, double, double r2) {
-        cand.push_back({std::sqrt(r2), p.mass[j]});
-      });
+      for (std::size_t k = start; k < buf.used; ++k) cand.push_back({std::sqrt(buf.r2[k]), p.mass[buf.j[k]]});
     }
     const double inv_h = 1.0 / h, norm = W.sigma * W.inv_pow(inv_h);
     // Self term: W(0, h) and dW(0, h)/dh = -d W(0, h) / h.
@@ -108,6 +114,8 @@ double solve_density(const AdaptiveH<K>& s, Particles& p, const LevelGrid& level
   }
   p.smoothing_length[i] = h;
   p.grad_h[i] = omega;
+  if (keep) g.list.set(i, start);
+  else buf.used = start;
   return rho;
 }
 

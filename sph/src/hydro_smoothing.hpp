@@ -6,7 +6,8 @@
 //                 per evaluation into neighbour lists, and one symmetric
 //                 gradient grad_i W(r_ij, h) per pair;
 //   AdaptiveH<K>  h_i per particle ("grad-h" SPH, docs/physics.md): the
-//                 levels of h and the gradients at h_i and at h_j.
+//                 levels of h, the density pass's gathers kept as lists for
+//                 the later passes, and the gradients at h_i and at h_j.
 // Fixed h is the special case h_i = h_j = h, Omega = 1; it keeps its one
 // gradient so that its sums are evaluated exactly as with a single kernel.
 // The density solve of each policy is in hydro_density.cpp.
@@ -108,7 +109,7 @@ struct KernelOfH {
 template <class K>
 struct AdaptiveH {
   using KernelType = K;
-  using Search = LevelGrid;
+  using Search = ListedLevels;
   using Pair = GradHPair;
   static constexpr int kChunk = 64;
 
@@ -122,14 +123,23 @@ struct AdaptiveH {
     const double h = p.smoothing_length[i];
     return {h, 1.0 / h};
   }
+  // r_ij < 2 h_i: the part of the density pass's last gather for i (a wider
+  // search over the same grid, so the same pairs in the same order) where
+  // it recorded one, else a search.
   template <class F>
   void gather(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
-    s.gather(p, p.x[i], p.y[i], p.z[i], K::kSupport * ci.h, i, f);
+    const double radius = K::kSupport * ci.h;
+    if (s.list.has(i)) s.list.for_each_closer(i, radius * radius, f);
+    else s.levels.gather(p, p.x[i], p.y[i], p.z[i], radius, i, f);
   }
-  // r_ij < 2 max(h_i, h_j): the gather-scatter sums of the forces.
+  // r_ij < 2 max(h_i, h_j): the gather-scatter sums of the forces (the
+  // gather part as in gather(), then the scatter search).
   template <class F>
   void pairs(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
-    s.pairs(p, i, K::kSupport * ci.h, f);
+    const double radius = K::kSupport * ci.h;
+    if (!s.list.has(i)) return s.levels.pairs(p, i, radius, f);
+    s.list.for_each_closer(i, radius * radius, f);
+    s.levels.scatter(p, i, radius, f);
   }
   double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {
     return m_over_rho * W.grad_over_r(r, ci.inv_h);

@@ -154,6 +154,13 @@ void NeighbourList::reset(std::size_t n) {
   for (PairBuffer& b : buffers_) b.used = 0;
 }
 
+PairBuffer& NeighbourList::buffer() { return buffers_[static_cast<std::size_t>(omp_get_thread_num())]; }
+
+void NeighbourList::set(std::size_t i, std::size_t start) {
+  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start)};
+}
+
 void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::size_t i) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
   PairBuffer& b = buffers_[t];

@@ -132,14 +132,15 @@ class Hydro {
   HydroConfig cfg_;
   ViscousState visc_;
   HydroFloors floors_;
-  // Fixed h: the passes over the caller's grid and the lists the density pass records.
+  // The lists the density pass records (both smoothings); fixed h: the
+  // passes over the caller's grid.
   NeighbourList list_;
   DensityPassOn<ListedGrid> density_pass_;
   PassOn<ListedGrid> gradient_pass_, force_pass_;
   // Adaptive h: the same three passes over the levels of h.
   LevelGrid levels_;
-  DensityPassOn<LevelGrid> adaptive_density_;
-  PassOn<LevelGrid> adaptive_gradient_, adaptive_force_;
+  DensityPassOn<ListedLevels> adaptive_density_;
+  PassOn<ListedLevels> adaptive_gradient_, adaptive_force_;
 };
 
 }  // namespace sphdisc

@@ -56,6 +56,17 @@ class NeighbourGrid {
   // The neighbours for_each_neighbour would visit, in its order and with its
   // (dx, dy, dz, r2), appended to `out` (particle i's own position, skip = i).
   void collect(const Particles& p, std::size_t i, PairBuffer& out) const;
+  // The pairs for_each_within(p, x_i, .., radius, i, f) would visit, in its
+  // order, appended to `out`.
+  void collect_within(const Particles& p, std::size_t i, double radius, PairBuffer& out) const;
+  // Whether a search of this radius visits every cell of some periodic
+  // direction in plain order (the grid wraps onto itself). If not, the pairs
+  // within a smaller radius are visited in the same relative order.
+  bool wraps(double radius) const {
+    for (int k = 0; k < dim_; ++k)
+      if (periodic_[k] && n_[k] > 1 && 2 * static_cast<int>(std::ceil(radius * inv_cell_[k])) + 1 > n_[k]) return true;
+    return false;
+  }
 
   // The same for any search radius (variable h): visits as many rings of
   // cells as `radius` needs, every cell at most once.
@@ -98,6 +109,8 @@ class NeighbourGrid {
   std::vector<std::size_t> order_;       // particle indices sorted by cell
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
 
+  void compact_cell(const Particles& p, std::size_t cell, double xi, double yi, double zi, std::size_t i,
+                    double r2max, PairBuffer& out) const;
   template <bool Bounds, class CellOk, class F>
   void scan(const Particles& p, double xi, double yi, double zi, double radius, std::size_t skip,
             CellOk&& cell_ok, F&& f, int rings_wanted = -1) const;
@@ -112,37 +125,55 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
   scan<false>(p, xi, yi, zi, radius_, skip, [](std::size_t, double, double) { return true; }, f, 1);
 }
 
+// One cell's candidates for particle i at (xi, yi, zi) all written to `out`,
+// the index advanced only for a neighbour (r2 < r2max, j != i), with the
+// expressions of scan's per-particle test (so the same pairs and values).
+inline void NeighbourGrid::compact_cell(const Particles& p, std::size_t cell, double xi, double yi, double zi,
+                                        std::size_t i, double r2max, PairBuffer& out) const {
+  const std::size_t b = cell_start_[cell], e = cell_start_[cell + 1];
+  out.ensure(e - b);
+  std::size_t n = out.used;
+  std::uint32_t* oj = out.j.data();
+  double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
+  for (std::size_t s = b; s < e; ++s) {
+    const std::size_t j = order_[s];
+    double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
+    if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
+    if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
+    if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    oj[n] = static_cast<std::uint32_t>(j);
+    ox[n] = dx;
+    oy[n] = dy;
+    oz[n] = dz;
+    o2[n] = r2;
+    n += static_cast<std::size_t>((r2 < r2max) & (j != i));
+  }
+  out.used = n;
+}
+
 inline void NeighbourGrid::collect(const Particles& p, std::size_t i, PairBuffer& out) const {
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
   const double r2max = radius_ * radius_;
-  // The cells of for_each_neighbour in its order; each cell's candidates are
-  // all written and the index advanced only for a neighbour, with the same
-  // expressions as scan's per-particle test (so the same pairs and values).
+  // The cells of for_each_neighbour in its order, each compacted whole (the
+  // cell test returns false: scan's own particle loop is skipped).
   scan<false>(p, xi, yi, zi, radius_, i,
               [&](std::size_t cell, double, double) {
-                const std::size_t b = cell_start_[cell], e = cell_start_[cell + 1];
-                out.ensure(e - b);
-                std::size_t n = out.used;
-                std::uint32_t* oj = out.j.data();
-                double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
-                for (std::size_t s = b; s < e; ++s) {
-                  const std::size_t j = order_[s];
-                  double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
-                  if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
-                  if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
-                  if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
-                  const double r2 = dx * dx + dy * dy + dz * dz;
-                  oj[n] = static_cast<std::uint32_t>(j);
-                  ox[n] = dx;
-                  oy[n] = dy;
-                  oz[n] = dz;
-                  o2[n] = r2;
-                  n += static_cast<std::size_t>((r2 < r2max) & (j != i));
-                }
-                out.used = n;
-                return false;  // the cell is done: scan's own particle loop is skipped
+                compact_cell(p, cell, xi, yi, zi, i, r2max, out);
+                return false;
               },
               [](std::size_t, double, double, double, double) {}, 1);
+}
+
+inline void NeighbourGrid::collect_within(const Particles& p, std::size_t i, double radius, PairBuffer& out) const {
+  const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
+  const double r2max = radius * radius;
+  scan<true>(p, xi, yi, zi, radius, i,
+             [&](std::size_t cell, double dmin2, double) {
+               if (dmin2 < r2max) compact_cell(p, cell, xi, yi, zi, i, r2max, out);
+               return false;
+             },
+             [](std::size_t, double, double, double, double) {});
 }
 
 template <class F>
@@ -238,6 +269,8 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
         const std::size_t cell = row + wrap(0, start[0] + ox);
         const double cmin = ymin + (exact[0] ? dmin[0][ox] : 0.0), cmax = ymax + (exact[0] ? dmax[0][ox] : inf);
         if (!cell_ok(cell, cmin, cmax)) continue;
+        // A branch per candidate: cheaper than compact_cell's stores where
+        // few candidates are taken (the scatter searches of adaptive h).
         for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
           const std::size_t j = order_[s];
           if (j == skip) continue;
@@ -268,6 +301,18 @@ class NeighbourList {
   bool has(std::size_t i) const { return where_[i].count != kNone; }
   // Records i's neighbours (grid.collect) into the calling thread's buffer.
   void record(const NeighbourGrid& grid, const Particles& p, std::size_t i);
+  // The calling thread's buffer, to fill directly, and i's list as its pairs
+  // from `start` to its end.
+  PairBuffer& buffer();
+  void set(std::size_t i, std::size_t start);
+  // f over i's recorded pairs with r2 < r2max, in order: the pairs of a
+  // search of a smaller radius than the recorded one (NeighbourGrid::wraps).
+  template <class F>
+  void for_each_closer(std::size_t i, double r2max, F&& f) const {
+    for_each(i, [&](std::size_t j, double dx, double dy, double dz, double r2) {
+      if (r2 < r2max) f(j, dx, dy, dz, r2);
+    });
+  }
   // f(j, dx, dy, dz, r2) over i's recorded neighbours, in the scan's order.
   template <class F>
   void for_each(std::size_t i, F&& f) const {
@@ -294,6 +339,14 @@ class NeighbourList {
 // passes search).
 struct ListedGrid {
   const NeighbourGrid& grid;
+  NeighbourList& list;
+};
+
+class LevelGrid;
+// The levels of an adaptive-h evaluation with the gather lists its density
+// pass records (what the adaptive passes search).
+struct ListedLevels {
+  const LevelGrid& levels;
   NeighbourList& list;
 };
 
@@ -324,11 +377,18 @@ class LevelGrid {
   // level): a superset of the pairs with r_ij < 2 max(h_i, h_j).
   template <class F>
   void pairs(const Particles& p, std::size_t i, double radius_i, F&& f) const {
+    all_.for_each_within(p, p.x[i], p.y[i], p.z[i], radius_i, i, f);
+    scatter(p, i, radius_i, f);
+  }
+  // The second part of pairs(): the j beyond radius_i whose support reaches i.
+  template <class F>
+  void scatter(const Particles& p, std::size_t i, double radius_i, F&& f) const {
     const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
-    all_.for_each_within(p, xi, yi, zi, radius_i, i, f);
     for (const Level& l : levels_)
       if (!l.members.empty() && l.support > radius_i) l.grid.for_each_reaching(p, xi, yi, zi, l.support, radius_i, i, f);
   }
+  // The grid of the gather searches.
+  const NeighbourGrid& all() const { return all_; }
   std::size_t level_count() const { return levels_.size(); }
 
  private:
