@@ -72,24 +72,31 @@ Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
 }
 
 void Hydro::compute_viscous(Particles& p, const NeighbourGrid& grid) {
+  // No density pass here to record lists (and the last ones may be of other
+  // positions or another grid): emptied, so both passes search.
+  list_.reset(p.size());
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);  // from the h of the last density pass: exact
-    adaptive_viscous_gradient_(p, levels_, visc_, nullptr);
-    adaptive_viscous_force_(p, levels_, visc_, nullptr);
+    const ListedLevels g{levels_, list_};
+    adaptive_viscous_gradient_(p, g, visc_, nullptr);
+    adaptive_viscous_force_(p, g, visc_, nullptr);
     return;
   }
-  viscous_gradient_(p, grid, visc_, nullptr);
-  viscous_force_(p, grid, visc_, nullptr);
+  const ListedGrid g{grid, list_};
+  viscous_gradient_(p, g, visc_, nullptr);
+  viscous_force_(p, g, visc_, nullptr);
 }
 
 void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
   floors_ = {};
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);
-    adaptive_density_(p, levels_, nullptr, floors_);
+    list_.reset(p.size());
+    adaptive_density_(p, ListedLevels{levels_, list_}, nullptr, floors_);
     return;
   }
-  density_pass_(p, grid, nullptr, floors_);
+  list_.reset(p.size());
+  density_pass_(p, ListedGrid{grid, list_}, nullptr, floors_);
 }
 
 void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active) {
@@ -99,18 +106,24 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
     // pass has moved h, each level's support is refreshed so the pair search
     // stays exact.
     levels_.build(p, cfg_.domain);
-    adaptive_density_(p, levels_, active, floors_);
+    const ListedLevels g{levels_, list_};
+    list_.reset(p.size());
+    adaptive_density_(p, g, active, floors_);
     levels_.update_support(p);
-    if (adaptive_gradient_) adaptive_gradient_(p, levels_, visc_, nullptr);
-    adaptive_force_(p, levels_, visc_, active);
+    if (adaptive_gradient_) adaptive_gradient_(p, g, visc_, nullptr);
+    adaptive_force_(p, g, visc_, active);
     return;
   }
-  density_pass_(p, grid, active, floors_);
+  // The density pass records the neighbour lists the other two read (the
+  // inactive particles of a block substep, which it skips, are scanned).
+  const ListedGrid g{grid, list_};
+  list_.reset(p.size());
+  density_pass_(p, g, active, floors_);
   // The stress of every particle is recomputed (from its current, predicted
   // velocity): active particles need their inactive neighbours' stresses, and
   // per-index state would not survive the removals between block substeps.
-  if (gradient_pass_) gradient_pass_(p, grid, visc_, nullptr);
-  force_pass_(p, grid, visc_, active);
+  if (gradient_pass_) gradient_pass_(p, g, visc_, nullptr);
+  force_pass_(p, g, visc_, active);
 }
 
 double Hydro::kernel_w(double r) const {

@@ -146,14 +146,17 @@ class Hydro {
   HydroConfig cfg_;
   ViscousState visc_;
   HydroFloors floors_;
-  DensityPassOn<NeighbourGrid> density_pass_;
-  PassOn<NeighbourGrid> gradient_pass_, force_pass_;
-  PassOn<NeighbourGrid> viscous_gradient_, viscous_force_;  // split viscosity
+  // The lists the density pass records (both smoothings); fixed h: the
+  // passes over the caller's grid.
+  NeighbourList list_;
+  DensityPassOn<ListedGrid> density_pass_;
+  PassOn<ListedGrid> gradient_pass_, force_pass_;
+  PassOn<ListedGrid> viscous_gradient_, viscous_force_;  // split viscosity
   // Adaptive h: the same three passes over the levels of h.
   LevelGrid levels_;
-  DensityPassOn<LevelGrid> adaptive_density_;
-  PassOn<LevelGrid> adaptive_gradient_, adaptive_force_;
-  PassOn<LevelGrid> adaptive_viscous_gradient_, adaptive_viscous_force_;
+  DensityPassOn<ListedLevels> adaptive_density_;
+  PassOn<ListedLevels> adaptive_gradient_, adaptive_force_;
+  PassOn<ListedLevels> adaptive_viscous_gradient_, adaptive_viscous_force_;
 };
 
 }  // namespace sphdisc
