@@ -4,7 +4,6 @@
 // normalisation), and sphdisc paper redraws every figure from them; a model
 // directory that is missing a file is refused naming the file.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +13,8 @@
 #include <sstream>
 
 #include "common/fits_check.hpp"
+#include "common/process.hpp"
+#include "common/scratch.hpp"
 #include "common/png.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
@@ -24,20 +25,13 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path kResults = fs::path(SPHDISC_SOURCE_DIR) / "data" / "results";
 
-fs::path work_dir() { return fs::temp_directory_path() / "sphdisc-test-paper-results"; }
-
-struct Result {
-  int rc;
-  std::string out;
-};
-Result shell(const std::string& cmd) {
-  const fs::path o = work_dir() / "shell.txt";
-  const int st = std::system((cmd + " >" + o.string() + " 2>&1").c_str());
-  std::ifstream f(o);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
+// Each test's own folder in this process's scratch space: ctest runs the tests
+// of this file in parallel processes, so nothing here is shared between them.
+fs::path work_dir() {
+  return test::scratch_path(::testing::UnitTest::GetInstance()->current_test_info()->name());
 }
+using test::Result;
+Result shell(const std::string& cmd) { return test::shell(cmd, test::Streams::kMerged); }
 
 std::vector<fs::path> rungs() {
   std::vector<fs::path> r;
@@ -58,8 +52,7 @@ double summary_value(const fs::path& model, const std::string& key) {
 class PaperResults : public ::testing::Test {
  protected:
   void SetUp() override {
-    fs::remove_all(work_dir());
-    fs::create_directories(work_dir());
+    test::scratch(::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
 };
 }  // namespace
