@@ -14,6 +14,8 @@
 #include <random>
 #include <sstream>
 
+#include "common/process.hpp"
+#include "common/scratch.hpp"
 #include "observe_builders.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/observe/fit.hpp"
@@ -369,24 +371,16 @@ start = { fwhm = 50, secondary = 0.2 }
 // Through the binary: snapshot and observed FITS files in, fit.json and products out; an unknown
 // parameter is one line on stderr and a non-zero exit, with nothing written.
 TEST(Fit, CommandWritesFitJsonAndRefusesUnknownParameter) {
-  const fs::path dir = fs::temp_directory_path() / ("sphdisc_test_fit_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = test::scratch("fit_command");
   Synthetic s = synthetic();
   add_noise(s, 5);
   sphdisc::obstest::write_snapshot_h5((dir / "snap.h5").string(), s.pr.snapshots.front());
   ob::FitsMetadata meta;
   ob::write_trailed_spectra_fits((dir / "obs.fits").string(), s.pr.observed, meta);
   auto run = [&](const std::string& args, std::string* err) {
-    const std::string cmd = std::string(SPHDISC_BINARY) + " fit " + (dir / "snap.h5").string() + " " +
-                            (dir / "obs.fits").string() + " " + args + " > " + (dir / "out.txt").string() +
-                            " 2> " + (dir / "err.txt").string();
-    const int st = std::system(cmd.c_str());
-    std::ifstream in(dir / "err.txt");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *err = ss.str();
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    const auto r = test::run_sphdisc("fit " + (dir / "snap.h5").string() + " " + (dir / "obs.fits").string() + " " + args);
+    *err = r.err;
+    return r.rc;
   };
   std::string err;
   std::ostringstream a;
@@ -446,16 +440,11 @@ start = { fwhm = 80 }
   bad_scene.replace(bad_scene.find("scale"), 5, "tilt");
   write(dir / "bad.toml", bad_scene);
   auto run_scene = [&](const std::string& scene, const std::string& out, std::string* e) {
-    const std::string cmd = std::string(SPHDISC_BINARY) + " fit " + (dir / scene).string() + " " +
-                            (dir / "obs.fits").string() + " --quiet --no-mem --bootstrap 0 --map-pixels 32 --sigma " +
-                            std::to_string(s.sigma) + " --out " + (dir / out).string() + " > " +
-                            (dir / "out.txt").string() + " 2> " + (dir / "err.txt").string();
-    const int st = std::system(cmd.c_str());
-    std::ifstream in(dir / "err.txt");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *e = ss.str();
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    const auto r = test::run_sphdisc("fit " + (dir / scene).string() + " " + (dir / "obs.fits").string() +
+                                     " --quiet --no-mem --bootstrap 0 --map-pixels 32 --sigma " +
+                                     std::to_string(s.sigma) + " --out " + (dir / out).string());
+    *e = r.err;
+    return r.rc;
   };
   EXPECT_NE(run_scene("bad.toml", "bad_scene", &err), 0);
   EXPECT_NE(err.find("bad.toml: [fit] free: unknown parameter 'tilt'"), std::string::npos) << err;
