@@ -15,6 +15,7 @@ option(SPHDISC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(SPHDISC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 option(SPHDISC_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
+option(SPHDISC_MPI "Run one simulation across processes with MPI when CMake finds it (Debian: libopenmpi-dev)" ON)
 
 if(SPHDISC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
@@ -40,6 +41,15 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
 find_package(nlohmann_json 3 REQUIRED)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)
+# MPI is optional: without it (or with -DSPHDISC_MPI=OFF) every run is one process.
+if(SPHDISC_MPI AND NOT SPHDISC_FUZZ)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(MPI_CXX_FOUND)
+  message(STATUS "sphdisc: MPI found (MPI ${MPI_CXX_VERSION}): runs may span processes")
+else()
+  message(STATUS "sphdisc: building without MPI: every run is one process")
+endif()
 
 # Version and git revision, recorded in every snapshot and FITS header.
 execute_process(COMMAND git rev-parse --short=12 HEAD

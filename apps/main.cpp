@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/output_claim.hpp"
+#include "sphdisc/processes.hpp"
 #include "sphdisc/version.hpp"
 
 namespace sphdisc::app {
@@ -18,6 +19,7 @@ std::vector<Command>& registry() {
 
 int main(int argc, char** argv) {
   using namespace sphdisc;
+  processes::Session processes_session(argc, argv);
   set_command_line(argc, argv);
   CLI::App cli{"sphdisc: SPH accretion discs in close binaries and their synthetic observations"};
   cli.set_version_flag("--version", std::string(kVersion) + " (" + kGitRevision + ")");

@@ -4,6 +4,7 @@ set -euo pipefail
 pkgs=(cmake g++ make pkg-config git libeigen3-dev libhdf5-dev libfftw3-dev libcfitsio-dev
       libgtest-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libpng-dev
       libplplot-dev plplot-driver-cairo fonts-dejavu-core liblbfgspp-dev
+      libopenmpi-dev openmpi-bin
       hdf5-tools fitsverify python3-numpy python3-scipy python3-astropy python3-h5py splash)
 # --fuzz: also clang, libFuzzer (libclang-rt-14-dev) and clang's OpenMP, for
 # scripts/fuzz.sh only.
