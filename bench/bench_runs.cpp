@@ -5,6 +5,9 @@
 //   BM_Scene                  any scene: SPHDISC_BENCH_SCENE=path,
 //                             SPHDISC_BENCH_END=t, SPHDISC_BENCH_SET="k=v;k=v"
 //                             (skipped when SPHDISC_BENCH_SCENE is unset)
+//   BM_Disc                   the Keplerian disc of bench/disc_fixture.hpp (N particles, binary
+//                             frame, no injection) to t = 0.1, global (0) or block (1) steps:
+//                             a deep step hierarchy (orbital periods 0.05 to 1.5) at any N
 //   BM_Box                    bench/box.toml (the uniform periodic box, 58 neighbours) with n^3
 //                             particles to t = 0.45: fixed h (0) or adaptive h (1)
 // Each runs once (a run is its own repetition); scripts/bench.sh calls it.
@@ -21,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "disc_fixture.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/simulation.hpp"
 
@@ -56,15 +60,15 @@ double state_hash(const Particles& p) {
   return static_cast<double>(h >> 16);
 }
 
-void run(benchmark::State& st, const std::string& path, double end, const std::vector<std::string>& set) {
-  std::vector<std::string> ov = set;
-  ov.push_back("time.checkpoint_wall_s=0");
-  if (end > 0) ov.push_back("time.end=" + std::to_string(end));
-  const Scene s = load_scene(path, ov);
+// `initial`: the particles to start from (empty: the scene's own setup).
+void run_scene(benchmark::State& st, const Scene& s, const Particles* initial = nullptr) {
   for (auto _ : st) {
+    Simulation sim = initial ? Simulation(s, *initial) : Simulation(s);
+    // The stepping alone: the constructor's first forces are neither counted
+    // nor timed.
     const double cpu0 = cpu_seconds();
-    Simulation sim(s);
-    const std::uint64_t u0 = sim.particle_updates();  // the constructor's first forces
+    const auto wall0 = std::chrono::steady_clock::now();
+    const std::uint64_t u0 = sim.particle_updates(), d0 = sim.particle_drifts();
     std::size_t n_max = 0;
     while (sim.time() < s.end_time) {
       sim.step(s.end_time);
@@ -77,6 +81,9 @@ void run(benchmark::State& st, const std::string& path, double end, const std::v
     // Simulation counts the particles whose density and force were evaluated:
     // all of them per global step, those due in each block substep.
     st.counters["updates"] = updates;
+    st.counters["drifts"] = static_cast<double>(sim.particle_drifts() - d0);
+    st.counters["grid_builds"] = static_cast<double>(sim.substep_grid_builds());
+    st.counters["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     st.counters["updates_per_s"] = benchmark::Counter(updates, benchmark::Counter::kIsRate);
     st.counters["ns_per_update"] = benchmark::Counter(updates * 1e-9,
                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
@@ -86,7 +93,15 @@ void run(benchmark::State& st, const std::string& path, double end, const std::v
     st.counters["state_hash"] = state_hash(sim.particles());
     st.counters["cpu_s"] = cpu_seconds() - cpu0;
     st.counters["updates_per_cpu_s"] = updates / (cpu_seconds() - cpu0);
+    st.counters["ns_per_update_cpu"] = 1e9 * (cpu_seconds() - cpu0) / updates;
   }
+}
+
+void run(benchmark::State& st, const std::string& path, double end, const std::vector<std::string>& set) {
+  std::vector<std::string> ov = set;
+  ov.push_back("time.checkpoint_wall_s=0");
+  if (end > 0) ov.push_back("time.end=" + std::to_string(end));
+  run_scene(st, load_scene(path, ov));
 }
 
 // Arg 0: global steps, 1: block steps (whatever the scene file says); second
@@ -122,6 +137,18 @@ void BM_Scene(benchmark::State& st) {
   st.SetLabel(path);
 }
 
+// Arg 0: particles; arg 1: 0 global, 1 block steps. The fixture's disc about
+// the primary (0.03 < r < 0.3, 37-53 neighbours), default scene physics.
+void BM_Disc(benchmark::State& st) {
+  const std::size_t n = static_cast<std::size_t>(st.range(0));
+  Scene s = sphdisc::bench::disc_scene(sphdisc::bench::disc_h(n));
+  s.block_steps = st.range(1) != 0;
+  s.end_time = 0.1;
+  const Particles p = sphdisc::bench::disc_particles(n, s);
+  run_scene(st, s, &p);
+  st.SetLabel("disc " + std::to_string(n) + (s.block_steps ? ", block" : ", global"));
+}
+
 // Arg 0: particles per side (32: the box file's 32^3), the spacing and h
 // scaled with it; arg 1: 0 fixed h, 1 adaptive h at 57.9 target neighbours
 // (h = 1.2 spacing, the fixed run's h).
@@ -146,5 +173,6 @@ void BM_Box(benchmark::State& st) {
 
 BENCHMARK(BM_Box)->ArgsProduct({{22, 32, 46}, {0, 1}})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_DefaultSceneOneOrbit)->Args({0, 0})->Args({1, 0})->Args({1, 12})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_Disc)->ArgsProduct({{10000, 100000}, {0, 1}})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_Scene)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -4,10 +4,28 @@
 // faster than the outer disc and the stream) does not set the pace for all.
 //
 // Each particle runs its own kick-drift-kick: a half kick when its step starts,
-// a drift every substep (all particles, with their half-step velocities), and
-// forces plus the closing half kick when its step ends. Between, its velocity
-// and energy are predicted linearly from the step's midpoint for the neighbours
-// that need them; its density and pressure are those of its last force time.
+// a drift with its half-step velocity, and forces plus the closing half kick
+// when its step ends. Between, its velocity and energy are predicted linearly
+// from the step's midpoint for the neighbours that need them; its density and
+// pressure are those of its last force time.
+//
+// A substep costs what it moves (fixed h): a particle's position is x0 + (t -
+// t_start) vh from its position x0 at its step's start, evaluated only for the
+// particles a substep touches (those whose step ends, the particles in the
+// grid cells around them, and those around the injectors), so its value does
+// not depend on when or how often it was asked. The neighbour grid is kept
+// across substeps with cells wider than the kernel support by a margin, and
+// rebuilt (all positions evaluated) only when a bound on the largest
+// displacement since the build exceeds the margin, when particles were
+// injected, and at each big step's start: the searches are exact meanwhile
+// (NeighbourGrid::build). The bound is kept per level of the hierarchy (all
+// steps of a level start together): the largest |x0 - x_built| at a step
+// start plus, for each level, its largest |vh| times the time its current
+// step has run since the build. Accretion and ejection are tested when a
+// particle's step ends, as in codes with individual steps (e.g. Phantom,
+// GADGET): an accreted or ejected particle is parked far away (no search
+// finds it) and removed at the end of the big step. With adaptive h (its own
+// neighbour levels, built on all positions) every substep evaluates all.
 // Steps are counted in integer ticks (2^30 per big step), so the block
 // hierarchy is exact; a particle may lengthen its step only where the new step
 // is aligned on the hierarchy.
@@ -27,6 +45,7 @@
 // The force passes gather both (LimiterGather in hydro_terms.hpp), so the limiter
 // adds no neighbour loop.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -39,10 +58,21 @@ namespace sphdisc {
 namespace {
 
 constexpr std::uint64_t kTicks = std::uint64_t{1} << 30;
+constexpr int kLevels = 31;  // step lengths 2^0 .. 2^30 ticks
 // Saitoh & Makino (2009) find a ratio of 4 between neighbours' steps enough
 // for strong shocks; Durier & Dalla Vecchia (2012) wake at the same ratio.
 constexpr std::uint64_t kLimiterRatio = 4;
 constexpr double kNoSignal = std::numeric_limits<double>::max();
+// The substep grid's cells are (1 + kMargin) supports wide: wider cells mean
+// more candidates per search, a narrower margin more rebuilds (measured in
+// docs/performance.md).
+constexpr double kMargin = 0.25;
+// Where a particle removed within a big step waits for its removal: no search
+// from a real particle reaches it.
+constexpr double kGone = 1e30;
+// Loops over fewer particles than this run on one thread: a few memory
+// passes over a handful of particles cost less than waking the team.
+constexpr std::size_t kTeamFrom = 2048;
 
 // The longest power-of-two step (ticks) that starts at `now` on the hierarchy,
 // ends by the end of the big step and does not exceed dt_limit.
@@ -69,42 +99,216 @@ inline void half_kick(double c, bool coriolis, double ax, double ay, double az, 
 
 }  // namespace
 
+// Positions at `now` of the particles in `which` (all when nullptr) that are
+// still in the run.
+void Simulation::drift_to(std::uint64_t now, double tick_dt, const std::vector<std::size_t>* which) {
+  auto& p = p_;
+  SubstepState& b = sub_;
+  const std::size_t m = which ? which->size() : p.size();
+  const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
+  particle_drifts_ += m;
+#pragma omp parallel for schedule(static) if (m >= kTeamFrom)
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t i = which ? (*which)[k] : k;
+    if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
+  }
+}
+
+void Simulation::drift_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic) {
+  auto& p = p_;
+  const SubstepState& b = sub_;
+  const double t = static_cast<double>(now - p.tick_start[i]) * tick_dt;
+  double r[3] = {b.x0[i] + t * p.vhx[i], b.y0[i] + t * p.vhy[i], b.z0[i] + t * p.vhz[i]};
+  if (periodic)
+    for (int d = 0; d < 3; ++d)
+      if (domain_.periodic[d]) {
+        const double lo = domain_.box_min[d], len = domain_.box_max[d] - domain_.box_min[d];
+        r[d] -= len * std::floor((r[d] - lo) / len);
+      }
+  p.x[i] = r[0];
+  p.y[i] = r[1];
+  p.z[i] = r[2];
+}
+
+namespace {
+// |r_now - r_built| of particle i, minimum image along periodic axes.
+double moved(const Particles& p, const SubstepState& b, const Domain& d, std::size_t i) {
+  double r[3] = {p.x[i] - b.xb[i], p.y[i] - b.yb[i], p.z[i] - b.zb[i]};
+  for (int k = 0; k < 3; ++k)
+    if (d.periodic[k]) {
+      const double len = d.box_max[k] - d.box_min[k];
+      r[k] -= len * std::round(r[k] / len);
+    }
+  return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+}
+double speed(const Particles& p, std::size_t i) {
+  return std::sqrt(p.vhx[i] * p.vhx[i] + p.vhy[i] * p.vhy[i] + p.vhz[i] * p.vhz[i]);
+}
+}  // namespace
+
+// All positions at `now`, the grid binned on them, and the displacement
+// bookkeeping restarted.
+void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
+  auto& p = p_;
+  SubstepState& b = sub_;
+  const std::size_t n = p.size();
+  drift_to(now, tick_dt, nullptr);
+  std::vector<std::size_t> live;
+  if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live);
+  const double support = hydro_.support_radius();
+  grid_.build(p, support, domain_, b.any_gone ? &live : nullptr, kMargin * support);
+  b.xb.resize(n);
+  b.yb.resize(n);
+  b.zb.resize(n);
+  std::uint64_t count[kLevels] = {};
+  double fastest[kLevels] = {};
+#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
+  for (std::size_t i = 0; i < n; ++i) {
+    b.xb[i] = p.x[i];
+    b.yb[i] = p.y[i];
+    b.zb[i] = p.z[i];
+    const int L = b.level[i];
+    if (b.gone[i] || L < 0) continue;
+    ++count[L];
+    fastest[L] = std::max(fastest[L], speed(p, i));
+  }
+  std::copy(count, count + kLevels, b.count);
+  std::copy(fastest, fastest + kLevels, b.speed);
+  b.shifted = 0;
+  b.built = now;
+  ++b.rebuilds;
+  b.cell_mark.assign(grid_.cell_count(), 0);
+  b.mark = 0;
+  // The particles an injector's test can see: those binned in the cells
+  // around it (the test radius h is within the support).
+  b.near_injectors.clear();
+  if (!injectors_.empty()) {
+    ++b.mark;
+    b.cells.clear();
+    for (const Injector& inj : injectors_)
+      grid_.for_each_cell_around(inj.position.x(), inj.position.y(), inj.position.z(), 1, [&](std::size_t c) {
+        if (b.cell_mark[c] != b.mark) {
+          b.cell_mark[c] = b.mark;
+          b.cells.push_back(c);
+        }
+      });
+    const auto& order = grid_.cell_order();
+    for (std::size_t c : b.cells)
+      for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_begin(c + 1); ++s) b.near_injectors.push_back(order[s]);
+  }
+}
+
+// An upper bound on how far any particle in the run is from where the grid
+// binned it, at `now` (see the top of this file).
+double Simulation::substep_displacement_bound(std::uint64_t now, double tick_dt) const {
+  const SubstepState& b = sub_;
+  double d = 0;
+  for (int L = 0; L < kLevels; ++L) {
+    if (b.count[L] == 0) continue;
+    // The current level-L steps started at the last multiple of 2^L before now.
+    const std::uint64_t start = now == 0 ? 0 : ((now - 1) >> L) << L;
+    const std::uint64_t from = std::max(start, b.built);
+    if (now > from) d = std::max(d, b.speed[L] * static_cast<double>(now - from) * tick_dt);
+  }
+  return b.shifted + d;
+}
+
+// The injectors' test (Sect. 3) at `now`: a particle is made at an injector
+// with no particle within h of it.
+void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected) {
+  auto& p = p_;
+  SubstepState& b = sub_;
+  std::vector<std::size_t> near;
+  if (hydro_.adaptive_h()) {
+    const Vec3 l1(binary_.l1(), 0, 0);
+    double reach = 0;
+    for (const Injector& inj : injectors_) reach = std::max(reach, (inj.position - l1).norm());
+    reach += 1.01 * scene_.h;
+    parallel_filter(p.size(), [&](std::size_t i) {
+      return !b.gone[i] && (Vec3(p.x[i], p.y[i], p.z[i]) - l1).squaredNorm() < reach * reach;
+    }, near);
+  } else {
+    drift_to(now, tick_dt, &b.near_injectors);
+    for (std::size_t i : b.near_injectors)
+      if (!b.gone[i]) near.push_back(i);
+  }
+  const double h2 = scene_.h * scene_.h;
+  for (const Injector& inj : injectors_) {
+    bool free = true;
+    for (std::size_t i : near)
+      if ((Vec3(p.x[i], p.y[i], p.z[i]) - inj.position).squaredNorm() < h2) {
+        free = false;
+        break;
+      }
+    if (!free) continue;
+    const std::size_t k = p.append();
+    p.x[k] = inj.position.x();
+    p.y[k] = inj.position.y();
+    p.z[k] = inj.position.z();
+    p.vx[k] = inj.velocity.x();
+    p.vy[k] = inj.velocity.y();
+    p.vz[k] = inj.velocity.z();
+    p.mass[k] = particle_mass_;
+    p.internal_energy[k] = u_injection_;
+    p.vhx[k] = p.vx[k];
+    p.vhy[k] = p.vy[k];
+    p.vhz[k] = p.vz[k];
+    p.u_half[k] = u_injection_;
+    p.smoothing_length[k] = scene_.h;
+    p.id[k] = next_id_++;
+    p.tick_start[k] = now;  // a step of length 0: it ends now
+    b.x0.push_back(p.x[k]);
+    b.y0.push_back(p.y[k]);
+    b.z0.push_back(p.z[k]);
+    b.xb.push_back(p.x[k]);
+    b.yb.push_back(p.y[k]);
+    b.zb.push_back(p.z[k]);
+    b.gone.push_back(0);
+    b.level.push_back(-1);
+    near.push_back(k);
+    injected.push_back(k);
+    ++counts_.injected;
+  }
+}
+
 // The wake-up of the limiter (see the top of this file). A woken particle i
 // started at s with length L and opening half kick L/2 a; now, tau = now - s
 // later, its step becomes one of length tau: v(s) is recovered by the inverse
 // half kick (the implicit Coriolis map with -L/2 is the exact inverse), the
 // opening kick redone with tau/2, and the drift of tau redone with the new
-// half-step velocity.
-void Simulation::wake_up(std::uint64_t now, double tick_dt) {
+// half-step velocity. Only particles that a force evaluation since their step
+// started could signal are candidates (all when nullptr).
+void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<std::size_t>& candidates,
+                         std::vector<std::size_t>& woken) {
   auto& p = p_;
-  const std::size_t n = p.size();
+  const SubstepState& b = sub_;
+  const std::size_t m = candidates.size();
   const double ratio = static_cast<double>(kLimiterRatio);
-  std::size_t woken = 0;
-#pragma omp parallel for reduction(+ : woken) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<char> wake(m, 0);
+#pragma omp parallel for schedule(static) if (m >= kTeamFrom)
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t i = candidates[k];
+    if (b.gone[i]) continue;
     const std::uint64_t len = p.tick_length[i], start = p.tick_start[i];
     if (len == 0 || start + len <= now) continue;
     if (!(static_cast<double>(len) * tick_dt > ratio * p.dt_signal[i])) continue;
     const std::uint64_t tau = now - start;
     const double half_old = 0.5 * static_cast<double>(len) * tick_dt;
     const double half_new = 0.5 * static_cast<double>(tau) * tick_dt;
-    const double elapsed = static_cast<double>(tau) * tick_dt;
     double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
     half_kick(-half_old, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);  // v(s)
     half_kick(half_new, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);
-    p.x[i] += elapsed * (vx - p.vhx[i]);
-    p.y[i] += elapsed * (vy - p.vhy[i]);
-    p.z[i] += elapsed * (vz - p.vhz[i]);
     p.vhx[i] = vx;
     p.vhy[i] = vy;
     p.vhz[i] = vz;
     p.u_half[i] -= (half_old - half_new) * p.du_dt[i];
     p.tick_length[i] = tau;
-    ++woken;
+    wake[k] = 1;
   }
-  clamps_.limiter_wakeups += woken;
-  if (woken == 0) return;
-  wrap_periodic();
+  const std::size_t first = woken.size();
+  for (std::size_t k = 0; k < m; ++k)
+    if (wake[k]) woken.push_back(candidates[k]);
+  clamps_.limiter_wakeups += woken.size() - first;
 }
 
 double Simulation::step_block(double t_stop) {
@@ -112,6 +316,7 @@ double Simulation::step_block(double t_stop) {
   if (!(big > 0)) throw RuntimeError("time-step collapsed to " + std::to_string(big) + " at t = " + std::to_string(time_));
   const double tick_dt = big / static_cast<double>(kTicks);
   auto& p = p_;
+  SubstepState& b = sub_;
   // Split viscosity: P(big/2) on all particles at both synchronisation points
   // of the big step (super_time_stepping.cpp).
   viscous_substep(0.5 * big);
@@ -120,6 +325,26 @@ double Simulation::step_block(double t_stop) {
     p.permute(grid_.cell_order());
   }
   const bool limiter = scene_.step_limiter;
+  // Fixed h: substeps touch only the particles they move (top of this file).
+  const bool local = !hydro_.adaptive_h();
+  // The particles whose velocities and positions an active particle's forces
+  // read: its neighbours, and under the in-step physical viscosity also their
+  // neighbours (the stresses of Eqs. 16-19).
+  const HydroConfig& hc = hydro_.config();
+  const int rings = hc.physical_viscosity && !hc.viscous_split ? 2 : 1;
+  const double margin = kMargin * hydro_.support_radius();
+  const bool central = scene_.frame != Frame::kNone;
+  const double r_acc2 = scene_.accretion_radius() * scene_.accretion_radius();
+  const double r_out2 = scene_.outer_radius * scene_.outer_radius;
+
+  const std::size_t n_start = p.size();
+  b.x0.resize(n_start);
+  b.y0.resize(n_start);
+  b.z0.resize(n_start);
+  b.gone.assign(n_start, 0);
+  b.level.assign(n_start, -1);
+  b.any_gone = false;
+  b.touched.clear();
   // Everyone starts a step now (synchronised).
   auto start_step = [&](std::size_t i, std::uint64_t now) {
     p.tick_start[i] = now;
@@ -128,6 +353,7 @@ double Simulation::step_block(double t_stop) {
     if (limiter && p.tick_neighbour[i] > 0 && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
       len = std::min(len, kLimiterRatio * p.tick_neighbour[i]);
     p.tick_length[i] = len;
+    b.level[i] = static_cast<signed char>(std::bit_width(len) - 1);
     p.dt_signal[i] = kNoSignal;  // its own forces now cover its neighbours' signals
     const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
     p.vhx[i] = p.vx[i];
@@ -135,30 +361,138 @@ double Simulation::step_block(double t_stop) {
     p.vhz[i] = p.vz[i];
     half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vhx[i], p.vhy[i], p.vhz[i]);
     p.u_half[i] = p.internal_energy[i] + half * p.du_dt[i];
+    b.x0[i] = p.x[i];
+    b.y0[i] = p.y[i];
+    b.z0[i] = p.z[i];
   };
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < p.size(); ++i) start_step(i, 0);
+  for (std::size_t i = 0; i < n_start; ++i) start_step(i, 0);
+  if (local) rebuild_substep_grid(0, tick_dt);
 
   ActiveSet ending;
+  std::vector<std::size_t> injected, woken;
   std::uint64_t now = 0;
   while (now < kTicks) {
     std::uint64_t next = kTicks;
-    const std::size_t n0 = p.size();
+    if (local) {
+      // Every level-L step ends on a multiple of 2^L: the shortest level ends first.
+      for (int L = 0; L < kLevels; ++L)
+        if (b.count[L] > 0) {
+          next = ((now >> L) + 1) << L;
+          break;
+        }
+    } else {
+      const std::size_t n0 = p.size();
 #pragma omp parallel for reduction(min : next) schedule(static)
-    for (std::size_t i = 0; i < n0; ++i) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
-    drift(static_cast<double>(next - now) * tick_dt);
-    now = next;
-    apply_boundaries();
-    const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      if (p.tick_length[i] == 0) p.tick_start[i] = now;  // injected just now: a step of length 0 ends now
-    if (limiter) wake_up(now, tick_dt);
-    parallel_filter(n, [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
-    // Velocities and energies at `now`: closing values for the particles whose
-    // step ends, linear predictions from the midpoint for the others.
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t i = 0; i < n0; ++i)
+        if (!b.gone[i]) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
+    }
+    now = std::min(next, kTicks);
+    if (!local) drift_to(now, tick_dt, nullptr);
+    else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
+    parallel_filter(p.size(), [&](std::size_t i) { return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now; },
+                    ending);
+    if (local) drift_to(now, tick_dt, &ending);
+    // Accretion and ejection at the end of a particle's step.
+    if (central) {
+      std::size_t kept = 0;
+      for (std::size_t i : ending) {
+        const double r2 = p.x[i] * p.x[i] + p.y[i] * p.y[i] + p.z[i] * p.z[i];
+        const bool acc = r2 < r_acc2, ej = !acc && r2 > r_out2;
+        if (!acc && !ej) {
+          ending[kept++] = i;
+          continue;
+        }
+        ++(acc ? counts_.accreted : counts_.ejected);
+        b.gone[i] = 1;
+        b.any_gone = true;
+        if (b.level[i] >= 0) --b.count[b.level[i]];
+        b.level[i] = -1;
+        p.x[i] = p.y[i] = p.z[i] = kGone;
+      }
+      ending.resize(kept);
+      if (!local && b.any_gone) {
+        // Adaptive h bins all particles every substep: removed at once.
+        std::vector<char> keep(p.size());
+        for (std::size_t i = 0; i < p.size(); ++i) keep[i] = !b.gone[i];
+        p.compact(keep);
+        std::size_t k = 0;
+        for (std::size_t i = 0; i < keep.size(); ++i)
+          if (keep[i]) {
+            b.x0[k] = b.x0[i];
+            b.y0[k] = b.y0[i];
+            b.z0[k] = b.z0[i];
+            b.level[k] = b.level[i];
+            ++k;
+          }
+        for (auto* v : {&b.x0, &b.y0, &b.z0}) v->resize(k);
+        b.level.resize(k);
+        b.gone.assign(k, 0);
+        b.any_gone = false;
+        parallel_filter(p.size(), [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
+      }
+    }
+    injected.clear();
+    if (!injectors_.empty()) inject_block(now, tick_dt, injected);
+    if (local && !injected.empty()) rebuild_substep_grid(now, tick_dt);
+    woken.clear();
+    if (limiter) {
+      if (local) {
+        wake_up(now, tick_dt, b.touched, woken);
+      } else {
+        std::vector<std::size_t> all(p.size());
+        std::iota(all.begin(), all.end(), std::size_t{0});
+        wake_up(now, tick_dt, all, woken);
+      }
+      drift_to(now, tick_dt, &woken);  // the drift of tau with the corrected vh
+      for (std::size_t i : woken) {
+        if (b.level[i] >= 0) --b.count[b.level[i]];
+        b.level[i] = -1;
+      }
+      if (local && !woken.empty()) {
+        for (std::size_t i : woken) b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
+        if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
+      }
+    }
+    if (!woken.empty() || !injected.empty()) {
+      ending.insert(ending.end(), woken.begin(), woken.end());
+      ending.insert(ending.end(), injected.begin(), injected.end());
+      std::sort(ending.begin(), ending.end());
+    }
+    // The particles this substep reads: those binned in the cells around the
+    // ending ones.
+    const std::vector<std::size_t>* touched = nullptr;
+    if (local) {
+      if (++b.mark == 0) {
+        std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
+        b.mark = 1;
+      }
+      b.cells.clear();
+      for (std::size_t i : ending)
+        grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
+          if (b.cell_mark[c] != b.mark) {
+            b.cell_mark[c] = b.mark;
+            b.cells.push_back(c);
+          }
+        });
+      b.touched.clear();
+      const auto& order = grid_.cell_order();
+      for (std::size_t c : b.cells)
+        for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_begin(c + 1); ++s)
+          if (!b.gone[order[s]]) b.touched.push_back(order[s]);
+      touched = &b.touched;
+      particle_drifts_ += b.touched.size();
+    }
+    // Positions (the touched), velocities and energies at `now`: closing
+    // values for the particles whose step ends, linear predictions from the
+    // midpoint for the others.
+    const std::size_t m = touched ? touched->size() : p.size();
+    const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
+#pragma omp parallel for schedule(static) if (m >= kTeamFrom)
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t i = touched ? (*touched)[k] : k;
+      if (b.gone[i]) continue;
+      if (touched) drift_one(i, now, tick_dt, periodic);
       const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
       double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
       double e = half;  // time since the midpoint
@@ -182,8 +516,10 @@ double Simulation::step_block(double t_stop) {
     }
     compute_forces(ending);
     // Close the ending steps with the new forces and open the next ones.
+    for (std::size_t i : ending)
+      if (b.level[i] >= 0) --b.count[b.level[i]];
     std::uint64_t floored = 0;
-#pragma omp parallel for reduction(+ : floored) schedule(static)
+#pragma omp parallel for reduction(+ : floored) schedule(static) if (ending.size() >= kTeamFrom)
     for (std::size_t k = 0; k < ending.size(); ++k) {
       const std::size_t i = ending[k];
       const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
@@ -197,6 +533,20 @@ double Simulation::step_block(double t_stop) {
       if (now < kTicks) start_step(i, now);
     }
     clamps_.energy_floor += floored;
+    if (now < kTicks)
+      for (std::size_t i : ending) {
+        const int L = b.level[i];
+        ++b.count[L];
+        if (local) {
+          b.speed[L] = std::max(b.speed[L], speed(p, i));
+          b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
+        }
+      }
+  }
+  if (b.any_gone) {
+    std::vector<char> keep(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) keep[i] = !b.gone[i];
+    p.compact(keep);
   }
   viscous_substep(0.5 * big);
   // All steps end together at the end of the big step: the last substep gave

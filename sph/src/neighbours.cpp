@@ -9,7 +9,7 @@
 namespace sphdisc {
 
 void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
-                          const std::vector<std::size_t>* subset) {
+                          const std::vector<std::size_t>* subset, double margin) {
   radius_ = radius;
   radius_sq_ = radius * radius;
   dim_ = d.dimensions;
@@ -36,7 +36,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   }
   // Cell width >= radius. Keep the number of cells bounded by ~4N + 1e5 so a
   // few far-flung particles cannot blow up memory: wider cells stay correct.
-  double cell = radius;
+  double cell = radius + margin;
   for (int pass = 0; pass < 64; ++pass) {
     double cells = 1;
     for (int k = 0; k < 3; ++k) {
@@ -149,8 +149,17 @@ void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
 void NeighbourList::reset(std::size_t n) {
   // Indices are stored in 32 bits ([sph] max_particles is at most 2e9).
   if (n >= kNone) throw std::length_error("NeighbourList: more than 2^32 - 1 particles");
-  where_.assign(n, Where{});
-  buffers_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+  const std::size_t threads = static_cast<std::size_t>(omp_get_max_threads());
+  if (where_.size() == n && recorded_.size() == threads) {
+    for (auto& r : recorded_) {
+      for (std::size_t i : r) where_[i] = Where{};
+      r.clear();
+    }
+  } else {
+    where_.assign(n, Where{});
+    recorded_.assign(threads, {});
+  }
+  buffers_.resize(threads);
   for (PairBuffer& b : buffers_) b.used = 0;
 }
 
@@ -159,6 +168,7 @@ PairBuffer& NeighbourList::buffer() { return buffers_[static_cast<std::size_t>(o
 void NeighbourList::set(std::size_t i, std::size_t start) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
   where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start)};
+  recorded_[t].push_back(i);
 }
 
 void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::size_t i) {
@@ -167,6 +177,7 @@ void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::s
   const std::size_t start = b.used;
   grid.collect(p, i, b);
   where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b.used - start)};
+  recorded_[t].push_back(i);
 }
 
 std::size_t NeighbourList::pairs() const {

@@ -103,7 +103,6 @@ void Simulation::compute_forces() {
 }
 
 void Simulation::compute_forces(const ActiveSet& active) {
-  if (!hydro_.adaptive_h()) grid_.build(p_, hydro_.support_radius(), domain_);
   hydro_.compute(p_, grid_, &active);
   add_hydro_clamps();
   particle_updates_ += active.size();

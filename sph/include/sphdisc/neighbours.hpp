@@ -43,9 +43,20 @@ class NeighbourGrid {
  public:
   // Bins the particles into cells of width >= `radius` (the kernel support 2h).
   // With `subset`, only those particle indices are binned (one level of a
-  // LevelGrid).
+  // LevelGrid). With `margin`, the cells are radius + margin wide: the fixed-h
+  // searches (collect, for_each_neighbour) stay exact while no binned particle
+  // has moved more than `margin` from where it was binned, wherever the
+  // searching point is (the block substeps keep one grid for many substeps).
   void build(const Particles& p, double radius, const Domain& domain,
-             const std::vector<std::size_t>* subset = nullptr);
+             const std::vector<std::size_t>* subset = nullptr, double margin = 0.0);
+
+  // f(cell) for each cell within `rings` cells of the one holding (x, y, z),
+  // each once: with rings = 1 the cells collect() and for_each_neighbour()
+  // search from that point.
+  template <class F>
+  void for_each_cell_around(double x, double y, double z, int rings, F&& f) const;
+  // The particles binned in a cell: cell_order()[cell_begin(c) .. cell_begin(c + 1)).
+  std::size_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
@@ -90,7 +101,10 @@ class NeighbourGrid {
 
  private:
   int cell_coord(int k, double x) const {
-    int c = static_cast<int>(std::floor((x - lo_[k]) * inv_cell_[k]));
+    // Bounded before the conversion: a point far outside the grid (a removed
+    // particle of a block substep is parked far away) clamps to an edge cell.
+    const double f = std::clamp(std::floor((x - lo_[k]) * inv_cell_[k]), -1e9, 1e9);
+    int c = static_cast<int>(f);
     if (periodic_[k]) {
       c %= n_[k];
       if (c < 0) c += n_[k];
@@ -286,6 +300,32 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
   }
 }
 
+template <class F>
+void NeighbourGrid::for_each_cell_around(double x, double y, double z, int rings, F&& f) const {
+  if (order_.empty()) return;
+  const double pos[3] = {x, y, z};
+  int start[3], count[3];
+  for (int k = 0; k < 3; ++k) {
+    const int c = cell_coord(k, pos[k]);
+    if (k >= dim_ || n_[k] == 1) {
+      start[k] = c;
+      count[k] = 1;
+    } else if (periodic_[k]) {
+      start[k] = 2 * rings + 1 > n_[k] ? 0 : c - rings;
+      count[k] = std::min(2 * rings + 1, n_[k]);
+    } else {
+      start[k] = std::max(0, c - rings);
+      count[k] = std::min(n_[k] - 1, c + rings) - start[k] + 1;
+    }
+  }
+  auto wrap = [&](int k, int c) { return periodic_[k] ? ((c % n_[k]) + n_[k]) % n_[k] : c; };
+  for (int oz = 0; oz < count[2]; ++oz)
+    for (int oy = 0; oy < count[1]; ++oy) {
+      const std::size_t row = (static_cast<std::size_t>(wrap(2, start[2] + oz)) * n_[1] + wrap(1, start[1] + oy)) * n_[0];
+      for (int ox = 0; ox < count[0]; ++ox) f(row + wrap(0, start[0] + ox));
+    }
+}
+
 // The neighbours of each particle as one fixed-h grid scan found them, in the
 // scan's order with the scan's separations: recorded by the first pass of a
 // force evaluation (the density) and read by the later ones (velocity
@@ -333,6 +373,9 @@ class NeighbourList {
   };
   std::vector<Where> where_;
   std::vector<PairBuffer> buffers_;
+  // The particles each thread recorded since the last reset: a reset for the
+  // same n forgets only those (a block substep records few of many).
+  std::vector<std::vector<std::size_t>> recorded_;
 };
 
 // A fixed-h grid with the lists its first pass records (what the fixed-h

@@ -97,6 +97,27 @@ int rkl2_stages(double ratio);
 // Lays down the particles of the scene's [initial] setup (none: empty).
 Particles make_initial_particles(const Scene& s, const Units& u);
 
+// Block steps: what the substeps of one big step keep between them
+// (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
+// taken between big steps, need none of it.
+struct SubstepState {
+  // Each particle's position at the start of its step: its position at any
+  // tick of the step is x0 + (tick - start) dt_tick vh, whenever it is asked.
+  std::vector<double> x0, y0, z0;
+  std::vector<double> xb, yb, zb;  // where the grid binned it
+  std::vector<char> gone;          // accreted or ejected in this big step (removed at its end)
+  std::vector<signed char> level;  // log2 of the step length it is counted at, -1: none
+  std::uint64_t count[31] = {};    // particles per level
+  double speed[31] = {};           // largest |vh| on each level since the grid was built
+  double shifted = 0;              // largest |x0 - xb| since then
+  std::uint64_t built = 0;         // tick of the grid build
+  bool any_gone = false;
+  std::vector<std::uint32_t> cell_mark;
+  std::uint32_t mark = 0;
+  std::vector<std::size_t> cells, touched, near_injectors;
+  std::uint64_t rebuilds = 0;      // grid builds within big steps, since the Simulation was made
+};
+
 class Simulation {
  public:
   explicit Simulation(const Scene& s);
@@ -134,6 +155,9 @@ class Simulation {
   // Particles drifted since this Simulation was made: all of them every step,
   // and every block substep (the O(N) part of a substep).
   std::uint64_t particle_drifts() const { return particle_drifts_; }
+  // Block steps: neighbour grids built inside big steps (the first substep's
+  // included), for throughput figures.
+  std::uint64_t substep_grid_builds() const { return sub_.rebuilds; }
   // A work budget: once particle-updates plus particle-drifts exceed `n`
   // (0: no limit), the next force evaluation throws RuntimeError naming the
   // budget, the time, and the smallest particle step with the limit that sets
@@ -158,12 +182,22 @@ class Simulation {
   void init_frame();         // what init() derives from the scene alone
   void apply_boundaries();   // accretion, ejection, injection (at synchronised time)
   void compute_forces();     // grid, hydro, external field, time-step limits
-  // The same for the particles in `active` only (block steps; grid over all).
+  // The same for the particles in `active` only (block steps: the caller
+  // keeps grid_ valid for the current positions).
   void compute_forces(const ActiveSet& active);
   void external_acceleration(const ActiveSet* active = nullptr);
   void time_step_limits(const ActiveSet* active);  // force and energy limits; sets dt_next_
   double step_block(double t_stop);  // block_steps.cpp
-  void wake_up(std::uint64_t now, double tick_dt);  // the limiter's wake-up (block_steps.cpp)
+  // The limiter's wake-up among `candidates` (block_steps.cpp); appends the woken to `woken`.
+  void wake_up(std::uint64_t now, double tick_dt, const std::vector<std::size_t>& candidates,
+               std::vector<std::size_t>& woken);
+  // Block substeps (block_steps.cpp): positions at `now` from the step starts,
+  // the grid rebuilt with its margin, the particles a substep touches.
+  void drift_to(std::uint64_t now, double tick_dt, const std::vector<std::size_t>* which);
+  void drift_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic);
+  void rebuild_substep_grid(std::uint64_t now, double tick_dt);
+  double substep_displacement_bound(std::uint64_t now, double tick_dt) const;
+  void inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected);
   void add_hydro_clamps();           // the hydro's floor counts of its last compute()
   void drift(double dt);             // all particles with their half-step velocities
   // Split viscosity: velocities and thermal energies advanced over tau by the
@@ -180,6 +214,7 @@ class Simulation {
   Domain domain_;
   Hydro hydro_;
   NeighbourGrid grid_;
+  SubstepState sub_;
   Particles p_;
   std::vector<Injector> injectors_;
   BoundaryCounts counts_;
