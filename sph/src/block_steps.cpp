@@ -18,10 +18,11 @@
 // rebuilt (all positions evaluated) only when a bound on the largest
 // displacement since the build exceeds the margin, when particles were
 // injected, and at each big step's start: the searches are exact meanwhile
-// (NeighbourGrid::build). The bound is kept per level of the hierarchy (all
-// steps of a level start together): the largest |x0 - x_built| at a step
-// start plus, for each level, its largest |vh| times the time its current
-// step has run since the build. Accretion and ejection are tested when a
+// (NeighbourGrid::build). A particle starting a step is moved to the cell it
+// is in then (NeighbourGrid::rebin), so the bound is kept per level of the
+// hierarchy (all steps of a level start together): for each level its
+// largest |vh| times the time its current step has run since the particle
+// was binned (plus what a wake-up moved a particle). Accretion and ejection are tested when a
 // particle's step ends, as in codes with individual steps (e.g. Phantom,
 // GADGET): an accreted or ejected particle is parked far away (no search
 // finds it) and removed at the end of the big step. With adaptive h (its own
@@ -179,22 +180,18 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   ++b.rebuilds;
   b.cell_mark.assign(grid_.cell_count(), 0);
   b.mark = 0;
-  // The particles an injector's test can see: those binned in the cells
-  // around it (the test radius h is within the support).
-  b.near_injectors.clear();
+  // The cells whose particles an injector's test can see: those around it
+  // (the test radius h is within the support).
+  b.injector_cells.clear();
   if (!injectors_.empty()) {
     ++b.mark;
-    b.cells.clear();
     for (const Injector& inj : injectors_)
       grid_.for_each_cell_around(inj.position.x(), inj.position.y(), inj.position.z(), 1, [&](std::size_t c) {
         if (b.cell_mark[c] != b.mark) {
           b.cell_mark[c] = b.mark;
-          b.cells.push_back(c);
+          b.injector_cells.push_back(c);
         }
       });
-    const auto& order = grid_.cell_order();
-    for (std::size_t c : b.cells)
-      for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_begin(c + 1); ++s) b.near_injectors.push_back(order[s]);
   }
 }
 
@@ -228,9 +225,11 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
       return !b.gone[i] && (Vec3(p.x[i], p.y[i], p.z[i]) - l1).squaredNorm() < reach * reach;
     }, near);
   } else {
-    drift_to(now, tick_dt, &b.near_injectors);
-    for (std::size_t i : b.near_injectors)
-      if (!b.gone[i]) near.push_back(i);
+    const auto& order = grid_.cell_order();
+    for (std::size_t c : b.injector_cells)
+      for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
+        if (!b.gone[order[s]]) near.push_back(order[s]);
+    drift_to(now, tick_dt, &near);
   }
   const double h2 = scene_.h * scene_.h;
   for (const Injector& inj : injectors_) {
@@ -478,7 +477,7 @@ double Simulation::step_block(double t_stop) {
       b.touched.clear();
       const auto& order = grid_.cell_order();
       for (std::size_t c : b.cells)
-        for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_begin(c + 1); ++s)
+        for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
           if (!b.gone[order[s]]) b.touched.push_back(order[s]);
       touched = &b.touched;
       particle_drifts_ += b.touched.size();
@@ -533,15 +532,25 @@ double Simulation::step_block(double t_stop) {
       if (now < kTicks) start_step(i, now);
     }
     clamps_.energy_floor += floored;
-    if (now < kTicks)
+    if (now < kTicks) {
+      // A particle starting a step is binned where it is now (its
+      // displacement counts from here); a full cell means a new grid.
+      bool full = false;
       for (std::size_t i : ending) {
         const int L = b.level[i];
         ++b.count[L];
-        if (local) {
-          b.speed[L] = std::max(b.speed[L], speed(p, i));
-          b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
+        if (!local) continue;
+        b.speed[L] = std::max(b.speed[L], speed(p, i));
+        if (grid_.rebin(i, p.x[i], p.y[i], p.z[i])) {
+          b.xb[i] = p.x[i];
+          b.yb[i] = p.y[i];
+          b.zb[i] = p.z[i];
+        } else {
+          full = true;
         }
       }
+      if (full) rebuild_substep_grid(now, tick_dt);
+    }
   }
   if (b.any_gone) {
     std::vector<char> keep(p.size());

@@ -70,13 +70,45 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     const int cx = cell_coord(0, p.x[i]), cy = cell_coord(1, p.y[i]), cz = cell_coord(2, p.z[i]);
     cell_of[k] = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0] + cx;
   }
-  // Counting sort: stable, deterministic, O(N + cells).
+  // Counting sort: stable, deterministic, O(N + cells). With a margin, each
+  // cell gets spare room for particles rebinned into it (rebin).
   cell_start_.assign(ncell + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of[i] + 1];
+  const bool spare = margin > 0;
+  if (spare)
+    for (std::size_t c = 1; c <= ncell; ++c) cell_start_[c] += 2 + cell_start_[c] / 2;
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  order_.resize(n);
-  std::vector<std::size_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t k = 0; k < n; ++k) order_[fill[cell_of[k]]++] = index(k);
+  order_.assign(cell_start_[ncell], 0);
+  cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cell_of[k]]++] = index(k);
+  slot_.clear();
+  cell_of_.clear();
+  if (spare) {
+    std::size_t top = 0;
+    for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
+    slot_.assign(top, 0);
+    cell_of_.assign(top, 0);
+    for (std::size_t c = 0; c < ncell; ++c)
+      for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
+        slot_[order_[s]] = s;
+        cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
+      }
+  }
+}
+
+bool NeighbourGrid::rebin(std::size_t j, double x, double y, double z) {
+  const std::size_t to = (static_cast<std::size_t>(cell_coord(2, z)) * n_[1] + cell_coord(1, y)) * n_[0] + cell_coord(0, x);
+  const std::size_t from = cell_of_[j];
+  if (to == from) return true;
+  if (cell_end_[to] == cell_start_[to + 1]) return false;
+  // Out of `from`: its last particle takes j's place.
+  const std::size_t s = slot_[j], last = --cell_end_[from];
+  order_[s] = order_[last];
+  slot_[order_[s]] = s;
+  order_[cell_end_[to]] = j;
+  slot_[j] = cell_end_[to]++;
+  cell_of_[j] = static_cast<std::uint32_t>(to);
+  return true;
 }
 
 namespace {
@@ -142,7 +174,7 @@ void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
   cell_support_.assign(ncell, 0.0);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < ncell; ++c)
-    for (std::size_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s)
+    for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s)
       cell_support_[c] = std::max(cell_support_[c], support_per_h * p.smoothing_length[order_[s]]);
 }
 

@@ -55,8 +55,13 @@ class NeighbourGrid {
   // search from that point.
   template <class F>
   void for_each_cell_around(double x, double y, double z, int rings, F&& f) const;
-  // The particles binned in a cell: cell_order()[cell_begin(c) .. cell_begin(c + 1)).
+  // The particles binned in a cell: cell_order()[cell_begin(c) .. cell_end(c)).
   std::size_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
+  std::size_t cell_end(std::size_t cell) const { return cell_end_[cell]; }
+  // A grid built with a margin leaves spare room in each cell: particle j
+  // (binned) is moved to the cell of (x, y, z), where it then counts as
+  // binned. False, and nothing changed, when that cell is full.
+  bool rebin(std::size_t j, double x, double y, double z);
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
@@ -94,7 +99,8 @@ class NeighbourGrid {
   // Largest support_per_h h among each cell's particles (after h changed).
   void set_cell_support(const Particles& p, double support_per_h);
 
-  // Particle indices in cell order (a space-filling order for the arrays).
+  // Particle indices in cell order (a space-filling order for the arrays;
+  // of a grid built without a margin, which has no spare room).
   const std::vector<std::size_t>& cell_order() const { return order_; }
   double radius() const { return radius_; }
   std::size_t cell_count() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
@@ -120,6 +126,9 @@ class NeighbourGrid {
   double lo_[3] = {0, 0, 0}, inv_cell_[3] = {1, 1, 1}, length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
   int n_[3] = {1, 1, 1};
   std::vector<std::size_t> cell_start_;  // size cells + 1
+  std::vector<std::size_t> cell_end_;    // end of each cell's particles (before its spare room)
+  std::vector<std::size_t> slot_;        // with a margin: each binned particle's place in order_
+  std::vector<std::uint32_t> cell_of_;   // and its cell
   std::vector<std::size_t> order_;       // particle indices sorted by cell
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
 
@@ -144,7 +153,7 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
 // expressions of scan's per-particle test (so the same pairs and values).
 inline void NeighbourGrid::compact_cell(const Particles& p, std::size_t cell, double xi, double yi, double zi,
                                         std::size_t i, double r2max, PairBuffer& out) const {
-  const std::size_t b = cell_start_[cell], e = cell_start_[cell + 1];
+  const std::size_t b = cell_start_[cell], e = cell_end_[cell];
   out.ensure(e - b);
   std::size_t n = out.used;
   std::uint32_t* oj = out.j.data();
@@ -285,7 +294,7 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
         if (!cell_ok(cell, cmin, cmax)) continue;
         // A branch per candidate: cheaper than compact_cell's stores where
         // few candidates are taken (the scatter searches of adaptive h).
-        for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+        for (std::size_t s = cell_start_[cell]; s < cell_end_[cell]; ++s) {
           const std::size_t j = order_[s];
           if (j == skip) continue;
           double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
