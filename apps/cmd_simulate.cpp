@@ -123,5 +123,6 @@ const sphdisc::app::Register reg{
        sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_flag("--quiet", o->quiet, "no progress line");
        return [o] { return run(*o); };
-     }}};
+     },
+     sphdisc::app::Processes::kAll}};
 }  // namespace

@@ -3,16 +3,21 @@
 // (apps/studies/include/sphdisc/studies/stability.hpp, docs/stability.md), one
 // parameter at a time or the full product: one line per case and
 // stability.csv in DIR. Exit 0 when every case is ok or stopped with a named
-// limit, 1 when one failed a bound, 2 for a bad option value.
+// limit, 1 when one failed a bound, 2 for a bad option value. Under mpirun
+// -np N the cases are shared out over the N processes; the table and the CSV
+// are those of one process.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "command.hpp"
 #include "output_options.hpp"
+#include "sphdisc/ensemble.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/output.hpp"
+#include "sphdisc/processes.hpp"
 #include "sphdisc/scene.hpp"
 #include "sphdisc/studies/stability.hpp"
 
@@ -28,57 +33,109 @@ struct Options {
   std::string matrix = "one-at-a-time";
 };
 
+// One case's outcome as it travels to the root (sphdisc/ensemble.hpp).
+std::string pack(const sphdisc::studies::StabilityOutcome& r) {
+  sphdisc::ensemble::Record w;
+  w.put(r.status).put(r.message).put(r.time_reached);
+  for (std::size_t n : {r.steps, r.particles_final, r.particles_max, r.injected, r.accreted, r.ejected})
+    w.put(static_cast<std::uint64_t>(n));
+  w.put(r.dt_first).put(r.dt_min).put(r.energy_residual).put(r.wall_s);
+  return w.bytes();
+}
+
+sphdisc::studies::StabilityOutcome unpack(const std::string& bytes, const sphdisc::studies::StabilityCase& c) {
+  sphdisc::ensemble::Reader in(bytes);
+  sphdisc::studies::StabilityOutcome r;
+  r.c = c;
+  r.status = in.str();
+  r.message = in.str();
+  r.time_reached = in.f64();
+  for (std::size_t* n : {&r.steps, &r.particles_final, &r.particles_max, &r.injected, &r.accreted, &r.ejected})
+    *n = in.u64();
+  r.dt_first = in.f64();
+  r.dt_min = in.f64();
+  r.energy_residual = in.f64();
+  r.wall_s = in.f64();
+  return r;
+}
+
 int run(Options& o) {
   namespace fs = std::filesystem;
+  // Under mpirun the cases are shared out over the processes (case k on
+  // process k mod N, each run on one process); the root alone claims the
+  // folder, prints the lines and writes the CSV, in case order.
+  const bool root = sphdisc::processes::job_rank() == 0;
   if (o.bounds.stepping == "scene") o.bounds.stepping.clear();
   const bool product = o.matrix == "product";
-  if (product && o.fast)
-    throw sphdisc::InputError("--fast: applies to --matrix one-at-a-time only (the unit tests run no product case)");
-  if (!product && !o.only.empty()) {
-    const char* params[] = {"gamma", "alpha_ss", "mach", "q", "h"};
-    if (std::find(std::begin(params), std::end(params), o.only) == std::end(params))
-      throw sphdisc::InputError("--only: '" + o.only +
-                                "' is not a parameter of the one-at-a-time matrix (gamma, alpha_ss, mach, q, h); "
-                                "parameter=value filters are for --matrix product");
-  }
-  const sphdisc::Scene base = sphdisc::load_scene(o.scene, o.set);
-  const auto all =
-      product ? sphdisc::studies::stability_product(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
-                                           base.m1_msun, base.h, base.accretion_radius())
-              : sphdisc::studies::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
-                                          base.m1_msun, base.h, base.accretion_radius());
-  // Select first, so that a bad or empty --only is reported before anything runs.
   std::vector<sphdisc::studies::StabilityCase> cases;
-  for (const auto& c : all) {
-    if (o.fast && !c.fast) continue;
-    if (product ? !sphdisc::studies::stability_case_matches(c, o.only) : !o.only.empty() && c.varied != o.only) continue;
-    cases.push_back(c);
-  }
-  if (product && cases.empty())
-    throw sphdisc::InputError("--only: '" + o.only + "' selects none of the " + std::to_string(all.size()) +
-                              " product cases (gamma 1.0001, 1.01, 5/3; alpha_ss 0, 1; mach 1, 14, 50; "
-                              "q 0.05, 1, 10; h 0.5, 1, 2)");
+  std::optional<sphdisc::OutputClaim> claim;
+  sphdisc::ensemble::agree([&] {
+    if (product && o.fast)
+      throw sphdisc::InputError("--fast: applies to --matrix one-at-a-time only (the unit tests run no product case)");
+    if (!product && !o.only.empty()) {
+      const char* params[] = {"gamma", "alpha_ss", "mach", "q", "h"};
+      if (std::find(std::begin(params), std::end(params), o.only) == std::end(params))
+        throw sphdisc::InputError("--only: '" + o.only +
+                                  "' is not a parameter of the one-at-a-time matrix (gamma, alpha_ss, mach, q, h); "
+                                  "parameter=value filters are for --matrix product");
+    }
+    const sphdisc::Scene base = sphdisc::load_scene(o.scene, o.set);
+    const auto all =
+        product ? sphdisc::studies::stability_product(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
+                                             base.m1_msun, base.h, base.accretion_radius())
+                : sphdisc::studies::stability_matrix(base.gamma, base.mean_molecular_weight, base.injection_temperature_K,
+                                            base.m1_msun, base.h, base.accretion_radius());
+    // Select first, so that a bad or empty --only is reported before anything runs.
+    for (const auto& c : all) {
+      if (o.fast && !c.fast) continue;
+      if (product ? !sphdisc::studies::stability_case_matches(c, o.only) : !o.only.empty() && c.varied != o.only) continue;
+      cases.push_back(c);
+    }
+    if (product && cases.empty())
+      throw sphdisc::InputError("--only: '" + o.only + "' selects none of the " + std::to_string(all.size()) +
+                                " product cases (gamma 1.0001, 1.01, 5/3; alpha_ss 0, 1; mach 1, 14, 50; "
+                                "q 0.05, 1, 10; h 0.5, 1, 2)");
+    if (root) claim.emplace(sphdisc::OutputClaim::folder(o.out, {"stability", o.scene, sphdisc::new_or_overwrite(o.overwrite)}));
+  });
   // The CSV is rewritten after every case, so that an interrupted run keeps
   // the cases it finished.
-  auto claim = sphdisc::OutputClaim::folder(o.out, {"stability", o.scene, sphdisc::new_or_overwrite(o.overwrite)});
   const std::string csv = (fs::path(o.out) / "stability.csv").string();
   const int w = product ? 58 : 24;
   std::vector<sphdisc::studies::StabilityOutcome> rows;
-  std::printf("%-*s %-8s %8s %7s %9s %9s %10s %10s %8s  %s\n", w, "case", "status", "t", "steps", "N_final", "N_max",
-              "dt_min", "E_resid", "wall_s", "message");
+  if (root)
+    std::printf("%-*s %-8s %8s %7s %9s %9s %10s %10s %8s  %s\n", w, "case", "status", "t", "steps", "N_final", "N_max",
+                "dt_min", "E_resid", "wall_s", "message");
   bool failed = false;
-  for (const auto& c : cases) {
-    const auto r = sphdisc::studies::run_stability_case(o.scene, o.set, c, o.bounds);
-    failed |= r.status == "failed";
-    std::printf("%-*s %-8s %8.4g %7zu %9zu %9zu %10.3g %10.3g %8.2f  %s\n", w, c.name.c_str(), r.status.c_str(),
-                r.time_reached, r.steps, r.particles_final, r.particles_max, r.dt_min, r.energy_residual, r.wall_s,
-                r.message.c_str());
-    std::fflush(stdout);
-    rows.push_back(r);
-    sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::studies::stability_csv(rows));
+  sphdisc::ensemble::Gather gather(cases.size());
+  // On the root: the cases that have arrived, in order, each printed and added to the CSV.
+  auto take_arrived = [&] {
+    gather.poll();
+    while (rows.size() < cases.size() && gather.has(rows.size())) {
+      const auto r = unpack(gather.get(rows.size()), cases[rows.size()]);
+      failed |= r.status == "failed";
+      std::printf("%-*s %-8s %8.4g %7zu %9zu %9zu %10.3g %10.3g %8.2f  %s\n", w, r.c.name.c_str(), r.status.c_str(),
+                  r.time_reached, r.steps, r.particles_final, r.particles_max, r.dt_min, r.energy_residual, r.wall_s,
+                  r.message.c_str());
+      std::fflush(stdout);
+      rows.push_back(r);
+      sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::studies::stability_csv(rows));
+    }
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    if (!sphdisc::ensemble::owns(k)) continue;
+    sphdisc::studies::StabilityOutcome r;
+    {
+      const sphdisc::processes::RunAlone alone;
+      r = sphdisc::studies::run_stability_case(o.scene, o.set, cases[k], o.bounds);
+    }
+    gather.put(k, pack(r));
+    if (root) take_arrived();
   }
+  gather.finish();
+  if (!root) return 0;
+  take_arrived();
   sphdisc::write_file_atomically(csv, sphdisc::csv_run_comment() + sphdisc::studies::stability_csv(rows));
-  claim.finish();
+  claim->finish();
   std::printf("matrix: %s, %zu cases; stepping: %s; wrote %s\n", o.matrix.c_str(), rows.size(),
               o.bounds.stepping.empty() ? "the scene's" : o.bounds.stepping.c_str(), csv.c_str());
   return failed ? 1 : 0;
@@ -113,5 +170,6 @@ const sphdisc::app::Register reg{
                       "hold, e.g. mach=50,h=0.5 or gamma=5/3");
        sub.add_flag("--fast", o->fast, "only the cases the unit tests run (one-at-a-time only)");
        return [o] { return run(*o); };
-     }}};
+     },
+     sphdisc::app::Processes::kAll}};
 }  // namespace

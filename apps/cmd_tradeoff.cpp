@@ -2,13 +2,17 @@
 // the speed/accuracy trade of a scene (apps/studies/include/sphdisc/studies/tradeoff.hpp,
 // docs/tradeoff.md): tradeoff.csv and tradeoff.png in DIR.
 // sphdisc tradeoff --replot DIR/tradeoff.csv [--out PNG]: the plot again.
+// Under mpirun -np N the ladder's runs are shared out over the N processes.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "command.hpp"
 #include "output_options.hpp"
+#include "sphdisc/ensemble.hpp"
 #include "sphdisc/error.hpp"
+#include "sphdisc/processes.hpp"
 #include "sphdisc/studies/tradeoff.hpp"
 
 namespace {
@@ -23,22 +27,32 @@ struct Options {
 };
 
 int run(Options& o) {
+  // Under mpirun the ladder's runs are spread over the processes
+  // (run_tradeoff); the root alone claims the folder, writes and prints.
+  const bool root = sphdisc::processes::job_rank() == 0;
   if (!o.replot.empty()) {
-    // Re-draw the plot of an existing table (no runs).
-    const auto r = sphdisc::studies::read_tradeoff_csv(o.replot);
-    const std::string png = o.out_option->count() > 0 ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
-    // Re-drawing is what --replot asks for: the folder's lock only (not while a run writes there).
-    const std::string folder = std::filesystem::path(png).parent_path().string();
-    auto claim = sphdisc::OutputClaim::folder(folder.empty() ? "." : folder, {"tradeoff", o.replot, sphdisc::ClaimMode::kAmend});
-    sphdisc::studies::write_tradeoff_png(png, r);
-    std::printf("wrote %s\n", png.c_str());
+    // Re-draw the plot of an existing table (no runs), on the root.
+    sphdisc::ensemble::agree([&] {
+      if (!root) return;
+      const auto r = sphdisc::studies::read_tradeoff_csv(o.replot);
+      const std::string png = o.out_option->count() > 0 ? o.out : (std::filesystem::path(o.replot).parent_path() / "tradeoff.png").string();
+      // Re-drawing is what --replot asks for: the folder's lock only (not while a run writes there).
+      const std::string folder = std::filesystem::path(png).parent_path().string();
+      auto claim = sphdisc::OutputClaim::folder(folder.empty() ? "." : folder, {"tradeoff", o.replot, sphdisc::ClaimMode::kAmend});
+      sphdisc::studies::write_tradeoff_png(png, r);
+      std::printf("wrote %s\n", png.c_str());
+    });
     return 0;
   }
-  if (o.scene.empty()) throw sphdisc::InputError("tradeoff: give a scene file (or --replot TABLE)");
+  std::optional<sphdisc::OutputClaim> claim;
+  sphdisc::ensemble::agree([&] {
+    if (o.scene.empty()) throw sphdisc::InputError("tradeoff: give a scene file (or --replot TABLE)");
+    if (root) claim.emplace(sphdisc::OutputClaim::folder(o.out, {"tradeoff", o.scene, sphdisc::new_or_overwrite(o.overwrite)}));
+  });
   o.t.progress = !o.quiet;
-  auto claim = sphdisc::OutputClaim::folder(o.out, {"tradeoff", o.scene, sphdisc::new_or_overwrite(o.overwrite)});
   const auto r = sphdisc::studies::run_tradeoff(o.scene, o.t, o.out);
-  claim.finish();
+  if (!root) return 0;
+  claim->finish();
   std::printf("%-32s %9s %7s %9s %9s %9s %9s %9s %s\n", "run", "wall_s", "steps", "particles", "line_l1",
               "map_corr", "dr/r", "dmdot", "pareto");
   for (const auto& w : r.rows)
@@ -64,5 +78,6 @@ const sphdisc::app::Register reg{
        sub.add_flag("--keep-runs", o->t.keep_runs, "keep each run's snapshot and diagnostics under DIR/runs");
        sub.add_flag("--quiet", o->quiet, "no line per run on stderr");
        return [o] { return run(*o); };
-     }}};
+     },
+     sphdisc::app::Processes::kAll}};
 }  // namespace

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "sphdisc/ensemble.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/output_claim.hpp"
 #include "sphdisc/processes.hpp"
@@ -17,9 +18,43 @@ std::vector<Command>& registry() {
 }
 }  // namespace sphdisc::app
 
+namespace {
+using namespace sphdisc;
+
+// The action's exit code; an error is reported as one line on stderr. Under
+// mpirun (docs/robustness.md "Under mpirun"): an error every process agreed on
+// (ensemble::agree) is reported by one of them and each returns its code; any
+// other error in an action that runs on every process ends the whole job at
+// once (MPI_Abort), since the others may be waiting for this one.
+int run_action(const std::function<int()>& action, app::Processes which) {
+  const bool spread = processes::job_size() > 1 && which == app::Processes::kAll;
+  auto fail = [&](const std::string& line, int code) {
+    std::string where;
+    if (processes::job_rank() != 0)
+      where = " (process " + std::to_string(processes::job_rank()) + " of " + std::to_string(processes::job_size()) + ")";
+    std::cerr << line << where << "\n";
+    if (spread) processes::abort_all(code);
+    return code;
+  };
+  try {
+    return action();
+  } catch (const ensemble::Agreed& e) {
+    if (e.report()) std::cerr << e.line() << "\n";
+    return e.code();
+  } catch (const Error& e) {
+    return fail(std::string("sphdisc: error: ") + e.what(), static_cast<int>(e.code()));
+  } catch (const std::exception& e) {
+    return fail(std::string("sphdisc: internal error: ") + e.what(), static_cast<int>(ExitCode::kRuntime));
+  }
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace sphdisc;
   processes::Session processes_session(argc, argv);
+  // Under mpirun every process parses the same command line and reaches the
+  // same verdict on it; rank 0 alone says so (usage errors, --help, --version).
+  const bool root = processes::job_rank() == 0;
   set_command_line(argc, argv);
   CLI::App cli{"sphdisc: SPH accretion discs in close binaries and their synthetic observations"};
   cli.set_version_flag("--version", std::string(kVersion) + " (" + kGitRevision + ")");
@@ -27,10 +62,14 @@ int main(int argc, char** argv) {
   auto& commands = app::registry();
   std::sort(commands.begin(), commands.end(),
             [](const app::Command& a, const app::Command& b) { return a.name < b.name; });
-  std::map<CLI::App*, std::function<int()>> actions;
+  struct Chosen {
+    std::function<int()> action;
+    app::Processes processes;
+  };
+  std::map<CLI::App*, Chosen> actions;
   for (auto& c : commands) {
     CLI::App* sub = cli.add_subcommand(c.name, c.description);
-    actions[sub] = c.setup(*sub);
+    actions[sub] = {c.setup(*sub), c.processes};
   }
   std::string names;
   bool known = false;
@@ -39,8 +78,9 @@ int main(int argc, char** argv) {
     known = known || (argc > 1 && c.name == argv[1]);
   }
   if (argc > 1 && argv[1][0] != '-' && !known) {
-    std::cerr << "sphdisc: error: unknown subcommand '" << argv[1] << "' (expected one of: " << names
-              << ")\n";
+    if (root)
+      std::cerr << "sphdisc: error: unknown subcommand '" << argv[1] << "' (expected one of: " << names
+                << ")\n";
     return static_cast<int>(ExitCode::kBadInput);
   }
   try {
@@ -48,22 +88,21 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; usage errors are bad input (exit code 2),
     // reported like every other error: one line on stderr.
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return cli.exit(e);
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return root ? cli.exit(e) : 0;
     std::string what = e.what();
     for (char& c : what)
       if (c == '\n') c = ' ';
-    std::cerr << "sphdisc: error: " << what << " (see sphdisc --help)\n";
+    if (root) std::cerr << "sphdisc: error: " << what << " (see sphdisc --help)\n";
     return static_cast<int>(ExitCode::kBadInput);
   }
-  try {
-    for (auto& [sub, action] : actions)
-      if (sub->parsed()) return action();
-  } catch (const Error& e) {
-    std::cerr << "sphdisc: error: " << e.what() << "\n";
-    return static_cast<int>(e.code());
-  } catch (const std::exception& e) {
-    std::cerr << "sphdisc: internal error: " << e.what() << "\n";
-    return static_cast<int>(ExitCode::kRuntime);
+  for (auto& [sub, chosen] : actions) {
+    if (!sub->parsed()) continue;
+    if (chosen.processes == app::Processes::kAll)
+      return ensemble::share_exit_code(run_action(chosen.action, chosen.processes));
+    // Root-only: the others wait for its exit code (a process that dies ends
+    // the job: mpirun kills the rest).
+    const int code = root ? run_action(chosen.action, chosen.processes) : 0;
+    return ensemble::share_exit_code(code);
   }
   return 0;
 }

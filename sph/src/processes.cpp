@@ -18,7 +18,9 @@ bool started_by_mpi_launcher() {
   return false;
 }
 
-int g_rank = 0;
+int g_job_rank = 0;  // the launcher's
+int g_job_size = 1;
+int g_rank = 0;  // the run's: the job's, or 0 of 1 inside a RunAlone
 int g_size = 1;
 bool g_started = false;
 }  // namespace
@@ -28,8 +30,10 @@ Session::Session(int& argc, char**& argv) {
   if (!started_by_mpi_launcher()) return;
   int provided = 0;
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
-  MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  MPI_Comm_rank(MPI_COMM_WORLD, &g_job_rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &g_job_size);
+  g_rank = g_job_rank;
+  g_size = g_job_size;
   g_started = true;
 #else
   (void)argc;
@@ -47,10 +51,21 @@ Session::~Session() {
 int rank() { return g_rank; }
 int size() { return g_size; }
 bool is_root() { return g_rank == 0; }
+int job_rank() { return g_job_rank; }
+int job_size() { return g_job_size; }
+
+RunAlone::RunAlone() : rank_(g_rank), size_(g_size) {
+  g_rank = 0;
+  g_size = 1;
+}
+RunAlone::~RunAlone() {
+  g_rank = rank_;
+  g_size = size_;
+}
 
 void abort_all(int exit_code) {
 #ifdef SPHDISC_HAVE_MPI
-  if (g_started && g_size > 1) MPI_Abort(MPI_COMM_WORLD, exit_code);
+  if (g_started && g_job_size > 1) MPI_Abort(MPI_COMM_WORLD, exit_code);
 #endif
   std::exit(exit_code);
 }

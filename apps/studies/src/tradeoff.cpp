@@ -14,6 +14,7 @@
 #include <limits>
 #include <sstream>
 
+#include "sphdisc/ensemble.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
 #include "sphdisc/observe/line_profiles.hpp"
@@ -22,6 +23,7 @@
 #include "sphdisc/observe/structure.hpp"
 #include "sphdisc/observe/tomography.hpp"
 #include "sphdisc/output.hpp"
+#include "sphdisc/processes.hpp"
 #include "sphdisc/scene.hpp"
 
 namespace sphdisc::studies {
@@ -146,51 +148,126 @@ void mark_pareto(std::vector<TradeoffRow>& rows) {
   }
 }
 
+namespace {
+// One ladder entry's result as it travels to the root (ensemble.hpp): what
+// the run measured, its profiles and map; the errors are scored there.
+std::string pack(const TradeoffRow& w, const Observed& ob) {
+  ensemble::Record r;
+  r.put(w.wall_s).put(static_cast<std::uint64_t>(w.steps)).put(static_cast<std::uint64_t>(w.particles));
+  r.put(static_cast<std::uint64_t>(ob.n_disc)).put(ob.r_mean).put(ob.mdot_g_s).put(ob.mdot_frac);
+  r.put(ob.profiles).put(ob.map);
+  return r.bytes();
+}
+
+void unpack(const std::string& bytes, TradeoffRow& w, Observed& ob) {
+  ensemble::Reader r(bytes);
+  w.wall_s = r.f64();
+  w.steps = r.u64();
+  w.particles = r.u64();
+  ob.n_disc = r.u64();
+  ob.r_mean = r.f64();
+  ob.mdot_g_s = r.f64();
+  ob.mdot_frac = r.f64();
+  ob.profiles = r.f64s();
+  ob.map = r.f64s();
+}
+
+// The row's measures and its errors against the reference.
+void score(TradeoffRow& row, const Observed& ob, const Observed& ref, double dv_kms, std::size_t n_phases) {
+  row.disc_particles = ob.n_disc;
+  row.r_mean = ob.r_mean;
+  row.mdot_g_s = ob.mdot_g_s;
+  row.mdot_frac = ob.mdot_frac;
+  row.line_l1 = profiles_l1(ob.profiles, ref.profiles, dv_kms, n_phases);
+  row.map_corr = correlation(ob.map, ref.map);
+  row.r_mean_err = rel_err(ob.r_mean, ref.r_mean);
+  row.mdot_err = rel_err(ob.mdot_frac, ref.mdot_frac);
+  row.error = std::max({row.line_l1, 1.0 - row.map_corr, row.r_mean_err, row.mdot_err});
+}
+}  // namespace
+
 TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions& opt,
                             const std::string& out_dir) {
   namespace fs = std::filesystem;
-  const Scene base = load_scene(scene_path, opt.overrides);
-  // The h rungs must compare one stream at several resolutions: the paper's
-  // injector layout scales the stream's width and mass flux with h, the nozzle
-  // does not. The paper layout is laddered only when asked for by name.
-  const bool paper_asked = std::any_of(opt.overrides.begin(), opt.overrides.end(), [](const std::string& o) {
-    return o.rfind("injection.layout=", 0) == 0;
+  const bool root = processes::job_rank() == 0;
+  // Every process reads the scene and every entry's scene before any run, so
+  // that a bad one is reported once (ensemble::agree) and before hours of runs.
+  Scene base;
+  double end = 0;
+  std::vector<LadderEntry> ladder;
+  std::vector<Scene> scenes;
+  ObserveConfig cfg;
+  ensemble::agree([&] {
+    base = load_scene(scene_path, opt.overrides);
+    // The h rungs must compare one stream at several resolutions: the paper's
+    // injector layout scales the stream's width and mass flux with h, the nozzle
+    // does not. The paper layout is laddered only when asked for by name.
+    const bool paper_asked = std::any_of(opt.overrides.begin(), opt.overrides.end(), [](const std::string& o) {
+      return o.rfind("injection.layout=", 0) == 0;
+    });
+    if (base.injection && base.injector_layout == InjectorLayout::kPaper && !paper_asked)
+      throw InputError(base.source + ": [injection] layout: the tradeoff ladder needs \"nozzle\" (the paper "
+                       "layout ties the stream's width and mass flux to h, so its h rungs compare different "
+                       "streams); use a nozzle scene such as data/scenes/default.toml, or --set "
+                       "'injection.layout=\"paper\"' to ladder the paper layout anyway");
+    end = opt.end_time > 0 ? opt.end_time : base.end_time;
+    ladder = make_ladder(opt.ladder, base.h, base.courant);
+    toml::table observe_table;
+    if (!base.foreign_toml.empty()) observe_table = toml::parse(base.foreign_toml);
+    cfg = observe_config_from_toml(observe_table, base.source);
+    validate(cfg, base.source);
+    for (const LadderEntry& e : ladder) {
+      std::vector<std::string> ov = opt.overrides;
+      for (const auto& o : e.overrides(base.courant, base.force_factor, base.energy_factor,
+                                       base.accretion_radius()))
+        ov.push_back(o);
+      for (const char* o : {"time.snapshot_interval=0", "time.snapshots=[]", "time.checkpoint_wall_s=0",
+                            "time.checkpoint_interval=0"})
+        ov.push_back(o);
+      ov.push_back("time.end=" + g(end, "%.17g"));
+      scenes.push_back(load_scene(scene_path, ov));
+    }
+    if (root) fs::create_directories(out_dir);
   });
-  if (base.injection && base.injector_layout == InjectorLayout::kPaper && !paper_asked)
-    throw InputError(base.source + ": [injection] layout: the tradeoff ladder needs \"nozzle\" (the paper "
-                     "layout ties the stream's width and mass flux to h, so its h rungs compare different "
-                     "streams); use a nozzle scene such as data/scenes/default.toml, or --set "
-                     "'injection.layout=\"paper\"' to ladder the paper layout anyway");
-  const double end = opt.end_time > 0 ? opt.end_time : base.end_time;
-  const auto ladder = make_ladder(opt.ladder, base.h, base.courant);
-  toml::table observe_table;
-  if (!base.foreign_toml.empty()) observe_table = toml::parse(base.foreign_toml);
-  const ObserveConfig cfg = observe_config_from_toml(observe_table, base.source);
-  validate(cfg, base.source);
-  fs::create_directories(out_dir);
 
   TradeoffResult res;
   res.scene = scene_path;
   res.end_time = end;
   res.threads = omp_get_max_threads();
+  // The reference (entry 0, always the root's) sets the velocity axis and the
+  // map grid every entry is observed on.
   VelocityAxis axis;
   MapGrid grid;
+  auto set_axes = [&](double vmax) {
+    axis = VelocityAxis::symmetric(vmax, cfg.velocity_bins);
+    grid = MapGrid{cfg.map_pixels ? cfg.map_pixels : cfg.velocity_bins,
+                   cfg.map_velocity_max_kms > 0 ? cfg.map_velocity_max_kms : vmax};
+  };
+  double vmax = cfg.velocity_max_kms;
   Observed ref;
+  auto progress = [&](std::size_t k, const TradeoffRow& row) {
+    if (opt.progress && root)
+      std::fprintf(stderr, "tradeoff %zu/%zu %s: %.1f s, %zu steps, %zu particles, error %.4g\n", k + 1,
+                   ladder.size(), ladder[k].name.c_str(), row.wall_s, row.steps, row.particles, row.error);
+  };
+  // Each process runs the entries it owns, one process each; the root
+  // observes its own at once, the others once the reference's axis is known.
+  ensemble::Gather gather(ladder.size());
+  struct Waiting {
+    std::size_t k;
+    TradeoffRow row;
+    Observed ob;
+    Emitters em;
+  };
+  std::vector<Waiting> waiting;
   for (std::size_t k = 0; k < ladder.size(); ++k) {
+    if (!ensemble::owns(k)) continue;
+    const processes::RunAlone alone;
     const LadderEntry& e = ladder[k];
-    std::vector<std::string> ov = opt.overrides;
-    for (const auto& o : e.overrides(base.courant, base.force_factor, base.energy_factor,
-                                     base.accretion_radius()))
-      ov.push_back(o);
-    for (const char* o : {"time.snapshot_interval=0", "time.snapshots=[]", "time.checkpoint_wall_s=0",
-                          "time.checkpoint_interval=0"})
-      ov.push_back(o);
-    ov.push_back("time.end=" + g(end, "%.17g"));
-    const Scene s = load_scene(scene_path, ov);
     const std::string dir = (fs::path(out_dir) / "runs" / e.name).string();
     RunOptions ro;
     ro.progress = false;
-    const RunSummary sum = run_scene(s, dir, ro);
+    const RunSummary sum = run_scene(scenes[k], dir, ro);
     if (sum.snapshots.empty()) throw RuntimeError(e.name + ": the run wrote no snapshot");
 
     const Snapshot snap = read_snapshot(sum.snapshots.back());
@@ -212,33 +289,46 @@ TradeoffResult run_tradeoff(const std::string& scene_path, const TradeoffOptions
     // as a fraction of the mean injection rate, which does not.
     const double inj_rate = static_cast<double>(last_injected(sum.diagnostics)) / snap.time;
     ob.mdot_frac = inj_rate > 0 && std::isfinite(acc.mean_rate) ? acc.mean_rate / inj_rate : 0.0;
-    const Emitters em = make_emitters(snap, cfg.emission);
+    Emitters em = make_emitters(snap, cfg.emission);
+    if (!opt.keep_runs) fs::remove_all(dir);
     if (k == 0) {
-      double vmax = cfg.velocity_max_kms;
       if (vmax == 0)
         vmax = std::ceil(1.05 * max_radial_speed_kms(em, cfg.observer, cfg.emission.instrumental_fwhm_kms,
                                                      0.995) / 50.0) * 50.0;
-      axis = VelocityAxis::symmetric(vmax, cfg.velocity_bins);
-      grid = MapGrid{cfg.map_pixels ? cfg.map_pixels : cfg.velocity_bins,
-                     cfg.map_velocity_max_kms > 0 ? cfg.map_velocity_max_kms : vmax};
+      set_axes(vmax);
+    }
+    if (!root) {
+      waiting.push_back({k, row, std::move(ob), std::move(em)});
+      continue;
     }
     ob.profiles = line_profiles(em, cfg.observer, cfg.phases, axis, cfg.emission.instrumental_fwhm_kms).flux;
     ob.map = model_doppler_map(em, cfg.observer, grid).image;
     if (k == 0) ref = ob;
-    row.disc_particles = ob.n_disc;
-    row.r_mean = ob.r_mean;
-    row.mdot_g_s = ob.mdot_g_s;
-    row.mdot_frac = ob.mdot_frac;
-    row.line_l1 = profiles_l1(ob.profiles, ref.profiles, axis.dv_kms, cfg.phases.size());
-    row.map_corr = correlation(ob.map, ref.map);
-    row.r_mean_err = rel_err(ob.r_mean, ref.r_mean);
-    row.mdot_err = rel_err(ob.mdot_frac, ref.mdot_frac);
-    row.error = std::max({row.line_l1, 1.0 - row.map_corr, row.r_mean_err, row.mdot_err});
+    score(row, ob, ref, axis.dv_kms, cfg.phases.size());
+    progress(k, row);
+    gather.put(k, pack(row, ob));
+  }
+  {
+    ensemble::Record r;
+    r.put(vmax);
+    set_axes(ensemble::Reader(ensemble::broadcast(r.bytes())).f64());
+  }
+  for (auto& w : waiting) {
+    w.ob.profiles = line_profiles(w.em, cfg.observer, cfg.phases, axis, cfg.emission.instrumental_fwhm_kms).flux;
+    w.ob.map = model_doppler_map(w.em, cfg.observer, grid).image;
+    gather.put(w.k, pack(w.row, w.ob));
+  }
+  gather.finish();
+  if (!root) return res;
+  // The rows in ladder order, scored against the reference.
+  for (std::size_t k = 0; k < ladder.size(); ++k) {
+    TradeoffRow row;
+    row.entry = ladder[k];
+    Observed ob;
+    unpack(gather.get(k), row, ob);
+    score(row, ob, ref, axis.dv_kms, cfg.phases.size());
+    if (!ensemble::owns(k)) progress(k, row);
     res.rows.push_back(row);
-    if (opt.progress)
-      std::fprintf(stderr, "tradeoff %zu/%zu %s: %.1f s, %zu steps, %zu particles, error %.4g\n", k + 1,
-                   ladder.size(), e.name.c_str(), row.wall_s, row.steps, row.particles, row.error);
-    if (!opt.keep_runs) fs::remove_all(dir);
   }
   if (!opt.keep_runs) {
     std::error_code ec;
