@@ -99,9 +99,14 @@ int main(int argc, char** argv) {
     if (!sub->parsed()) continue;
     if (chosen.processes == app::Processes::kAll)
       return ensemble::share_exit_code(run_action(chosen.action, chosen.processes));
-    // Root-only: the others wait for its exit code (a process that dies ends
-    // the job: mpirun kills the rest).
-    const int code = root ? run_action(chosen.action, chosen.processes) : 0;
+    // Root-only: rank 0 runs it alone (whatever it calls sees one process);
+    // the others wait for its exit code (a process that dies ends the job:
+    // mpirun kills the rest).
+    int code = 0;
+    if (root) {
+      const processes::RunAlone alone;
+      code = run_action(chosen.action, chosen.processes);
+    }
     return ensemble::share_exit_code(code);
   }
   return 0;
