@@ -66,6 +66,10 @@ int share_exit_code(int code) {
 }
 
 void agree(const std::function<void()>& step) {
+  if (!spread()) {
+    step();  // one process: its own exception, as without an ensemble
+    return;
+  }
   int code = 0;
   std::string line;
   try {
@@ -76,10 +80,6 @@ void agree(const std::function<void()>& step) {
   } catch (const std::exception& e) {
     code = static_cast<int>(ExitCode::kRuntime);
     line = std::string("sphdisc: internal error: ") + e.what();
-  }
-  if (!spread()) {
-    if (code != 0) throw Agreed(code, line, true);
-    return;
   }
 #ifdef SPHDISC_HAVE_MPI
   // The lowest rank that failed, then its exit code.

@@ -51,6 +51,7 @@ class Agreed : public std::exception {
 // anywhere, every process throws Agreed (see above), so that a bad input found
 // by all of them (they all read the same scene) is reported once, and one
 // found by the root alone (its output folder is taken) stops the others too.
+// In a job of one process the step's own exception leaves it unchanged.
 void agree(const std::function<void()>& step);
 
 // A flat record of numbers, strings and arrays: one item's result, read back
