@@ -6,3 +6,21 @@ foreach(src ${BENCH_SOURCES})
   target_link_libraries(${name} PRIVATE sphdisc_sph sphdisc_observe benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE SPHDISC_SOURCE_DIR="${SPHDISC_SOURCE_DIR}")
 endforeach()
+
+# The snapshot write under MPI, gathered to rank 0 against parallel HDF5
+# (bench/parallel_write/, docs/performance.md). Not built by default: `cmake
+# --build build --target write_gathered write_parallel_hdf5`. The second links
+# Debian's parallel HDF5 (libhdf5-openmpi-dev, beside the serial library) by
+# its own path, so the serial HDF5 sphdisc links is found as before.
+if(MPI_CXX_FOUND)
+  add_executable(write_gathered EXCLUDE_FROM_ALL parallel_write/write_gathered.cpp)
+  target_link_libraries(write_gathered PRIVATE sphdisc_sph MPI::MPI_CXX)
+  find_library(SPHDISC_PARALLEL_HDF5 NAMES hdf5 PATHS /usr/lib/x86_64-linux-gnu/hdf5/openmpi NO_DEFAULT_PATH)
+  find_path(SPHDISC_PARALLEL_HDF5_INCLUDE NAMES hdf5.h PATHS /usr/include/hdf5/openmpi NO_DEFAULT_PATH)
+  if(SPHDISC_PARALLEL_HDF5 AND SPHDISC_PARALLEL_HDF5_INCLUDE)
+    add_executable(write_parallel_hdf5 EXCLUDE_FROM_ALL parallel_write/write_parallel_hdf5.cpp)
+    target_include_directories(write_parallel_hdf5 PRIVATE ${SPHDISC_PARALLEL_HDF5_INCLUDE}
+      ${CMAKE_SOURCE_DIR}/sph/include)
+    target_link_libraries(write_parallel_hdf5 PRIVATE ${SPHDISC_PARALLEL_HDF5} MPI::MPI_CXX)
+  endif()
+endif()
