@@ -4,12 +4,14 @@
 // process killed with SIGKILL ends the whole job within seconds with a
 // non-zero code; tradeoff and stability share their runs out over the
 // processes and write the serial table. Skipped when built without MPI or when
-// mpirun is missing.
+// mpirun is missing (but the Ensemble tests, of the one-process ensemble).
 #include <dirent.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <bit>
 #include <chrono>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -18,6 +20,9 @@
 
 #include "common/process.hpp"
 #include "observe/observe_builders.hpp"
+#include "sphdisc/ensemble.hpp"
+#include "sphdisc/error.hpp"
+#include "sphdisc/processes.hpp"
 
 namespace fs = std::filesystem;
 
@@ -86,6 +91,50 @@ std::string csv_without(const fs::path& file, const std::vector<std::string>& dr
 }
 
 }  // namespace
+
+// What travels between processes: doubles bit for bit (negative zero, NaN
+// payloads, subnormals, the extremes), integers, strings with NULs, arrays,
+// read back in order; a record read past its end is an error, not garbage.
+TEST(Ensemble, RecordsRoundTripBitForBit) {
+  const std::vector<double> values = {0.0, -0.0, 1.0 / 3.0, 5e-324, std::numeric_limits<double>::max(),
+                                      -std::numeric_limits<double>::infinity(),
+                                      std::bit_cast<double>(std::uint64_t{0x7ff8dead0000beefULL})};
+  sphdisc::ensemble::Record r;
+  for (double v : values) r.put(v);
+  r.put(std::uint64_t{18446744073709551615ULL}).put(std::string("a\0b,\"c\"", 7)).put(values).put(std::vector<double>{});
+  sphdisc::ensemble::Reader in(r.bytes());
+  for (double v : values) EXPECT_EQ(std::bit_cast<std::uint64_t>(in.f64()), std::bit_cast<std::uint64_t>(v));
+  EXPECT_EQ(in.u64(), 18446744073709551615ULL);
+  EXPECT_EQ(in.str(), std::string("a\0b,\"c\"", 7));
+  const auto back = in.f64s();
+  ASSERT_EQ(back.size(), values.size());
+  for (std::size_t i = 0; i < values.size(); ++i)
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(back[i]), std::bit_cast<std::uint64_t>(values[i]));
+  EXPECT_TRUE(in.f64s().empty());
+  EXPECT_THROW(in.f64(), sphdisc::RuntimeError);
+}
+
+// In a job of one process (every test program: no launcher) the ensemble is
+// local: every item is this process's, a Gather holds what was put, agree()
+// lets the step's own exception through, and a RunAlone changes nothing.
+TEST(Ensemble, OneProcessIsLocal) {
+  ASSERT_EQ(sphdisc::processes::job_size(), 1);
+  for (std::size_t k : {0u, 1u, 7u}) EXPECT_TRUE(sphdisc::ensemble::owns(k));
+  sphdisc::ensemble::Gather g(3);
+  for (std::size_t k : {2u, 0u, 1u}) g.put(k, std::string(k + 1, 'x'));
+  g.finish();
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(g.get(k), std::string(k + 1, 'x'));
+  EXPECT_THROW(sphdisc::ensemble::agree([] { throw sphdisc::InputError("bad"); }), sphdisc::InputError);
+  EXPECT_NO_THROW(sphdisc::ensemble::agree([] {}));
+  EXPECT_EQ(sphdisc::ensemble::share_exit_code(3), 3);
+  EXPECT_EQ(sphdisc::ensemble::broadcast("abc"), "abc");
+  {
+    const sphdisc::processes::RunAlone alone;
+    EXPECT_EQ(sphdisc::processes::size(), 1);
+    EXPECT_TRUE(sphdisc::processes::is_root());
+  }
+  EXPECT_EQ(sphdisc::processes::size(), 1);
+}
 
 // observe on 2 processes writes, byte for byte in every data unit and header
 // card, the files of the serial call (the cards that name the run aside) and
