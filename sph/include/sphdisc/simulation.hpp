@@ -152,8 +152,9 @@ class Simulation {
   // this Simulation was made: p.size() per global step, the particles due in
   // each substep of a block step. For throughput figures; not checkpointed.
   std::uint64_t particle_updates() const { return particle_updates_; }
-  // Particles drifted since this Simulation was made: all of them every step,
-  // and every block substep (the O(N) part of a substep).
+  // Particle positions evaluated since this Simulation was made: all of them
+  // every global step; under block steps those a substep touches, and all at
+  // each grid rebuild.
   std::uint64_t particle_drifts() const { return particle_drifts_; }
   // Block steps: neighbour grids built inside big steps (the first substep's
   // included), for throughput figures.
