@@ -172,7 +172,8 @@ void particles_figure(const std::string& path, const Model& a, const Model& b, b
   const double top = 1.0 - 120.0 / H;
   int k = 0;
   for (const Model* m : {&a, &b}) {
-    const double x0 = k == 0 ? 0.10 : 0.60, x1 = x0 + col / W;
+    // The left column clear of the page edge for the 5-character z tick labels.
+    const double x0 = k == 0 ? std::max({0.10, f.left_room(-R, R), f.left_room(-zr, zr)}) : 0.60, x1 = x0 + col / W;
     std::vector<double> u, v;
     auto keep = [&](std::size_t i) { return !supersonic_only || std::abs(m->mach_r[i]) > 1; };
     select(*m, keep, u, v, m->x, m->y);
@@ -228,7 +229,7 @@ void rxy_z_figure(const std::string& path, const Model& a, const Model& b) {
   f.page_title("Fig. 4: r#dxy#u-Z, all particles (top) and |M#dr#u| > 1 (bottom)");
   int k = 0;
   for (const Model* m : {&a, &b}) {
-    const double x0 = k == 0 ? 0.10 : 0.60, x1 = x0 + 0.36;
+    const double x0 = k == 0 ? std::max(0.10, f.left_room(-zr, zr)) : 0.60, x1 = x0 + 0.36;
     for (int row = 0; row < 2; ++row) {
       std::vector<double> u, v;
       select(*m, [&](std::size_t i) { return row == 0 || std::abs(m->mach_r[i]) > 1; }, u, v, m->r_xy, m->z);
@@ -360,7 +361,7 @@ void line_figure(const std::string& path, const Model& a, const Model& b) {
         for (double x : curves.back().second) fmax = std::max(fmax, x);
       }
     const double scale = plot::decade_scale(fmax);
-    const double x0 = k == 0 ? 0.10 : 0.60;
+    const double x0 = k == 0 ? std::max(0.10, f.left_room(0, 1.3 * fmax / scale)) : 0.60;
     f.panel(Box{x0, x0 + 0.36, 0.16, 0.80}, v.front(), v.back(), 0, 1.3 * fmax / scale);
     std::vector<LegendEntry> legend;
     int c = 0;
@@ -397,8 +398,9 @@ void tomogram_figure(const std::string& path, const Model& a, const Model& b) {
     std::vector<double> img = m->map.image;
     for (double& x : img) x /= unit;
     const double hi = hi0 / unit, lo = 0;
-    const double x0 = k == 0 ? 0.08 : 0.57;
-    f.panel(Box{x0, x0 + 0.29, 0.15, 0.15 + 0.29 * W / H}, -vm, vm, -vm, vm, true);
+    // The right map's y label clear of the left map's colour-bar label.
+    const double x0 = k == 0 ? std::max(0.08, f.left_room(-vm, vm)) : 0.595;
+    f.panel(Box{x0, x0 + 0.28, 0.15, 0.15 + 0.28 * W / H}, -vm, vm, -vm, vm, true);
     f.image(img, g.n, g.n, lo, hi, plot::ColourMap::kSequential);
     plot::doppler_overlays(f, m->overlays);
     f.axes(std::string("V#dx#u ") + kVel, std::string("V#dy#u ") + kVel, m->heading());

@@ -70,7 +70,62 @@ std::size_t glyph_count(const std::string& s) {
 // 0.65 of the character height a glyph (digits 0.83): 0.75 errs on the wide side.
 double text_width_mm(const std::string& s, double ht_mm) { return 0.75 * ht_mm * glyph_count(s); }
 
+// Width, in character heights, of the widest tick label PLplot writes on a
+// linear axis over [lo, hi]: its automatic tick spacing (pldtik: 1, 2 or 5 x
+// 10^n, 4-10 intervals) and fixed-point precision (pldprec with 6 digits:
+// enough decimals to resolve the spacing). A log axis writes 10 and a
+// superscript exponent. Digits of DejaVu Sans are ~0.9 of the character
+// height wide, '.' ~0.45, '-' ~0.7 (measured on the cairo PNGs, erring wide).
+double tick_label_width(double lo, double hi, bool log_axis) {
+  auto width = [](const char* t) {
+    double w = 0;
+    for (const char* c = t; *c; ++c) w += *c == '.' ? 0.45 : *c == '-' ? 0.7 : 0.9;
+    return w;
+  };
+  const double span = std::abs(hi - lo);
+  if (!(span > 0) || !std::isfinite(span)) return 0.0;
+  if (log_axis) {
+    char e[32];
+    std::snprintf(e, sizeof e, "%d", static_cast<int>(std::floor(std::min(lo, hi))));
+    const double w_lo = width(e);
+    std::snprintf(e, sizeof e, "%d", static_cast<int>(std::ceil(std::max(lo, hi))));
+    return width("10") + 0.75 * std::max(w_lo, width(e));
+  }
+  double t1 = std::log10(span);
+  int np = static_cast<int>(std::floor(t1));
+  t1 -= np;
+  double step;
+  if (t1 > 0.7781512503) step = 2;
+  else if (t1 > 0.4771212549) step = 1;
+  else if (t1 > 0.1760912591) step = 5, --np;
+  else step = 2, --np;
+  step *= std::pow(10.0, np);
+  const int prec = std::max(-static_cast<int>(std::floor(std::log10(step))), 0);
+  double widest = 0;
+  const double a = std::min(lo, hi), b = std::max(lo, hi);
+  for (double k = std::ceil(a / step - 1e-9); k * step <= b + 1e-9 * step; ++k) {
+    char t[64];
+    std::snprintf(t, sizeof t, "%.*f", prec, std::abs(k) < 0.5 ? 0.0 : k * step);
+    widest = std::max(widest, width(t));
+  }
+  return widest;
+}
+
+// The y label clear of the widest tick label (written 0.8 character heights
+// from the axis), with room for a subscript on the label's axis side.
+double y_label_displacement(double y0, double y1, bool log_y) {
+  return std::max(4.2, 0.8 + tick_label_width(y0, y1, log_y) + 0.7);
+}
+
 }  // namespace
+
+double Figure::left_room(double y0, double y1, bool log_y) {
+  PLFLT def, ht;
+  pls_->gchr(def, ht);
+  // The label's own line beyond its displacement: a character height and a
+  // superscript above it (1.8 character heights).
+  return (y_label_displacement(y0, y1, log_y) + 1.8) * ht / page_mm_.first;
+}
 
 Colour series_colour(std::size_t k) {
   static const Colour c[] = {{31, 119, 180}, {214, 39, 40},   {44, 160, 44},  {148, 103, 189},
@@ -169,7 +224,7 @@ void Figure::axes(const std::string& x_label, const std::string& y_label, const 
   };
   const double page_w = page_mm_.first, page_h = page_mm_.second;
   along("b", 3.3, (vx1 - vx0) * page_w, x_label);
-  along("l", 4.2, (vy1 - vy0) * page_h, y_label);
+  along("l", y_label_displacement(y0_, y1_, log_y_), (vy1 - vy0) * page_h, y_label);
   along("t", 1.2, (vx1 - vx0) * page_w, title);
 }
 

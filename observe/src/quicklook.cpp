@@ -76,7 +76,9 @@ void write_map_png(const std::string& path, const DopplerMap& map,
   Figure f(path, W, H);
   f.page_title(text.title.empty() ? "Doppler map" : text.title);
   const double side = 0.64 * W / H, y0 = 90.0 / H;
-  f.panel(Box{0.13, 0.77, y0, y0 + side}, -vm, vm, -vm, vm, true);
+  // Narrower (and square, centred in its area) where 5-character tick labels
+  // need more room left of it.
+  f.panel(Box{std::max(0.13, f.left_room(-vm, vm)), 0.77, y0, y0 + side}, -vm, vm, -vm, vm, true);
   f.image(scaled(map.image, unit), n, n, sc.lo / unit, sc.hi / unit,
           text.residual ? ColourMap::kDiverging : ColourMap::kSequential);
   plot::doppler_overlays(f, overlays);

@@ -65,6 +65,10 @@ class Figure {
   // label longer than its side is drawn in smaller type.
   void axes(const std::string& x_label, const std::string& y_label, const std::string& title = "",
             bool grid = false);
+  // The page width (a fraction) that axes() needs left of a panel with world
+  // y range [y0, y1] for its tick labels and y label: panels placed at
+  // least this far from the page's left edge are not clipped.
+  double left_room(double y0, double y1, bool log_y = false);
   // Values z[iy * nx + ix] on a uniform nx x ny grid covering the panel's world
   // box, coloured over [lo, hi] (values outside are drawn at the end colours;
   // NaN is left blank).
