@@ -4,6 +4,12 @@ Eqs. 18-20 delivers on a snapshot's own particles, computed independently of
 sphdisc (numpy/scipy, the M4 kernel written out here).
 
 Usage: scripts/viscous_stress_check.py SNAPSHOT.h5 [--alpha-ss A] [--rmin R] [--rmax R]
+       scripts/viscous_stress_check.py --synthetic N [--h H]
+
+--synthetic N: instead of a snapshot, N particles placed at random in a disc
+(Sigma ~ 1/r on 0.05-0.25, Gaussian in z with H = 0.08 r, c_s = 0.08 v_K) with
+the fixed h and SPH densities from the kernel sum: the neighbour number alone
+changes with N, at the same h and H / h.
 
 On the particles as they are (positions, SPH densities, sound speeds, h), the
 velocity field is replaced by the exact Keplerian one about the primary, so
@@ -37,25 +43,52 @@ def kernel_dw(r, h):
     return dw / (np.pi * h ** 4)
 
 
+def synthetic_disc(n, h):
+    rng = np.random.default_rng(1)
+    r = 0.05 + 0.20 * rng.random(n)  # uniform in r: Sigma ~ 1/r
+    phi = 2 * np.pi * rng.random(n)
+    vk = np.sqrt(0.5 / r)
+    cs = 0.08 * vk
+    x = np.stack([r * np.cos(phi), r * np.sin(phi), (cs * r / vk) * rng.standard_normal(n)], axis=1)
+    m = np.full(n, 1.0 / n)
+    hh = np.full(n, h)
+    rho = m / (np.pi * h ** 3)  # the self term, W(0, h) = 1 / (pi h^3)
+    p = cKDTree(x).query_pairs(2 * h, output_type="ndarray")
+    q = np.linalg.norm(x[p[:, 0]] - x[p[:, 1]], axis=1) / h
+    w = np.where(q < 1, 1 - 1.5 * q * q + 0.75 * q ** 3, 0.25 * (2 - q) ** 3) / (np.pi * h ** 3)
+    np.add.at(rho, p[:, 0], m[p[:, 1]] * w)
+    np.add.at(rho, p[:, 1], m[p[:, 0]] * w)
+    return x, m, rho, cs, hh
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("snapshot")
+    ap.add_argument("snapshot", nargs="?")
+    ap.add_argument("--synthetic", type=int, default=0)
+    ap.add_argument("--h", type=float, default=0.01)
     ap.add_argument("--alpha-ss", type=float, default=1.0)
     ap.add_argument("--rmin", type=float, default=0.06)
     ap.add_argument("--rmax", type=float, default=0.22)
     a = ap.parse_args()
-    try:
-        f = h5py.File(a.snapshot, "r")
-        g = f["PartType0"]
-        x = g["Coordinates"][:]
-        m = g["Masses"][:]
-        rho = g["Density"][:]
-        cs = g["SoundSpeed"][:]
-        h = g["SmoothingLength"][:] if "SmoothingLength" in g else np.full(len(m), f["Header"].attrs["SmoothingLength"])
-        q = float(f["Header"].attrs["MassRatio"])
-    except (OSError, KeyError) as e:
-        sys.exit(f"{a.snapshot}: not a sphdisc snapshot with PartType0 Coordinates, Masses, Density, "
-                 f"SoundSpeed ({e})")
+    if a.synthetic:
+        x, m, rho, cs, h = synthetic_disc(a.synthetic, a.h)
+        q = 1.0
+        a.snapshot = f"synthetic disc of {a.synthetic} particles"
+    elif not a.snapshot:
+        sys.exit("viscous_stress_check.py: give a snapshot or --synthetic N")
+    else:
+        try:
+            f = h5py.File(a.snapshot, "r")
+            g = f["PartType0"]
+            x = g["Coordinates"][:]
+            m = g["Masses"][:]
+            rho = g["Density"][:]
+            cs = g["SoundSpeed"][:]
+            h = g["SmoothingLength"][:] if "SmoothingLength" in g else np.full(len(m), f["Header"].attrs["SmoothingLength"])
+            q = float(f["Header"].attrs["MassRatio"])
+        except (OSError, KeyError) as e:
+            sys.exit(f"{a.snapshot}: not a sphdisc snapshot with PartType0 Coordinates, Masses, Density, "
+                     f"SoundSpeed ({e})")
     m1 = 1.0 / (1.0 + q)
     n = len(m)
     rxy = np.hypot(x[:, 0], x[:, 1])
