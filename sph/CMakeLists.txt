@@ -14,6 +14,10 @@ target_include_directories(sphdisc_sph PUBLIC
 target_link_libraries(sphdisc_sph PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE sphdisc_internal tomlplusplus::tomlplusplus)
 target_compile_options(sphdisc_sph PRIVATE -Wall -Wextra)
+# The pair loops' blocks vectorise only if sqrt need not set errno and a
+# selected-away branch may be evaluated (no trap is observed): neither changes
+# any result.
+target_compile_options(sphdisc_sph PRIVATE -fno-math-errno -fno-trapping-math)
 if(MPI_CXX_FOUND)
   target_link_libraries(sphdisc_sph PUBLIC MPI::MPI_CXX)
   target_compile_definitions(sphdisc_sph PUBLIC SPHDISC_HAVE_MPI=1)

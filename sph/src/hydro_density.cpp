@@ -24,7 +24,20 @@ double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, cons
                      FloorCounts) {
   g.list.record(g.grid, p, i);
   double rho = p.mass[i] * s.W.W(0.0);
-  g.list.for_each(i, [&](std::size_t j, double, double, double, double r2) { rho += p.mass[j] * s.W.W(std::sqrt(r2)); });
+  // A block of terms at a time (the masses gathered, then a loop the compiler
+  // vectorises with the kernel in locals), added in the list's order.
+  const Kernel<K> W = s.W;
+  const double* mass = p.mass.data();
+  const NeighbourList::View v = g.list.view(i);
+  constexpr std::size_t kBlock = 32;
+  alignas(64) double m[kBlock], t[kBlock];
+  for (std::size_t base = 0; base < v.count; base += kBlock) {
+    const std::size_t n = std::min(kBlock, v.count - base);
+    for (std::size_t k = 0; k < n; ++k) m[k] = mass[v.j[base + k]];
+    const double* r2 = v.r2 + base;
+    for (std::size_t k = 0; k < n; ++k) t[k] = m[k] * W.W(std::sqrt(r2[k]));
+    for (std::size_t k = 0; k < n; ++k) rho += t[k];
+  }
   return rho;
 }
 

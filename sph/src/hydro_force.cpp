@@ -1,9 +1,129 @@
 // The force pass: per active particle, the sums over its neighbour pairs of
 // the terms in Terms (hydro_terms.hpp), the time-step limiter's gather, and
 // the Courant (and viscous) step limit.
+//
+// Where the density pass listed i's neighbours, the pressure and viscosity
+// terms are evaluated a block of listed pairs at a time (the neighbours'
+// fields gathered, then one loop without branches that the compiler
+// vectorises) and then added to i's sums one pair at a time in the list's
+// order: the same sums, bitwise, as evaluating pair by pair.
+#include <algorithm>
+#include <type_traits>
+
 #include "hydro_passes.hpp"
 
 namespace sphdisc::hydro_detail {
+namespace {
+
+template <class S>
+constexpr bool kGradH = std::is_same_v<typename S::Pair, GradHPair>;
+
+template <class S>
+inline NeighbourOf neighbour_of(const Particles& p, std::size_t j) {
+  return {p.density[j], p.pressure[j], p.sound_speed[j], kGradH<S> ? p.grad_h[j] : 1.0};
+}
+
+// What every pair of particle i needs of i.
+struct Own {
+  Centre ci;
+  PressureOf pr;
+  double c, vx, vy, vz;
+};
+
+// One pair's terms (pressure and artificial viscosity), its signal speed for
+// the Courant limit (0 unless it raises it: receding pairs do not) and for the
+// limiter; `valid` false where the pair contributes nothing.
+struct ListedPair {
+  PairTerms t;
+  double vsig_raise, v_sig;
+  bool valid;
+};
+template <class S, class Terms>
+inline ListedPair pair_terms(const S& s, double alpha, double beta, const Own& o, double dx, double dy, double dz,
+                             double r2, double h_j, double m_j, double vx_j, double vy_j, double vz_j,
+                             const NeighbourOf& nj) {
+  ListedPair out;
+  typename S::Pair g;
+  out.valid = s.pair(h_j, o.ci, r2, g);
+  const PairKinematics kin{dx, dy, dz, o.vx - vx_j, o.vy - vy_j, o.vz - vz_j, m_j};
+  PairViscosity av;
+  av.v_sig = std::max(o.c, nj.c);
+  if constexpr (Terms::kArtificialViscosity) av = artificial_viscosity(g, kin, o.c, nj.c, r2, alpha, beta);
+  out.v_sig = av.v_sig;
+  out.vsig_raise = av.approaching ? av.v_sig : 0.0;
+  out.t = pressure_terms(g, kin, o.pr, nj, av.eta, av.approaching);
+  return out;
+}
+
+constexpr std::size_t kBlock = 32;
+
+// i's listed pairs (r2 < r2max) a block at a time, into `sums`. The policy
+// and constants are copied into locals so that the compiler sees that the
+// block's stores cannot change them (else it keeps the loop scalar).
+template <class S, class Terms>
+void listed_pairs(Particles& p, const S& policy, const HydroConfig& c, const Own& own, const NeighbourList::View& v,
+                  double r2max, ForceSums& sums, double& vsig_max, LimiterGather& lim) {
+  const S s = policy;
+  const Own o = own;
+  const double alpha = c.alpha, beta = c.beta;
+  const double *mass = p.mass.data(), *rho = p.density.data(), *pre = p.pressure.data(),
+               *cs = p.sound_speed.data(), *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data(),
+               *hs = p.smoothing_length.data(), *omega = p.grad_h.data();
+  // The neighbours' fields, gathered (SoA), and each pair's terms.
+  alignas(64) double gm[kBlock], grho[kBlock], gp[kBlock], gc[kBlock], gvx[kBlock], gvy[kBlock], gvz[kBlock],
+      gh[kBlock], gomega[kBlock];
+  alignas(64) double tax[kBlock], tay[kBlock], taz[kBlock], tdu[kBlock], theat[kBlock], traise[kBlock],
+      tsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
+  for (std::size_t base = 0; base < v.count; base += kBlock) {
+    const std::size_t m = std::min(kBlock, v.count - base);
+    const std::uint32_t* jj = v.j + base;
+    const double *dx = v.dx + base, *dy = v.dy + base, *dz = v.dz + base, *r2 = v.r2 + base;
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t j = jj[k];
+      gm[k] = mass[j];
+      grho[k] = rho[j];
+      gp[k] = pre[j];
+      gc[k] = cs[j];
+      gvx[k] = vx[j];
+      gvy[k] = vy[j];
+      gvz[k] = vz[j];
+      if constexpr (kGradH<S>) {
+        gh[k] = hs[j];
+        gomega[k] = omega[j];
+      }
+    }
+#pragma GCC ivdep
+    for (std::size_t k = 0; k < m; ++k) {
+      const NeighbourOf nj{grho[k], gp[k], gc[k], kGradH<S> ? gomega[k] : 1.0};
+      const double h_j = kGradH<S> ? gh[k] : 0.0;
+      const ListedPair lp =
+          pair_terms<S, Terms>(s, alpha, beta, o, dx[k], dy[k], dz[k], r2[k], h_j, gm[k], gvx[k], gvy[k], gvz[k], nj);
+      const bool use = lp.valid & (r2[k] < r2max);
+      tax[k] = use ? lp.t.ax : 0.0;
+      tay[k] = use ? lp.t.ay : 0.0;
+      taz[k] = use ? lp.t.az : 0.0;
+      tdu[k] = use ? lp.t.du : 0.0;
+      theat[k] = use ? lp.t.heat : 0.0;
+      traise[k] = use ? lp.vsig_raise : 0.0;
+      tsig[k] = lp.v_sig;
+      tok[k] = use ? 1.0 : 0.0;
+    }
+    // In the list's order (adding 0 for a skipped pair leaves a sum as it is).
+    for (std::size_t k = 0; k < m; ++k) {
+      sums.ax += tax[k];
+      sums.ay += tay[k];
+      sums.az += taz[k];
+      sums.du += tdu[k];
+      sums.heat += theat[k];
+      vsig_max = std::max(vsig_max, traise[k]);
+    }
+    if (Terms::kPressure && c.limiter)
+      for (std::size_t k = 0; k < m; ++k)
+        if (tok[k] != 0.0) lim.visit(p, jj[k], c.courant * s.h_of(p, jj[k]), tsig[k]);
+  }
+}
+
+}  // namespace
 
 template <class S, class Terms>
 void force_pass(Particles& p, const typename S::Search& search, const S& s, ViscousState& vs,
@@ -17,8 +137,7 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
     const Centre ci = s.centre(p, i);
     const double rho_i = p.density[i], p_i = p.pressure[i], c_i = p.sound_speed[i];
     const double Pi = p_i / (rho_i * rho_i);
-    const PressureOf own{rho_i, p_i, Pi, s.pressure_factor(p, i, Pi)};
-    const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
+    const Own own{ci, {rho_i, p_i, Pi, s.pressure_factor(p, i, Pi)}, c_i, p.vx[i], p.vy[i], p.vz[i]};
     ForceSums sums;
     double vsig_max = c_i;
     double Si[6] = {0, 0, 0, 0, 0, 0};
@@ -27,27 +146,31 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
       Si[3] = vs.sxy[i]; Si[4] = vs.sxz[i]; Si[5] = vs.syz[i];
     }
     LimiterGather lim;
-    s.pairs(search, p, i, ci, [&](std::size_t j, double dx, double dy, double dz, double r2) {
+    // One pair at a time: the pairs not listed, and every pair with the stress term.
+    auto one_pair = [&](std::size_t j, double dx, double dy, double dz, double r2) {
       typename S::Pair g;
       if (!s.pair(p, j, ci, r2, g)) return;
-      double v_sig = std::max(c_i, p.sound_speed[j]);
-      const PairKinematics kin{dx, dy, dz, vxi - p.vx[j], vyi - p.vy[j], vzi - p.vz[j], p.mass[j]};
-      double eta = 0.0;
-      bool approaching = false;
+      const PairKinematics kin{dx, dy, dz, own.vx - p.vx[j], own.vy - p.vy[j], own.vz - p.vz[j], p.mass[j]};
+      const NeighbourOf nj = neighbour_of<S>(p, j);
+      PairViscosity av;
+      av.v_sig = std::max(c_i, nj.c);
       if constexpr (Terms::kArtificialViscosity) {
-        const double v_dot_r = kin.v_dot_r();
-        if (v_dot_r < 0) {
-          approaching = true;
-          const double mu = pair::av_mu(g.h_ij(), v_dot_r, c_i, p.sound_speed[j], r2, g.xi_ij());
-          eta = pair::av_eta(mu, c.alpha, c.beta);
-          v_sig = pair::signal_speed(c_i, p.sound_speed[j], eta, -v_dot_r / g.r);
-          vsig_max = std::max(vsig_max, v_sig);
-        }
+        av = artificial_viscosity(g, kin, c_i, nj.c, r2, c.alpha, c.beta);
+        if (av.approaching) vsig_max = std::max(vsig_max, av.v_sig);
       }
-      if (Terms::kPressure && c.limiter) lim.visit(p, j, c.courant * g.h_j(), v_sig);
-      if constexpr (Terms::kPressure) add_pressure(g, kin, own, p, j, eta, approaching, sums);
+      if (Terms::kPressure && c.limiter) lim.visit(p, j, c.courant * g.h_j(), av.v_sig);
+      if constexpr (Terms::kPressure) pressure_terms(g, kin, own.pr, nj, av.eta, av.approaching).add_to(sums);
       if constexpr (Terms::kPhysicalViscosity) add_stress(g, kin, Si, vs, j, sums);
-    });
+    };
+    NeighbourList::View v;
+    double r2max;
+    if (Terms::kPressure && !Terms::kPhysicalViscosity && s.listed(search, i, ci, v, r2max)) {
+      if constexpr (Terms::kPressure && !Terms::kPhysicalViscosity)
+        listed_pairs<S, Terms>(p, s, c, own, v, r2max, sums, vsig_max, lim);
+      s.beyond_list(search, p, i, ci, one_pair);
+    } else {
+      s.pairs(search, p, i, ci, one_pair);
+    }
     if constexpr (Terms::kPressure) {
       if (c.limiter) p.tick_neighbour[i] = lim.shortest;
       store_forces<Terms::kPhysicalViscosity>(p, vs, c, i, ci.h, sums, vsig_max);

@@ -72,21 +72,36 @@ struct FixedH {
   void pairs(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
     gather(s, p, i, ci, f);
   }
+  // pairs() as i's listed pairs with r2 < r2max (all of them here), then
+  // beyond_list(); false where i has no list.
+  bool listed(const Search& s, std::size_t i, const Centre&, NeighbourList::View& v, double& r2max) const {
+    if (!s.list.has(i)) return false;
+    v = s.list.view(i);
+    r2max = HUGE_VAL;
+    return true;
+  }
+  template <class F>
+  void beyond_list(const Search&, const Particles&, std::size_t, const Centre&, F&&) const {}
   // m_j / rho_j grad_i W_ij / r_ij, the weight of Eq. 18.
   double weighted_gradient(double m_over_rho, double r, const Centre&) const {
     return m_over_rho * W.dW_dr(r) / r;
   }
   // p_i / (Omega_i rho_i^2): Omega = 1 with one h.
   double pressure_factor(const Particles&, std::size_t, double p_over_rho2) const { return p_over_rho2; }
-  // The pair's gradient; false where it contributes nothing (r = 0).
-  bool pair(const Particles&, std::size_t, const Centre&, double r2, Pair& g) const {
-    if (r2 <= 0) return false;
+  // The pair's gradient; false where it contributes nothing (r = 0). The
+  // form with h_j evaluates without branches (a block of pairs at once).
+  bool pair(double, const Centre&, double r2, Pair& g) const {
     g.r = std::sqrt(r2);
     g.f = W.dW_dr(g.r) / g.r;
     g.h = W.h;
     g.xi = xi;
-    return true;
+    return r2 > 0;
   }
+  bool pair(const Particles&, std::size_t, const Centre& ci, double r2, Pair& g) const {
+    if (r2 <= 0) return false;
+    return pair(W.h, ci, r2, g);
+  }
+  double h_of(const Particles&, std::size_t) const { return W.h; }
 };
 
 // W(r, h) = sigma_d / h^d w(r/h) for a per-particle h: the r derivative.
@@ -94,15 +109,20 @@ template <class K>
 struct KernelOfH {
   int dim;
   double sigma;
-  explicit KernelOfH(int d) : dim(d), sigma(K::sigma(d)) {}
+  // h^-d = h^-1 (h^-1 or 1) (h^-1 or 1), each factor chosen by weights of 0
+  // and 1 (exact, and without a branch on d that would keep a loop over
+  // pairs scalar).
+  double w2, u2, w3, u3;
+  explicit KernelOfH(int d)
+      : dim(d), sigma(K::sigma(d)), w2(d >= 2), u2(d < 2), w3(d >= 3), u3(d < 3) {}
   double inv_pow(double inv_h) const {  // h^-d, d <= 3
-    return dim == 1 ? inv_h : dim == 2 ? inv_h * inv_h : inv_h * inv_h * inv_h;
+    return inv_h * (inv_h * w2 + u2) * (inv_h * w3 + u3);
   }
   // dW/dr / r (the factor of r_ij in grad W), zero outside the support.
   double grad_over_r(double r, double inv_h) const {
     const double q = r * inv_h;
-    if (q >= K::kSupport || r <= 0) return 0.0;
-    return sigma * inv_pow(inv_h) * inv_h * K::dw_dq(q) / r;
+    const double g = sigma * inv_pow(inv_h) * inv_h * K::dw_dq(q) / r;
+    return ((q >= K::kSupport) | (r <= 0)) ? 0.0 : g;
   }
 };
 
@@ -141,6 +161,19 @@ struct AdaptiveH {
     s.list.for_each_closer(i, radius * radius, f);
     s.levels.scatter(p, i, radius, f);
   }
+  // pairs() as i's listed pairs with r2 < r2max (the gather part), then
+  // beyond_list() (the scatter search); false where i has no list.
+  bool listed(const Search& s, std::size_t i, const Centre& ci, NeighbourList::View& v, double& r2max) const {
+    if (!s.list.has(i)) return false;
+    v = s.list.view(i);
+    const double radius = K::kSupport * ci.h;
+    r2max = radius * radius;
+    return true;
+  }
+  template <class F>
+  void beyond_list(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
+    s.levels.scatter(p, i, K::kSupport * ci.h, f);
+  }
   double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {
     return m_over_rho * W.grad_over_r(r, ci.inv_h);
   }
@@ -149,15 +182,19 @@ struct AdaptiveH {
     return p.pressure[i] / (p.grad_h[i] * p.density[i] * p.density[i]);
   }
   // False where neither support reaches (a superset of pairs is searched).
-  bool pair(const Particles& p, std::size_t j, const Centre& ci, double r2, Pair& g) const {
+  bool pair(double h_j, const Centre& ci, double r2, Pair& g) const {
     g.r = std::sqrt(r2);
     g.hi = ci.h;
-    g.hj = p.smoothing_length[j];
+    g.hj = h_j;
     g.fi = W.grad_over_r(g.r, ci.inv_h);
     g.fj = W.grad_over_r(g.r, 1.0 / g.hj);
     g.xi_factor = xi_factor;
-    return !(g.fi == 0.0 && g.fj == 0.0);
+    return std::abs(g.fi) + std::abs(g.fj) > 0.0;  // fi or fj non-zero, as arithmetic (vectorises)
   }
+  bool pair(const Particles& p, std::size_t j, const Centre& ci, double r2, Pair& g) const {
+    return pair(p.smoothing_length[j], ci, r2, g);
+  }
+  double h_of(const Particles& p, std::size_t j) const { return p.smoothing_length[j]; }
 };
 
 }  // namespace sphdisc::hydro_detail

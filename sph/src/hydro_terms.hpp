@@ -106,23 +106,63 @@ struct ForceSums {
   double heat = 0;  // the dissipative part of du (Particles::heating)
 };
 
+// What the pressure and viscosity terms of a pair read of neighbour j.
+struct NeighbourOf {
+  double rho, p, c;
+  double omega;  // Omega_j (grad-h only)
+};
+
+// One pair's contributions to i's sums (each added to its sum in the list's
+// order, so that a block of pairs evaluated at once sums as one pair at a time).
+struct PairTerms {
+  double ax = 0, ay = 0, az = 0, du = 0, heat = 0;
+  void add_to(ForceSums& s) const {
+    s.ax += ax;
+    s.ay += ay;
+    s.az += az;
+    s.du += du;
+    s.heat += heat;
+  }
+};
+
+// Eqs. 12-14 of a pair: eta_ij for approaching pairs (v_ij.r_ij < 0), 0 for
+// receding ones, and the pair's signal speed (the Courant limit's).
+struct PairViscosity {
+  double eta = 0;
+  bool approaching = false;
+  double v_sig;
+};
+template <class Pair>
+inline PairViscosity artificial_viscosity(const Pair& g, const PairKinematics& k, double c_i, double c_j, double r2,
+                                          double alpha, double beta) {
+  // Evaluated for every pair and selected (no branch: a block of pairs at once).
+  PairViscosity v;
+  const double v_dot_r = k.v_dot_r();
+  v.approaching = v_dot_r < 0;
+  const double mu = pair::av_mu(g.h_ij(), v_dot_r, c_i, c_j, r2, g.xi_ij());
+  const double eta = pair::av_eta(mu, alpha, beta);
+  v.eta = v.approaching ? eta : 0.0;
+  v.v_sig = v.approaching ? pair::signal_speed(c_i, c_j, eta, -v_dot_r / g.r) : std::max(c_i, c_j);
+  return v;
+}
+
 // Eqs. 7 and 14 with one h: -m_j (p_i/rho_i^2 + p_j/rho_j^2)(1 + eta_ij) grad_i W_ij;
 // and Eq. 9 for the gas pressure (the exact SPH form of -(p/rho) div v with
 // summation density) plus half the symmetric artificial-viscosity term, so
 // that sum m (eps + v^2/2) is conserved pair by pair.
-inline void add_pressure(const SymmetricPair& g, const PairKinematics& k, const PressureOf& i, const Particles& p,
-                         std::size_t j, double eta, bool approaching, ForceSums& s) {
+inline PairTerms pressure_terms(const SymmetricPair& g, const PairKinematics& k, const PressureOf& i,
+                                const NeighbourOf& j, double eta, bool approaching) {
+  PairTerms t;
   const double gx = g.f * k.dx, gy = g.f * k.dy, gz = g.f * k.dz;  // grad_i W_ij
-  const double P = pair::pressure_term(i.p, i.rho, p.pressure[j], p.density[j], eta);
-  s.ax -= k.m_j * P * gx;
-  s.ay -= k.m_j * P * gy;
-  s.az -= k.m_j * P * gz;
-  s.du += k.m_j * (i.Pi + 0.5 * (P - (i.Pi + p.pressure[j] / (p.density[j] * p.density[j])))) *
-          (k.vx * gx + k.vy * gy + k.vz * gz);
+  const double P = pair::pressure_term(i.p, i.rho, j.p, j.rho, eta);
+  t.ax = -(k.m_j * P * gx);
+  t.ay = -(k.m_j * P * gy);
+  t.az = -(k.m_j * P * gz);
+  t.du = k.m_j * (i.Pi + 0.5 * (P - (i.Pi + j.p / (j.rho * j.rho)))) * (k.vx * gx + k.vy * gy + k.vz * gz);
   // The dissipation alone: the artificial-viscosity half of that term.
-  if (approaching)
-    s.heat += 0.5 * k.m_j * eta * (i.Pi + p.pressure[j] / (p.density[j] * p.density[j])) *
-              (k.vx * gx + k.vy * gy + k.vz * gz);
+  t.heat = approaching ? 0.5 * k.m_j * eta * (i.Pi + j.p / (j.rho * j.rho)) * (k.vx * gx + k.vy * gy + k.vz * gz)
+                       : 0.0;
+  return t;
 }
 
 // The same with h_i and h_j and the grad-h terms (Price 2012 Eqs. 34-35 in the
@@ -133,22 +173,21 @@ inline void add_pressure(const SymmetricPair& g, const PairKinematics& k, const 
 // the artificial viscosity (Eq. 14, eta_ij of Eq. 13 at h_ij) on the mean kernel
 // gradient. Every pair term is antisymmetric, so momentum and total energy
 // are conserved pair by pair as with fixed h.
-inline void add_pressure(const GradHPair& g, const PairKinematics& k, const PressureOf& i, const Particles& p,
-                         std::size_t j, double eta, bool approaching, ForceSums& s) {
-  const double rho_j = p.density[j], p_j = p.pressure[j];
-  const double A_j = p_j / (p.grad_h[j] * rho_j * rho_j);
-  double f = i.A * g.fi + A_j * g.fj;
-  double e = i.A * g.fi;
-  if (approaching) {
-    const double av = eta * (i.Pi + p_j / (rho_j * rho_j)) * 0.5 * (g.fi + g.fj);
-    f += av;
-    e += 0.5 * av;
-    s.heat += 0.5 * k.m_j * av * k.v_dot_r();
-  }
-  s.ax -= k.m_j * f * k.dx;
-  s.ay -= k.m_j * f * k.dy;
-  s.az -= k.m_j * f * k.dz;
-  s.du += k.m_j * e * k.v_dot_r();
+inline PairTerms pressure_terms(const GradHPair& g, const PairKinematics& k, const PressureOf& i,
+                                const NeighbourOf& j, double eta, bool approaching) {
+  PairTerms t;
+  const double A_j = j.p / (j.omega * j.rho * j.rho);
+  const double f0 = i.A * g.fi + A_j * g.fj;
+  const double e0 = i.A * g.fi;
+  const double av = eta * (i.Pi + j.p / (j.rho * j.rho)) * 0.5 * (g.fi + g.fj);
+  const double f = approaching ? f0 + av : f0;
+  const double e = approaching ? e0 + 0.5 * av : e0;
+  t.heat = approaching ? 0.5 * k.m_j * av * k.v_dot_r() : 0.0;
+  t.ax = -(k.m_j * f * k.dx);
+  t.ay = -(k.m_j * f * k.dy);
+  t.az = -(k.m_j * f * k.dz);
+  t.du = k.m_j * e * k.v_dot_r();
+  return t;
 }
 
 // Eq. 20, m_j (t_i/rho_i^2 + t_j/rho_j^2) . grad_i W_ij, and the thermal-energy

@@ -17,21 +17,17 @@ struct M4CubicSpline {
   static double sigma(int dim) {
     return dim == 1 ? 2.0 / 3.0 : dim == 2 ? 10.0 / (7.0 * M_PI) : 1.0 / M_PI;
   }
+  // Both pieces evaluated and one selected: no branch, so that loops over
+  // blocks of pairs vectorise.
   static double w(double q) {
-    if (q < 1.0) return 1.0 - 1.5 * q * q + 0.75 * q * q * q;
-    if (q < 2.0) {
-      const double t = 2.0 - q;
-      return 0.25 * t * t * t;
-    }
-    return 0.0;
+    const double t = 2.0 - q;
+    const double inner = 1.0 - 1.5 * q * q + 0.75 * q * q * q, outer = 0.25 * t * t * t;
+    return q < 1.0 ? inner : (q < 2.0 ? outer : 0.0);
   }
   static double dw_dq(double q) {
-    if (q < 1.0) return -3.0 * q + 2.25 * q * q;
-    if (q < 2.0) {
-      const double t = 2.0 - q;
-      return -0.75 * t * t;
-    }
-    return 0.0;
+    const double t = 2.0 - q;
+    const double inner = -3.0 * q + 2.25 * q * q, outer = -0.75 * t * t;
+    return q < 1.0 ? inner : (q < 2.0 ? outer : 0.0);
   }
 };
 
@@ -41,14 +37,12 @@ struct WendlandC2 {
   static constexpr double kSupport = 2.0;
   static double sigma(int dim) { return dim == 2 ? 7.0 / (4.0 * M_PI) : 21.0 / (16.0 * M_PI); }
   static double w(double q) {
-    if (q >= 2.0) return 0.0;
     const double s = 0.5 * q, t = 1.0 - s;
-    return t * t * t * t * (1.0 + 4.0 * s);
+    return q >= 2.0 ? 0.0 : t * t * t * t * (1.0 + 4.0 * s);
   }
   static double dw_dq(double q) {  // d/dq = (1/2) d/ds
-    if (q >= 2.0) return 0.0;
     const double s = 0.5 * q, t = 1.0 - s;
-    return -10.0 * s * t * t * t;
+    return q >= 2.0 ? 0.0 : -10.0 * s * t * t * t;
   }
 };
 
@@ -57,14 +51,12 @@ struct WendlandC2Line {
   static constexpr double kSupport = 2.0;
   static double sigma(int) { return 5.0 / 8.0; }
   static double w(double q) {
-    if (q >= 2.0) return 0.0;
     const double s = 0.5 * q, t = 1.0 - s;
-    return t * t * t * (1.0 + 3.0 * s);
+    return q >= 2.0 ? 0.0 : t * t * t * (1.0 + 3.0 * s);
   }
   static double dw_dq(double q) {
-    if (q >= 2.0) return 0.0;
     const double s = 0.5 * q, t = 1.0 - s;
-    return -6.0 * s * t * t;
+    return q >= 2.0 ? 0.0 : -6.0 * s * t * t;
   }
 };
 

@@ -313,15 +313,24 @@ class NeighbourList {
       if (r2 < r2max) f(j, dx, dy, dz, r2);
     });
   }
+  // i's recorded pairs as arrays, in the scan's order (for loops over blocks
+  // of pairs).
+  struct View {
+    const std::uint32_t* j;
+    const double *dx, *dy, *dz, *r2;
+    std::size_t count;
+  };
+  View view(std::size_t i) const {
+    const Where w = where_[i];
+    const PairBuffer& b = buffers_[w.thread];
+    return {b.j.data() + w.start, b.dx.data() + w.start, b.dy.data() + w.start, b.dz.data() + w.start,
+            b.r2.data() + w.start, w.count};
+  }
   // f(j, dx, dy, dz, r2) over i's recorded neighbours, in the scan's order.
   template <class F>
   void for_each(std::size_t i, F&& f) const {
-    const Where w = where_[i];
-    const PairBuffer& b = buffers_[w.thread];
-    const std::uint32_t* j = b.j.data() + w.start;
-    const double *dx = b.dx.data() + w.start, *dy = b.dy.data() + w.start, *dz = b.dz.data() + w.start,
-                 *r2 = b.r2.data() + w.start;
-    for (std::uint32_t k = 0; k < w.count; ++k) f(static_cast<std::size_t>(j[k]), dx[k], dy[k], dz[k], r2[k]);
+    const View v = view(i);
+    for (std::size_t k = 0; k < v.count; ++k) f(static_cast<std::size_t>(v.j[k]), v.dx[k], v.dy[k], v.dz[k], v.r2[k]);
   }
   std::size_t pairs() const;  // recorded in all
 
