@@ -16,6 +16,12 @@ option(SPHDISC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 
 option(SPHDISC_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 option(SPHDISC_MPI "Run one simulation across processes with MPI when CMake finds it (Debian: libopenmpi-dev)" ON)
+# The pair loops at this CPU's vector width (AVX2, AVX-512): a binary that
+# runs only on CPUs with the same extensions (docs/performance.md).
+option(SPHDISC_NATIVE "Build for this machine's CPU (-march=native)" OFF)
+if(SPHDISC_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 if(SPHDISC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
