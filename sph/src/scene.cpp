@@ -276,12 +276,17 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 }
 
 KernelKind kernel_from_name(const std::string& name) {
-  if (name == "m4") return KernelKind::kM4CubicSpline;
-  if (name == "wendland_c2") return KernelKind::kWendlandC2;
-  throw InputError("kernel: expected \"m4\" or \"wendland_c2\", got \"" + name + "\"");
+  std::string expected;
+  for (const KernelNaming& k : kKernelNames) {
+    if (name == k.name) return k.kind;
+    expected += (expected.empty() ? "\"" : " or \"") + std::string(k.name) + "\"";
+  }
+  throw InputError("kernel: expected " + expected + ", got \"" + name + "\"");
 }
-const char* kernel_name(KernelKind k) {
-  return k == KernelKind::kM4CubicSpline ? "m4" : "wendland_c2";
+const char* kernel_name(KernelKind kind) {
+  for (const KernelNaming& k : kKernelNames)
+    if (k.kind == kind) return k.name;
+  return "unknown";
 }
 
 }  // namespace sphdisc

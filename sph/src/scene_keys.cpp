@@ -83,6 +83,12 @@ template <class T>
 KeyChoice opt(const char* name, T value) {
   return {name, code_of(value)};
 }
+// The kernels' choices, from their one list of names.
+std::vector<KeyChoice> kernel_choices() {
+  std::vector<KeyChoice> v;
+  for (const KernelNaming& k : kKernelNames) v.push_back(opt(k.name, k.kind));
+  return v;
+}
 template <auto M>
 SceneKey choice(const char* sec, const char* name, const char* def, std::vector<KeyChoice> choices,
                 const char* meaning) {
@@ -179,7 +185,7 @@ const std::vector<SceneKey> kKeys = {
                                   "nozzle layout only: density of the injected gas; mass flux rho pi R^2 v_inj (2-D: rho 2R v_inj), particle mass rho pi R^2 h / (number of injectors)")
         .only_where(nozzle_layout, "applies to layout = \"nozzle\" only"),
     // [sph]
-    choice<&S::kernel>("sph", "kernel", "m4", {opt("m4", K::kM4CubicSpline), opt("wendland_c2", K::kWendlandC2)},
+    choice<&S::kernel>("sph", "kernel", kernel_name(K::kM4CubicSpline), kernel_choices(),
                        "smoothing kernel (support 2h)"),
     number<&S::h>("sph", "h", 0.005, above(0, 1), "d12",
                   "smoothing length (fixed); with adaptive h the reference length (particle mass h^d, injectors, accretion radius, bounds)"),

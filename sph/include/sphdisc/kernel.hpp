@@ -8,7 +8,16 @@ namespace sphdisc {
 
 enum class KernelKind { kM4CubicSpline, kWendlandC2 };
 
-KernelKind kernel_from_name(const std::string& name);  // "m4" | "wendland_c2"
+// Each kernel's name in scenes ([sph] kernel), tables and labels: the one
+// list that kernel_from_name, kernel_name and the scene key's choices read.
+struct KernelNaming {
+  KernelKind kind;
+  const char* name;
+};
+inline constexpr KernelNaming kKernelNames[] = {{KernelKind::kM4CubicSpline, "m4"},
+                                                {KernelKind::kWendlandC2, "wendland_c2"}};
+
+KernelKind kernel_from_name(const std::string& name);  // InputError naming the choices if none matches
 const char* kernel_name(KernelKind k);
 
 // Monaghan & Lattanzio (1985) M4 cubic spline, the paper's baseline.
