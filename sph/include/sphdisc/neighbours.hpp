@@ -128,10 +128,6 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
 // One cell's candidates for particle i at (xi, yi, zi) all written to `out`,
 // the index advanced only for a neighbour (r2 < r2max, j != i), with the
 // expressions of scan's per-particle test (so the same pairs and values).
-// Two loops per chunk of candidates: the separations without a branch (the
-// minimum image as selects; a direction that is not periodic has an infinite
-// half-length, so it selects nothing), which the compiler vectorises, then the
-// compaction in place.
 inline void NeighbourGrid::compact_cell(const Particles& p, std::size_t cell, double xi, double yi, double zi,
                                         std::size_t i, double r2max, PairBuffer& out) const {
   const std::size_t b = cell_start_[cell], e = cell_start_[cell + 1];
@@ -139,43 +135,19 @@ inline void NeighbourGrid::compact_cell(const Particles& p, std::size_t cell, do
   std::size_t n = out.used;
   std::uint32_t* oj = out.j.data();
   double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
-  const double *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  const std::size_t* order = order_.data();
-  const double hx = periodic_[0] ? half_[0] : HUGE_VAL, hy = periodic_[1] ? half_[1] : HUGE_VAL,
-               hz = periodic_[2] ? half_[2] : HUGE_VAL;
-  const double lx = length_[0], ly = length_[1], lz = length_[2];
-  constexpr std::size_t kChunk = 64;
-  double keep[kChunk];
-  for (std::size_t cb = b; cb < e; cb += kChunk) {
-    const std::size_t m = std::min(kChunk, e - cb);
-    std::uint32_t* wj = oj + n;
-    double *wx = ox + n, *wy = oy + n, *wz = oz + n, *w2 = o2 + n;
-#pragma GCC ivdep
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t j = order[cb + k];
-      double dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
-      dx = dx > hx ? dx - lx : (dx < -hx ? dx + lx : dx);
-      dy = dy > hy ? dy - ly : (dy < -hy ? dy + ly : dy);
-      dz = dz > hz ? dz - lz : (dz < -hz ? dz + lz : dz);
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      wj[k] = static_cast<std::uint32_t>(j);
-      wx[k] = dx;
-      wy[k] = dy;
-      wz[k] = dz;
-      w2[k] = r2;
-      keep[k] = r2 < r2max ? 1.0 : 0.0;
-    }
-    // Forward, in place (the write index never passes the read index).
-    std::size_t w = n;
-    for (std::size_t k = 0; k < m; ++k) {
-      oj[w] = wj[k];
-      ox[w] = wx[k];
-      oy[w] = wy[k];
-      oz[w] = wz[k];
-      o2[w] = w2[k];
-      w += static_cast<std::size_t>((keep[k] != 0.0) & (wj[k] != i));
-    }
-    n = w;
+  for (std::size_t s = b; s < e; ++s) {
+    const std::size_t j = order_[s];
+    double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
+    if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
+    if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
+    if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    oj[n] = static_cast<std::uint32_t>(j);
+    ox[n] = dx;
+    oy[n] = dy;
+    oz[n] = dz;
+    o2[n] = r2;
+    n += static_cast<std::size_t>((r2 < r2max) & (j != i));
   }
   out.used = n;
 }
