@@ -59,13 +59,23 @@ int run(const Options& o) {
   std::optional<OutputClaim> claim;
   std::string out_dir = o.out;
   if (!o.resume.empty()) {
-    if (!o.set.empty()) throw InputError(o.resume + ": --set: a resumed run keeps the scene stored in its checkpoint");
+    // Only the end time may change on resume: no step before the old end reads it
+    // (outputs and diagnostics fall on the same times), so a run extended this way
+    // is the run that had the later end from the start.
+    for (const auto& s : o.set)
+      if (s.rfind("time.end=", 0) != 0)
+        throw InputError(o.resume + ": --set " + s +
+                         ": a resumed run keeps the scene stored in its checkpoint (only time.end=T may be raised)");
     if (o.overwrite) throw InputError(o.resume + ": --overwrite: a resumed run continues its own outputs");
-    claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
     std::vector<std::string> passed_over;
     resumed = load_newest_checkpoint(o.resume, &passed_over);
-    for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
+    for (const auto& s : o.set) resumed.scene.overrides.push_back(s);
     scene = scene_of(resumed);
+    if (!o.set.empty() && scene.end_time <= resumed.state.time)
+      throw InputError(o.resume + ": --set " + o.set.back() + ": the checkpoint is at t = " +
+                       std::to_string(resumed.state.time) + "; expected a later end time");
+    claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
+    for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
     ro.scene_source = resumed.scene;
     ro.resume = &resumed;
     out_dir = o.resume;
@@ -113,7 +123,7 @@ const sphdisc::app::Register reg{
        sub.add_option("--out", o->out, "output directory");
        sub.add_option("--resume", o->resume,
                       "continue the run in this directory from its newest intact checkpoint");
-       sub.add_option("--set", o->set, "override a scene value: section.key=value (repeatable)");
+       sub.add_option("--set", o->set, "override a scene value: section.key=value (repeatable; with --resume only time.end=T, to run on)");
        sub.add_option("--checkpoint-wall", o->checkpoint_wall_s,
                       "checkpoint every this many wall-clock seconds (0: off; default: [time] checkpoint_wall_s)")
            ->check(CLI::NonNegativeNumber);

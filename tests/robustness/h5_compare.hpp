@@ -6,6 +6,7 @@
 // two runs by design.
 #include <hdf5.h>
 
+#include <algorithm>
 #include <map>
 #include <string>
 #include <vector>
@@ -73,8 +74,9 @@ inline Content read_all(const std::string& path, std::string& err) {
 }  // namespace detail
 
 // Empty when the files hold the same objects with the same bytes; else the
-// first difference.
-inline std::string h5_difference(const std::string& a, const std::string& b) {
+// first difference. Items named in `ignore` ("path@attr", "path#data") are not compared.
+inline std::string h5_difference(const std::string& a, const std::string& b,
+                                 const std::vector<std::string>& ignore = {}) {
   std::string err;
   const auto ca = detail::read_all(a, err);
   const auto cb = detail::read_all(b, err);
@@ -83,6 +85,7 @@ inline std::string h5_difference(const std::string& a, const std::string& b) {
     return "different object/attribute counts: " + std::to_string(ca.items.size()) + " vs " +
            std::to_string(cb.items.size());
   for (const auto& [k, v] : ca.items) {
+    if (std::find(ignore.begin(), ignore.end(), k) != ignore.end()) continue;
     const auto it = cb.items.find(k);
     if (it == cb.items.end()) return k + ": only in " + a;
     if (it->second != v) return k + ": differs";

@@ -320,3 +320,51 @@ TEST(Checkpoint, ResumeOfADirectoryWithoutCheckpointsIsBadInput) {
   EXPECT_NE(r.err.find(dir.string()), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("no checkpoint"), std::string::npos) << r.err;
 }
+
+// A finished run continued to a later end (--resume DIR --set time.end=T): no
+// step before the old end read it, so the outputs are bitwise those of a run
+// given the later end from the start.
+TEST(Checkpoint, ResumeWithALaterEndTimeContinuesTheSameRun) {
+  const fs::path ref = scratch("ref_end"), run = scratch("end"), logs = scratch("logs_end");
+  ASSERT_EQ(test::run(simulate_args(ref), (logs / "ref").string()).rc, 0);
+  auto args = simulate_args(run);
+  args[7] = "time.end=2";  // the run ends half-way, as an earlier run with a shorter end
+  const auto a = test::run(args, (logs / "a").string());
+  ASSERT_EQ(a.rc, 0) << a.err;
+  ASSERT_EQ(snapshots_in(run).size(), 2u);  // t = 1, 2
+  auto args2 = resume_args(run);
+  args2.insert(args2.end(), {"--set", "time.end=4"});
+  const auto r = test::run(args2, (logs / "b").string());
+  ASSERT_EQ(r.rc, 0) << r.err;
+  // Snapshots written before the extension record the end time they were run with; nothing else
+  // differs, and the last one, written after it, is the reference's byte for byte.
+  const auto a_names = snapshots_in(ref), b_names = snapshots_in(run);
+  ASSERT_EQ(a_names, b_names);
+  ASSERT_EQ(a_names.size(), 4u);
+  for (const auto& name : a_names)
+    EXPECT_EQ(test::h5_difference((ref / name).string(), (run / name).string(), {"Parameters@time.end"}), "")
+        << name;
+  EXPECT_EQ(test::h5_difference((ref / a_names.back()).string(), (run / a_names.back()).string()), "");
+  EXPECT_EQ(test::slurp_without_comments((ref / "diagnostics.csv").string()),
+            test::slurp_without_comments((run / "diagnostics.csv").string()));
+}
+
+// Any other key, or an end not after the checkpoint, is refused in one line.
+TEST(Checkpoint, ResumeRefusesOtherOverridesAndAnEarlierEnd) {
+  const fs::path run = scratch("end_bad"), logs = scratch("logs_end_bad");
+  auto args = simulate_args(run);
+  args[7] = "time.end=0.5";
+  ASSERT_EQ(test::run(args, (logs / "a").string()).rc, 0);
+  auto other = resume_args(run);
+  other.insert(other.end(), {"--set", "sph.alpha=2"});
+  const auto r1 = test::run(other, (logs / "b").string());
+  EXPECT_EQ(r1.rc, 2);
+  EXPECT_NE(r1.err.find("sph.alpha=2"), std::string::npos) << r1.err;
+  EXPECT_NE(r1.err.find("only time.end"), std::string::npos) << r1.err;
+  auto early = resume_args(run);
+  early.insert(early.end(), {"--set", "time.end=0.1"});
+  const auto r2 = test::run(early, (logs / "c").string());
+  EXPECT_EQ(r2.rc, 2);
+  EXPECT_NE(r2.err.find("expected a later end time"), std::string::npos) << r2.err;
+  EXPECT_EQ(std::count(r2.err.begin(), r2.err.end(), '\n'), 1) << r2.err;
+}
