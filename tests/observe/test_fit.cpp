@@ -165,6 +165,77 @@ TEST(Fit, StatedErrorsCoverTheTruthAsOftenAsGaussianStatisticsSay) {
   }
 }
 
+// The same coverage for the emission laws, the instrument and the components' weights: every
+// exponent of the emissivity (density, temperature, radius, dissipation), the instrumental FWHM and
+// the secondary's strength free together with gamma and the scale, over 40 noise draws. The
+// constructed disc's laws are made separable: density follows its two spiral arms, the
+// temperature a one-armed pattern T = 2e4 K (1 + 0.4 sin(phi + 0.7)) (so T^a is not R^p), the
+// dissipation rate Q = R^-3 (1 + 0.8 cos 2 phi), and the face adds an S-wave of its own.
+// Tolerances as above: fraction within 1 sigma 0.683 +- 3 sqrt(0.683 x 0.317 / 40) = +-0.22, mean
+// squared pull 1 +- 3 sqrt(2/40) = +-0.67; an error a factor 2 too small (fraction 0.38, pull^2 4)
+// or too large (0.95, 0.25) fails both.
+TEST(Fit, EmissionLawErrorsCoverTheTruthAsOftenAsGaussianStatisticsSay) {
+  Synthetic s = synthetic(100, 12);
+  auto& snap = s.pr.snapshots.front();
+  snap.heating.resize(snap.size());
+  for (std::size_t i = 0; i < snap.size(); ++i) {
+    const double R = std::hypot(snap.x[i], snap.y[i]), phi = std::atan2(snap.y[i], snap.x[i]);
+    snap.heating[i] = std::pow(R, -3) * (1 + 0.8 * std::cos(2 * phi));
+    snap.internal_energy[i] = sphdisc::obstest::energy_of(snap, 2e4 * (1 + 0.4 * std::sin(phi + 0.7)));
+  }
+  // A coarser face (300 directions, ~100 lit points, for the data and the fit alike), a FWHM of
+  // 40 km/s (fewer bins per emitter) and no scan of gamma (tested above): the test is about the
+  // errors, and runs in seconds.
+  s.pr.secondary = ob::irradiated_secondary(snap.q, 300);
+  s.o.scan_gamma = false;
+  Params t = truth();
+  t[ob::kFitPhaseZero] = 0;
+  t[ob::kFitDensityExponent] = 1.0;
+  t[ob::kFitTemperatureExponent] = -1.0;
+  t[ob::kFitRadiusExponent] = -1.0;
+  t[ob::kFitDissipationExponent] = 0.5;
+  t[ob::kFitFwhm] = 40;
+  t[ob::kFitSecondary] = 0.2;
+  s.clean = ob::predict_fit_spectra(s.pr, s.o, t).flux;
+  double peak = 0;
+  for (double v : s.clean) peak = std::max(peak, v);
+  s.sigma = 0.05 * peak;
+  s.pr.sigma.assign(s.pr.sigma.size(), s.sigma);
+  // Starts off the truth by about an error or more; phase0 and the inclination stay fixed.
+  s.o.start = t;
+  s.o.start[ob::kFitGamma] = 30;
+  s.o.start[ob::kFitDensityExponent] = 0.8;
+  s.o.start[ob::kFitTemperatureExponent] = -0.8;
+  s.o.start[ob::kFitRadiusExponent] = -0.8;
+  s.o.start[ob::kFitDissipationExponent] = 0.4;
+  s.o.start[ob::kFitFwhm] = 34;
+  s.o.start[ob::kFitSecondary] = 0.15;
+  s.o.start[ob::kFitScale] = 1;
+  s.o.free = ob::parse_free_parameters(
+      "gamma=-200:200,scale,density_exponent=-3:4,temperature_exponent=-4:3,radius_exponent=-4:3,"
+      "dissipation_exponent=-2:3,fwhm=0:200,secondary=0:2");
+  const int draws = 40;
+  Params inside{}, pull2{};
+  for (int d = 0; d < draws; ++d) {
+    add_noise(s, 5000 + d);
+    const auto r = ob::fit_spectra(s.pr, s.o);
+    for (const auto& f : s.o.free) {
+      ASSERT_TRUE(std::isfinite(r.error[f.id]) && r.error[f.id] > 0) << ob::fit_parameter_names()[f.id];
+      const double z = (r.value[f.id] - t[f.id]) / r.error[f.id];
+      inside[f.id] += std::abs(z) <= 1;
+      pull2[f.id] += z * z;
+    }
+  }
+  for (const auto& f : s.o.free) {
+    SCOPED_TRACE(ob::fit_parameter_names()[f.id]);
+    const double frac = inside[f.id] / draws, spread = std::sqrt(0.6827 * 0.3173 / draws);
+    std::printf("%-21s within 1 sigma in %2.0f of %d draws; mean squared pull %.2f\n",
+                ob::fit_parameter_names()[f.id].c_str(), inside[f.id], draws, pull2[f.id] / draws);
+    EXPECT_NEAR(frac, 0.6827, 3 * spread);
+    EXPECT_NEAR(pull2[f.id] / draws, 1.0, 3 * std::sqrt(2.0 / draws));
+  }
+}
+
 // With sigma estimated, the errors are scaled by chi^2/dof: an assumed sigma twice the true one
 // gives the same errors (to sqrt(chi^2/dof) = 1 +- 1.5% for ~2200 dof) and the same fit.
 TEST(Fit, EstimatedSigmaIsRescaledByChi2PerDof) {
@@ -389,6 +460,25 @@ TEST(Fit, CommandWritesFitJsonAndRefusesUnknownParameter) {
   EXPECT_NE(err.find("unknown parameter 'tilt'"), std::string::npos) << err;
   EXPECT_LE(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_FALSE(fs::exists(dir / "bad" / "fit.json"));
+  // Bounds that exclude the start, and an observed set of two phases: one line each, no output.
+  std::ostringstream ab;
+  ab << "--out " << (dir / "bad_bounds").string() << " --free gamma=0:100,inclination=70:85 --inclination 65";
+  EXPECT_NE(run(ab.str(), &err), 0);
+  EXPECT_NE(err.find("--free inclination=70:85: the start 65 (--inclination) is outside the bounds"),
+            std::string::npos) << err;
+  EXPECT_LE(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(dir / "bad_bounds"));
+  {
+    Synthetic two = synthetic(50, 2);
+    add_noise(two, 9);
+    ob::write_trailed_spectra_fits((dir / "two.fits").string(), two.pr.observed, meta);
+    const auto r = test::run_sphdisc("fit " + (dir / "snap.h5").string() + " " + (dir / "two.fits").string() +
+                                     " --free gamma --inclination 65 --out " + (dir / "bad_two").string());
+    EXPECT_NE(r.rc, 0);
+    EXPECT_NE(r.err.find("at least 3 phases"), std::string::npos) << r.err;
+    EXPECT_LE(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "bad_two"));
+  }
 
   std::ostringstream g;
   g << "--out " << (dir / "good").string()
