@@ -85,7 +85,9 @@ class Objective {
     const double f = chi2(p);
     if (f < best_f_) best_f_ = f, best_p_ = p;
     const Eigen::VectorXd lb = lower(), ub = upper();
-    for (std::size_t k = 0; k < dim(); ++k) {
+    // The face's parameters first, while the cache still holds the disc at x: their differences
+    // then cost the face alone (the same values in any order).
+    for (std::size_t k : face_first_order()) {
       Eigen::VectorXd xp = x, xm = x;
       xp[k] = std::min(x[k] + 1e-3, ub[k]);
       xm[k] = std::max(x[k] - 1e-3, lb[k]);
@@ -93,6 +95,13 @@ class Objective {
       grad[k] = (chi2(pp) - chi2(pm)) / (xp[k] - xm[k]);
     }
     return f;
+  }
+  std::vector<std::size_t> face_first_order() const {
+    std::vector<std::size_t> order;
+    for (int pass = 0; pass < 2; ++pass)
+      for (std::size_t k = 0; k < dim(); ++k)
+        if (changes_disc(ids_[k]) == (pass == 1)) order.push_back(k);
+    return order;
   }
   double best_f() const { return best_f_; }
   const Params& best_p() const { return best_p_; }
@@ -263,7 +272,11 @@ FitResult fit_spectra(const FitProblem& pr, const FitOptions& o) {
   DiscCache cache;
   const TrailedSpectra m0 = predict_unscaled(pr, o, best, &cache);
   const auto& sw = obj.sw();
-  for (std::size_t c = 0; c < nf; ++c) {
+  std::vector<std::size_t> columns;  // the face's first, while the cache holds the disc at best
+  for (int pass = 0; pass < 2; ++pass)
+    for (std::size_t c = 0; c < nf; ++c)
+      if (changes_disc(o.free[c].id) == (pass == 1)) columns.push_back(c);
+  for (std::size_t c : columns) {
     const auto& f = o.free[c];
     if (f.id == kFitScale) {
       for (std::size_t i = 0; i < N; ++i) J(i, c) = -m0.flux[i] * sw[i];

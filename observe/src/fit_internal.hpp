@@ -25,6 +25,10 @@ struct DiscCache {
   Params key{};
   TrailedSpectra disc;
 };
+// Whether a parameter changes the disc's spectra (all but the face's and the scale do).
+inline bool changes_disc(int id) {
+  return id != kFitSecondary && id != kFitShadow && id != kFitPolar && id != kFitScale;
+}
 // Whether p and q give the same disc spectra (all but the face's parameters and the scale equal).
 bool same_disc(const Params& p, const Params& q);
 

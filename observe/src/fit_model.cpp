@@ -40,8 +40,7 @@ namespace fit_detail {
 // Model spectra at p without the flux scale, averaged over exposures and snapshots.
 bool same_disc(const Params& p, const Params& q) {
   for (int k = 0; k < kFitParameterCount; ++k)
-    if (k != kFitSecondary && k != kFitShadow && k != kFitPolar && k != kFitScale && p[k] != q[k])
-      return false;
+    if (changes_disc(k) && p[k] != q[k]) return false;
   return true;
 }
 
