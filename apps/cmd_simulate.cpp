@@ -15,6 +15,7 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
 #include "sphdisc/output.hpp"
+#include "sphdisc/processes.hpp"
 #include "sphdisc/scene.hpp"
 
 namespace {
@@ -47,6 +48,9 @@ struct Options {
 
 int run(const Options& o) {
   using namespace sphdisc;
+  // Under mpirun the processes run one simulation together (Spread); rank 0
+  // alone claims the folder, writes and prints.
+  const bool root = processes::is_root();
   if (o.scene.empty() == o.resume.empty())
     throw InputError("simulate: give either a scene file or --resume DIR (not both)");
   RunOptions ro;
@@ -54,6 +58,7 @@ int run(const Options& o) {
   ro.checkpoint_wall_s = o.checkpoint_wall_s;
   ro.checkpoint_interval = o.checkpoint_interval;
   ro.stop = &g_stop_signal;
+  ro.spread = true;
   Scene scene;
   Checkpoint resumed;
   std::optional<OutputClaim> claim;
@@ -61,15 +66,16 @@ int run(const Options& o) {
   if (!o.resume.empty()) {
     if (!o.set.empty()) throw InputError(o.resume + ": --set: a resumed run keeps the scene stored in its checkpoint");
     if (o.overwrite) throw InputError(o.resume + ": --overwrite: a resumed run continues its own outputs");
-    claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
+    if (root) claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
     std::vector<std::string> passed_over;
     resumed = load_newest_checkpoint(o.resume, &passed_over);
-    for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
+    if (root)
+      for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
     scene = scene_of(resumed);
     ro.scene_source = resumed.scene;
     ro.resume = &resumed;
     out_dir = o.resume;
-    std::printf("resuming %s at t = %.10g (step %zu)\n", resumed.path.c_str(), resumed.state.time,
+    if (root) std::printf("resuming %s at t = %.10g (step %zu)\n", resumed.path.c_str(), resumed.state.time,
                 resumed.state.steps);
   } else {
     std::error_code ec;
@@ -81,15 +87,16 @@ int run(const Options& o) {
     ss << in.rdbuf();
     ro.scene_source = {o.scene, ss.str(), o.set};
     scene = parse_scene(ro.scene_source.text, o.scene, o.set);
-    claim.emplace(OutputClaim::folder(o.out, {"simulate", o.scene, new_or_overwrite(o.overwrite)}));
+    if (root) claim.emplace(OutputClaim::folder(o.out, {"simulate", o.scene, new_or_overwrite(o.overwrite)}));
   }
   const MemoryEstimate m = estimate_memory(scene);
-  std::printf("memory: about %.1f MiB for up to %zu particles (%s); %.0f MiB available\n",
+  if (root) std::printf("memory: about %.1f MiB for up to %zu particles (%s); %.0f MiB available\n",
               m.bytes / 1048576.0, m.particles, m.basis.c_str(), m.available / 1048576.0);
   std::fflush(stdout);
   refuse_if_too_large(scene, m);
   install_stop_handlers();
   const auto summary = run_scene(scene, out_dir, ro);
+  if (!root) return summary.stopped_by_signal ? 128 + summary.stopped_by_signal : 0;
   if (summary.stopped_by_signal) {
     std::printf("stopped by signal %d at step %zu; checkpoint: %s (continue with: sphdisc simulate --resume %s)\n",
                 summary.stopped_by_signal, summary.steps, summary.last_checkpoint.c_str(), out_dir.c_str());
@@ -100,6 +107,7 @@ int run(const Options& o) {
               summary.final_particles, scene.end_time);
   for (const auto& s : summary.snapshots) std::printf("snapshot: %s\n", s.c_str());
   std::printf("diagnostics: %s\n", summary.diagnostics.c_str());
+  if (!summary.decomposition.empty()) std::printf("decomposition: %s\n", summary.decomposition.c_str());
   if (const std::string c = describe_clamps(summary.clamps); !c.empty())
     std::printf("floors, caps and limiter that acted (counts over the run, docs/robustness.md):\n%s", c.c_str());
   return 0;
@@ -122,6 +130,17 @@ const sphdisc::app::Register reg{
            ->check(CLI::NonNegativeNumber);
        sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_flag("--quiet", o->quiet, "no progress line");
-       return [o] { return run(*o); };
+       return [o] {
+         // One process's error would leave the others waiting in a collective:
+         // its message, then all processes ended together.
+         if (sphdisc::processes::size() < 2) return run(*o);
+         try {
+           return run(*o);
+         } catch (const sphdisc::Error& e) {
+           std::fprintf(stderr, "sphdisc: error: %s\n", e.what());
+           std::fflush(stderr);
+           sphdisc::processes::abort_all(static_cast<int>(e.code()));
+         }
+       };
      }}};
 }  // namespace

@@ -8,8 +8,45 @@
 
 namespace sphdisc {
 
+namespace {
+// Cell width >= radius. Keep the number of cells bounded by ~4N + 1e5 so a
+// few far-flung particles cannot blow up memory: wider cells stay correct.
+double cell_width(const double lo[3], const double hi[3], std::size_t n, double radius, const Domain& d) {
+  const int dim = d.dimensions;
+  double cell = radius;
+  for (int pass = 0; pass < 64; ++pass) {
+    double cells = 1;
+    for (int k = 0; k < 3; ++k) {
+      if (k >= dim) continue;
+      cells *= d.periodic[k] ? std::max(1.0, std::floor((hi[k] - lo[k]) / cell))
+                             : std::floor((hi[k] - lo[k]) / cell) + 1;
+    }
+    if (cells <= 4.0 * n + 1e5) break;
+    cell *= 1.25;
+  }
+  return cell;
+}
+}  // namespace
+
+double NeighbourGrid::widest_cell(const GridBounds& b, double radius, const Domain& d) {
+  double lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    const bool periodic = d.periodic[k] && k < d.dimensions;
+    lo[k] = periodic ? d.box_min[k] : b.lo[k];
+    hi[k] = periodic ? d.box_max[k] : b.hi[k];
+  }
+  const double cell = cell_width(lo, hi, b.n, radius, d);
+  double widest = cell;
+  for (int k = 0; k < d.dimensions && k < 3; ++k)
+    if (d.periodic[k]) {
+      const double len = hi[k] - lo[k];
+      widest = std::max(widest, len / std::max(1.0, std::floor(len / cell)));
+    }
+  return widest;
+}
+
 void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
-                          const std::vector<std::size_t>* subset) {
+                          const std::vector<std::size_t>* subset, const GridBounds* bounds) {
   radius_ = radius;
   radius_sq_ = radius * radius;
   dim_ = d.dimensions;
@@ -22,6 +59,9 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     if (periodic_[k]) {
       lo[k] = d.box_min[k];
       hi[k] = d.box_max[k];
+    } else if (bounds) {
+      lo[k] = bounds->lo[k];
+      hi[k] = bounds->hi[k];
     } else {
       double a = std::numeric_limits<double>::max(), b = -a;
 #pragma omp parallel for reduction(min : a) reduction(max : b)
@@ -34,19 +74,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
       hi[k] = b;
     }
   }
-  // Cell width >= radius. Keep the number of cells bounded by ~4N + 1e5 so a
-  // few far-flung particles cannot blow up memory: wider cells stay correct.
-  double cell = radius;
-  for (int pass = 0; pass < 64; ++pass) {
-    double cells = 1;
-    for (int k = 0; k < 3; ++k) {
-      if (k >= dim_) continue;
-      cells *= periodic_[k] ? std::max(1.0, std::floor((hi[k] - lo[k]) / cell))
-                            : std::floor((hi[k] - lo[k]) / cell) + 1;
-    }
-    if (cells <= 4.0 * n + 1e5) break;
-    cell *= 1.25;
-  }
+  const double cell = cell_width(lo, hi, bounds ? bounds->n : n, radius, d);
   for (int k = 0; k < 3; ++k) {
     lo_[k] = lo[k];
     length_[k] = hi[k] - lo[k];

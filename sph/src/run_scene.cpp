@@ -9,9 +9,11 @@
 #include <memory>
 #include <sstream>
 
+#include "domain_decomposition.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
 #include "sphdisc/output.hpp"
+#include "sphdisc/processes.hpp"
 
 namespace sphdisc {
 namespace {
@@ -77,28 +79,33 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
     return every > 0 ? (std::floor(t / every) + 1.0) * every : HUGE_VAL;
   };
 
+  // Spread over processes, rank 0 writes every file (from particles gathered
+  // to it) and the others none; all take each step and each gather together.
+  const Spread spread = opt.spread ? Spread::kAllProcesses : Spread::kThisProcess;
   std::unique_ptr<Simulation> sim_ptr;
   RunLoopState L;
   RunSummary out;
   if (opt.resume) {
-    sim_ptr = std::make_unique<Simulation>(scene, opt.resume->particles, opt.resume->state);
+    sim_ptr = std::make_unique<Simulation>(scene, opt.resume->particles, opt.resume->state, spread);
     L = opt.resume->loop;
-    remove_stale_temporaries(out_dir);
+    if (!sim_ptr->spread() || processes::is_root()) remove_stale_temporaries(out_dir);
     for (std::size_t k = 0; k < L.next_output; ++k) out.snapshots.push_back(snapshot_path(out_dir, k));
   } else {
-    sim_ptr = std::make_unique<Simulation>(scene);
+    sim_ptr = std::make_unique<Simulation>(scene, spread);
+    sim_ptr->gather_particles();
     L.rows = {sim_ptr->diagnostics(0.0)};
     L.next_diagnostics = scene.diagnostics_interval;
     L.next_checkpoint = next_multiple(0.0, ck_every);
   }
   Simulation& sim = *sim_ptr;
+  const bool writes = !sim.spread() || processes::is_root();
   out.diagnostics = (std::filesystem::path(out_dir) / "diagnostics.csv").string();
-  write_diagnostics_csv(out.diagnostics, L.rows);
+  if (writes) write_diagnostics_csv(out.diagnostics, L.rows);
 
   std::vector<std::string> written;  // checkpoints of this process, oldest first
   for (const auto& c : list_checkpoints(out_dir)) written.insert(written.begin(), c);
   auto checkpoint = [&] {
-    if (!have_source) return;
+    if (!have_source || !writes) return;
     const std::string path = (std::filesystem::path(out_dir) / checkpoint_file_name(sim.steps())).string();
     write_checkpoint(path, sim, L, source);
     out.last_checkpoint = path;
@@ -131,9 +138,17 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
   auto checked = [&](auto&& f) {
     try {
       f();
-    } catch (const HealthError& e) {
-      fail_health(e);
-    } catch (const RuntimeError& e) {  // a time-step that collapsed to zero inside step()
+    } catch (const RuntimeError& e) {  // health, or a time-step that collapsed to zero inside step()
+      if (sim.spread()) {
+        // The other processes may wait in a collective: the message, then
+        // every process ended at once (the last checkpoint resumes the run).
+        const auto cks = list_checkpoints(out_dir);
+        std::fprintf(stderr, "sphdisc: error: %s: process %d of %d: %s%s\n", scene.source.c_str(), processes::rank(),
+                     processes::size(), e.what(),
+                     cks.empty() ? "" : ("; last good checkpoint " + cks.front()).c_str());
+        std::fflush(stderr);
+        processes::abort_all(static_cast<int>(e.code()));
+      }
       fail_health(e);
     }
   };
@@ -152,6 +167,19 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       if (opt.after_step) opt.after_step(sim);
       check_health(sim);
     });
+    auto now = clock::now();
+    bool stop = opt.stop && *opt.stop != 0;
+    const bool due_sim = sim.time() >= L.next_checkpoint;
+    bool due_wall = ck_wall > 0 && std::chrono::duration<double>(now - last_checkpoint_wall).count() >= ck_wall;
+    if (sim.spread()) {  // one process's clock or signal decides for all
+      const bool w = due_wall, s = stop;
+      due_wall = DomainDecomposition::any_all(w);
+      stop = DomainDecomposition::any_all(s);
+    }
+    const bool writing = sim.time() >= L.next_diagnostics || sim.time() >= end ||
+                         (L.next_output < outputs.size() && sim.time() >= outputs[L.next_output]) ||
+                         ((due_sim || due_wall || stop) && sim.time() < end);
+    if (writing) sim.gather_particles();
     if (sim.time() >= L.next_diagnostics || sim.time() >= end) {
       const double span = sim.time() - L.t_last_diagnostics;
       const double rate = span > 0 ? (sim.counts().accreted - L.accreted_at_last) / span : 0.0;
@@ -160,18 +188,14 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       L.t_last_diagnostics = sim.time();
       while (L.next_diagnostics <= sim.time())
         L.next_diagnostics = static_cast<double>(++L.diagnostics_count) * scene.diagnostics_interval;
-      write_diagnostics_csv(out.diagnostics, L.rows);
+      if (writes) write_diagnostics_csv(out.diagnostics, L.rows);
     }
     if (L.next_output < outputs.size() && sim.time() >= outputs[L.next_output]) {
       const std::string path = snapshot_path(out_dir, L.next_output);
-      write_snapshot(path, sim);
+      if (writes) write_snapshot(path, sim);
       out.snapshots.push_back(path);
       ++L.next_output;
     }
-    const auto now = clock::now();
-    const bool stop = opt.stop && *opt.stop != 0;
-    const bool due_sim = sim.time() >= L.next_checkpoint;
-    const bool due_wall = ck_wall > 0 && std::chrono::duration<double>(now - last_checkpoint_wall).count() >= ck_wall;
     if ((due_sim || due_wall || stop) && sim.time() < end) {
       if (due_sim) L.next_checkpoint = next_multiple(sim.time(), ck_every);
       checkpoint();
@@ -182,12 +206,13 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       if (opt.progress) std::fprintf(stderr, "\n");
       break;
     }
+    now = clock::now();
     const double since = std::chrono::duration<double>(now - last_print).count();
-    if (opt.progress && (since >= opt.progress_interval_s || sim.time() >= end)) {
+    if (opt.progress && writes && (since >= opt.progress_interval_s || sim.time() >= end)) {
       const double steps_per_s = (sim.steps() - steps_at_print) / std::max(since, 1e-9);
       const double sim_per_s = (sim.time() - sim_at_print) / std::max(since, 1e-9);
       std::fprintf(stderr, "\rt = %.4g / %.4g | N = %zu | %.1f steps/s | dt = %.2e | ETA %s   ",
-                   sim.time(), end, sim.particles().size(), steps_per_s, sim.next_dt(),
+                   sim.time(), end, sim.total_particles(), steps_per_s, sim.next_dt(),
                    hms((end - sim.time()) / std::max(sim_per_s, 1e-30)).c_str());
       if (sim.time() >= end) std::fprintf(stderr, "\n");
       last_print = now;
@@ -195,15 +220,33 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       sim_at_print = sim.time();
     }
   }
-  if (!out.stopped_by_signal)
+  if (!out.stopped_by_signal && L.next_output < outputs.size()) {
+    sim.gather_particles();
     for (; L.next_output < outputs.size(); ++L.next_output) {  // end = 0: the initial state only
       const std::string path = snapshot_path(out_dir, L.next_output);
-      write_snapshot(path, sim);
+      if (writes) write_snapshot(path, sim);
       out.snapshots.push_back(path);
     }
+  }
   out.steps = sim.steps();
   out.clamps = sim.clamps();
-  out.final_particles = sim.particles().size();
+  out.final_particles = sim.total_particles();
+  if (const DecompositionCounts* c = sim.decomposition()) {
+    // Summed over the processes, per exchange (one per force evaluation).
+    const double per = 1.0 / static_cast<double>(std::max<std::uint64_t>(1, c->exchanges));
+    const double halo = static_cast<double>(DomainDecomposition::sum_all(c->halo_particles)) * per;
+    const double bytes = static_cast<double>(DomainDecomposition::sum_all(c->bytes)) * per;
+    const double msgs = static_cast<double>(DomainDecomposition::sum_all(c->messages)) * per;
+    const double moved = static_cast<double>(DomainDecomposition::sum_all(c->migrated)) * per;
+    const double worst = DomainDecomposition::max_all(c->imbalance);
+    char line[400];
+    std::snprintf(line, sizeof line,
+                  "%d processes: per force evaluation %.1f halo particles, %.1f migrated, %.0f bytes in %.1f messages "
+                  "(with the output gathers); %llu rebalances; load imbalance %.1f%% at the end",
+                  processes::size(), halo, moved, bytes, msgs, static_cast<unsigned long long>(c->rebalances),
+                  100.0 * worst);
+    out.decomposition = line;
+  }
   out.wall_s = std::chrono::duration<double>(clock::now() - t0).count();
   return out;
 }

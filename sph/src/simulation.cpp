@@ -5,8 +5,10 @@
 #include <cstdio>
 #include <limits>
 
+#include "domain_decomposition.hpp"
 #include "parallel_filter.hpp"
 #include "sphdisc/error.hpp"
+#include "sphdisc/processes.hpp"
 
 namespace sphdisc {
 
@@ -16,18 +18,20 @@ Units units_of(const Scene& s) {
 }
 }  // namespace
 
-Simulation::Simulation(const Scene& s) : Simulation(s, make_initial_particles(s, units_of(s))) {}
+Simulation::Simulation(const Scene& s, Spread spread)
+    : Simulation(s, make_initial_particles(s, units_of(s)), spread) {}
 
-Simulation::Simulation(const Scene& s, Particles initial)
+Simulation::Simulation(const Scene& s, Particles initial, Spread spread)
     : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(scene_domain(s)),
       hydro_(HydroConfig::from_scene(s)), p_(std::move(initial)) {
-  init();
+  init(spread);
 }
 
-Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& st)
+Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& st, Spread spread)
     : scene_(s), units_(units_of(s)), binary_{s.q()}, domain_(scene_domain(s)),
       hydro_(HydroConfig::from_scene(s)), p_(std::move(saved)) {
   init_frame();
+  spread_over_processes(spread);
   time_ = st.time;
   steps_ = st.steps;
   dt_next_ = st.dt_next;
@@ -51,12 +55,34 @@ void Simulation::init_frame() {
   particle_mass_ = injected_particle_mass(scene_, injectors_.size());
 }
 
-void Simulation::init() {
+void Simulation::spread_over_processes(Spread spread) {
+  if (spread != Spread::kAllProcesses || processes::size() < 2) return;
+  const auto refuse = [&](const std::string& what) {
+    throw InputError(scene_.source + ": " + what + " is not yet spread over processes: run it on one process");
+  };
+  if (scene_.block_steps) refuse("[time] stepping = \"block\" (--set time.stepping=global spreads)");
+  if (scene_.adaptive_h) refuse("[sph] smoothing = \"adaptive\"");
+  if (hydro_.config().viscous_split) refuse("[viscosity] integrator = \"rkl2\"");
+  dd_ = std::make_shared<DomainDecomposition>(domain_);
+  dd_->keep_share(p_);
+}
+
+void Simulation::gather_particles() {
+  if (dd_) dd_->gather_to_root(p_);
+}
+
+std::size_t Simulation::total_particles() const { return dd_ ? dd_->total() : p_.size(); }
+
+const DecompositionCounts* Simulation::decomposition() const { return dd_ ? &dd_->counts() : nullptr; }
+
+void Simulation::init(Spread spread) {
   init_frame();
   for (std::size_t i = 0; i < p_.size(); ++i) {
     p_.smoothing_length[i] = scene_.h;
     next_id_ = std::max<std::uint64_t>(next_id_, p_.id[i] + 1);
+    p_.order_key[i] = i;
   }
+  spread_over_processes(spread);
   apply_boundaries();
   compute_forces();
 }
@@ -88,17 +114,29 @@ void Simulation::external_acceleration(const ActiveSet* active) {
 
 void Simulation::compute_forces() {
   const double support = hydro_.support_radius();
-  if (scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0 && p_.size() > 1) {
-    // Cell order keeps neighbours close in memory (cache-friendly loops).
-    grid_.build(p_, support, domain_);
-    p_.permute(grid_.cell_order());
+  // Cell order keeps neighbours close in memory (cache-friendly loops).
+  const bool reorder = scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0;
+  if (dd_) {
+    // The passes that read a neighbour's result of an earlier pass set the
+    // halo's depth: density -> forces, or density -> stress -> forces.
+    const HydroConfig& c = hydro_.config();
+    dd_->exchange(p_, support, c.physical_viscosity && !c.viscous_split ? 3 : 2, reorder, grid_);
+    hydro_.compute(p_, grid_);
+    dd_->finish(p_, hydro_);
+  } else {
+    if (reorder && p_.size() > 1) {
+      grid_.build(p_, support, domain_);
+      assign_cell_order(grid_, p_);
+      p_.permute(grid_.cell_order());
+    }
+    if (!hydro_.adaptive_h()) grid_.build(p_, support, domain_);
+    hydro_.compute(p_, grid_);
   }
-  if (!hydro_.adaptive_h()) grid_.build(p_, support, domain_);
-  hydro_.compute(p_, grid_);
   add_hydro_clamps();
   particle_updates_ += p_.size();
   external_acceleration();
   time_step_limits(nullptr);
+  if (dd_) dt_next_ = dd_->min_all(dt_next_);  // a minimum: exact in any order
   check_update_limit();
 }
 
@@ -233,10 +271,11 @@ double Simulation::step(double t_stop) {
   apply_boundaries();
   n = p_.size();
   // v and eps at the end of the step from the half-step values and the current
-  // accelerations. Particles injected in this step (from first_injected_ on)
-  // start now: they keep their injection state and get their first half kick
+  // accelerations. Particles injected in this step (ids from
+  // first_injected_id_ on, wherever the force evaluation's reorder put them) start now: they keep their injection state and get their first half kick
   // when the next step opens, as under block steps.
   auto close_step = [&](bool closing) {
+    n = p_.size();  // spread: the force evaluation hands particles to other processes
     p_.vx = p_.vhx;
     p_.vy = p_.vhy;
     p_.vz = p_.vhz;
@@ -248,7 +287,9 @@ double Simulation::step(double t_stop) {
       p_.internal_energy[i] = std::max(u, floor);
       floored += u < floor;
     }
-    for (std::size_t i = first_injected_; i < n; ++i) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p_.id[i] < first_injected_id_) continue;
       p_.vx[i] = p_.vhx[i];
       p_.vy[i] = p_.vhy[i];
       p_.vz[i] = p_.vhz[i];
@@ -312,10 +353,14 @@ void Simulation::apply_boundaries() {
       }
     }
     if (acc + ej > 0) p_.compact(keep);  // serial, but only when particles leave
+    if (dd_) {
+      acc = dd_->sum_all(acc);
+      ej = dd_->sum_all(ej);
+    }
     counts_.accreted += acc;
     counts_.ejected += ej;
   }
-  first_injected_ = p_.size();
+  first_injected_id_ = next_id_;
   if (injectors_.empty()) return;
   // A new particle is made at an injector whenever no particle lies within h
   // of it (Sect. 3). Only particles near L1 can matter: collect them first.
@@ -323,19 +368,31 @@ void Simulation::apply_boundaries() {
   double reach = 0;
   for (const Injector& inj : injectors_) reach = std::max(reach, (inj.position - l1).norm());
   reach += 1.01 * scene_.h;
-  std::vector<std::size_t> near;
+  std::vector<std::size_t> near_index;
   parallel_filter(p_.size(), [&](std::size_t i) {
     return (Vec3(p_.x[i], p_.y[i], p_.z[i]) - l1).squaredNorm() < reach * reach;
-  }, near);
+  }, near_index);
+  std::vector<double> near;  // x, y, z of each
+  for (std::size_t i : near_index) near.insert(near.end(), {p_.x[i], p_.y[i], p_.z[i]});
+  // Spread: every process tests all near particles and so decides alike; rank
+  // 0 makes the new ones (the next force evaluation hands them to their owners).
+  if (dd_) near = dd_->all_gather(near);
+  const bool maker = !dd_ || dd_->rank() == 0;
   const double h2 = scene_.h * scene_.h;
   for (const Injector& inj : injectors_) {
     bool free = true;
-    for (std::size_t i : near)
-      if ((Vec3(p_.x[i], p_.y[i], p_.z[i]) - inj.position).squaredNorm() < h2) {
+    for (std::size_t k = 0; k < near.size(); k += 3)
+      if ((Vec3(near[k], near[k + 1], near[k + 2]) - inj.position).squaredNorm() < h2) {
         free = false;
         break;
       }
     if (!free) continue;
+    near.insert(near.end(), {inj.position.x(), inj.position.y(), inj.position.z()});
+    ++counts_.injected;
+    if (!maker) {
+      ++next_id_;
+      continue;
+    }
     const std::size_t k = p_.append();
     p_.x[k] = inj.position.x();
     p_.y[k] = inj.position.y();
@@ -351,8 +408,7 @@ void Simulation::apply_boundaries() {
     p_.u_half[k] = u_injection_;
     p_.smoothing_length[k] = scene_.h;
     p_.id[k] = next_id_++;
-    near.push_back(k);
-    ++counts_.injected;
+    p_.order_key[k] = injected_order(p_.id[k]);
   }
 }
 

@@ -130,6 +130,8 @@ class Hydro {
   const ViscousState& viscous() const { return visc_; }
   // The floors that bound in the last compute() or compute_density().
   const HydroFloors& floors() const { return floors_; }
+  // Particle i's neighbours in the last density pass (a measure of its cost).
+  std::size_t neighbour_count(std::size_t i) const { return list_.count(i); }
   // Fixed h: the kernel support 2h, the width of the caller's grid. With
   // adaptive h the caller's grid is not used (Hydro bins by h itself).
   double support_radius() const { return 2.0 * cfg_.h; }

@@ -39,13 +39,29 @@ struct PairBuffer {
   }
 };
 
+// The box and particle count a grid's cells are laid out from: by default
+// those of the particles binned; a process holding part of a run gives the
+// whole run's (all-reduced), so that its cells are the single-process ones.
+struct GridBounds {
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  std::size_t n = 0;
+};
+
 class NeighbourGrid {
  public:
   // Bins the particles into cells of width >= `radius` (the kernel support 2h).
   // With `subset`, only those particle indices are binned (one level of a
-  // LevelGrid).
+  // LevelGrid); with `bounds`, the cells are those of that box and count.
   void build(const Particles& p, double radius, const Domain& domain,
-             const std::vector<std::size_t>* subset = nullptr);
+             const std::vector<std::size_t>* subset = nullptr, const GridBounds* bounds = nullptr);
+  // The widest cell of the grid build() would lay out for these bounds.
+  static double widest_cell(const GridBounds& bounds, double radius, const Domain& domain);
+  // The cell of position (x, y, z) (after build()).
+  std::size_t cell_of(double x, double y, double z) const {
+    return (static_cast<std::size_t>(cell_coord(2, z)) * n_[1] + cell_coord(1, y)) * n_[0] + cell_coord(0, x);
+  }
+  // First index in cell_order() of each cell, cell_count() + 1 of them.
+  const std::vector<std::size_t>& cell_starts() const { return cell_start_; }
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
@@ -299,6 +315,8 @@ class NeighbourList {
   // Forgets every list (keeping the buffers' memory) for n particles.
   void reset(std::size_t n);
   bool has(std::size_t i) const { return where_[i].count != kNone; }
+  // How many neighbours i's list holds (0 if none was recorded).
+  std::size_t count(std::size_t i) const { return i < where_.size() && has(i) ? where_[i].count : 0; }
   // Records i's neighbours (grid.collect) into the calling thread's buffer.
   void record(const NeighbourGrid& grid, const Particles& p, std::size_t i);
   // The calling thread's buffer, to fill directly, and i's list as its pairs

@@ -34,6 +34,9 @@ struct RunOptions {
   // Set (to the signal number) by a signal handler: after the current step the
   // loop writes a checkpoint and returns with RunSummary::stopped_by_signal.
   const volatile std::sig_atomic_t* stop = nullptr;
+  // One run over all processes of an MPI launch (Spread::kAllProcesses):
+  // rank 0 writes every file, from particles gathered at each output.
+  bool spread = false;
   // Called after every step, before the health check (a seam for tests).
   std::function<void(Simulation&)> after_step;
 };
@@ -47,6 +50,7 @@ struct RunSummary {
   int stopped_by_signal = 0;      // non-zero: stopped early by this signal, after a checkpoint
   std::string last_checkpoint;    // the newest checkpoint written, if any
   ClampCounts clamps;             // the run's floor counts (describe_clamps)
+  std::string decomposition;      // spread: processes, halo and balance figures (one line)
 };
 
 // Runs the scene from t = 0 (or from opt.resume) to its end, writing

@@ -3,6 +3,7 @@
 // boundaries and a second-order kick-drift-kick leapfrog.
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -97,16 +98,35 @@ int rkl2_stages(double ratio);
 // Lays down the particles of the scene's [initial] setup (none: empty).
 Particles make_initial_particles(const Scene& s, const Units& u);
 
+class DomainDecomposition;
+struct DecompositionCounts;
+
+// Whether a Simulation is one run spread over all processes of an MPI launch
+// (domain_decomposition.hpp; `sphdisc simulate` under mpirun) or a run of this
+// process alone (everything else, also under mpirun: ensembles of runs).
+enum class Spread { kThisProcess, kAllProcesses };
+
 class Simulation {
  public:
-  explicit Simulation(const Scene& s);
-  Simulation(const Scene& s, Particles initial);
+  explicit Simulation(const Scene& s, Spread spread = Spread::kThisProcess);
+  Simulation(const Scene& s, Particles initial, Spread spread = Spread::kThisProcess);
   // Resumes a saved run: `saved` holds every field as it was after a step
   // (forces, limits and half-step values included), so neither boundaries nor
   // forces are applied again here; the next step() is the one the saved run
-  // would have taken.
-  Simulation(const Scene& s, Particles saved, const SimulationState& state);
+  // would have taken. Spread: every process passes the whole saved set.
+  Simulation(const Scene& s, Particles saved, const SimulationState& state, Spread spread = Spread::kThisProcess);
   SimulationState state() const;
+
+  // Spread over several processes: particles() are this process's own, in the
+  // single-process order; gather_particles() (collective) brings all of them
+  // to rank 0 (none stay elsewhere) for diagnostics and files, until the next
+  // force evaluation hands them out again.
+  bool spread() const { return dd_ != nullptr; }
+  void gather_particles();
+  // Particles in the run (all processes) as of the last force evaluation.
+  std::size_t total_particles() const;
+  // Halo and migration counts of this process (nullptr on one process).
+  const DecompositionCounts* decomposition() const;
 
   // Advances by one step of the global time-step (the minimum of the
   // per-particle limits, capped so as not to overrun `t_stop`). Returns dt.
@@ -154,7 +174,7 @@ class Simulation {
   DiagnosticsRow diagnostics(double accretion_rate) const;
 
  private:
-  void init();
+  void init(Spread spread);
   void init_frame();         // what init() derives from the scene alone
   void apply_boundaries();   // accretion, ejection, injection (at synchronised time)
   void compute_forces();     // grid, hydro, external field, time-step limits
@@ -184,7 +204,7 @@ class Simulation {
   std::vector<Injector> injectors_;
   BoundaryCounts counts_;
   ClampCounts clamps_;
-  std::size_t first_injected_ = 0;  // index of the first particle the last apply_boundaries() made
+  std::uint64_t first_injected_id_ = 0;  // id of the first particle the last apply_boundaries() made
   double particle_mass_ = 0;
   double u_injection_ = 0;
   double time_ = 0;
@@ -197,6 +217,9 @@ class Simulation {
   std::uint64_t viscous_stages_ = 0;
   void check_update_limit() const;
   bool coriolis_ = false;
+  // Spread runs only (shared, not copied: a spread Simulation is never copied).
+  std::shared_ptr<DomainDecomposition> dd_;
+  void spread_over_processes(Spread spread);
 };
 
 }  // namespace sphdisc

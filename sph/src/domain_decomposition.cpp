@@ -1,0 +1,425 @@
+#include "domain_decomposition.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+#include "sphdisc/error.hpp"
+#include "sphdisc/processes.hpp"
+
+#ifdef SPHDISC_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace sphdisc {
+
+void assign_cell_order(const NeighbourGrid& grid, Particles& p) {
+  const auto& start = grid.cell_starts();
+  const auto& order = grid.cell_order();
+  const std::size_t ncell = grid.cell_count();
+  constexpr std::uint64_t kPlace = 24;  // bits for the place in a cell
+  if (ncell >= (std::uint64_t{1} << (62 - kPlace))) throw RuntimeError("cell order: more than 2^38 cells");
+  for (std::size_t c = 0; c < ncell; ++c)
+    if (start[c + 1] - start[c] >= (std::uint64_t{1} << kPlace))
+      throw RuntimeError("cell order: more than 2^24 particles in one cell");
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < ncell; ++c) {
+    for (std::size_t s = start[c]; s < start[c + 1]; ++s)
+      p.order_key[order[s]] = (std::uint64_t{1} << 62) | (static_cast<std::uint64_t>(c) << kPlace) | (s - start[c]);
+  }
+}
+
+namespace {
+
+// Every field travels: a halo particle is a whole copy, a migrated one moves.
+constexpr std::size_t kParticleBytes = 0
+#define SPHDISC_SIZE(type, name, ...) +sizeof(type)
+    SPHDISC_PARTICLE_FIELDS(SPHDISC_SIZE)
+#undef SPHDISC_SIZE
+    ;
+
+void pack(const Particles& p, std::size_t i, std::vector<unsigned char>& out) {
+  const std::size_t at = out.size();
+  out.resize(at + kParticleBytes);
+  unsigned char* o = out.data() + at;
+#define SPHDISC_PACK(type, name, ...)            \
+  std::memcpy(o, &p.name[i], sizeof(type));    \
+  o += sizeof(type);
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_PACK)
+#undef SPHDISC_PACK
+}
+
+// Appends the particles packed in `in`; returns how many.
+std::size_t unpack(const std::vector<unsigned char>& in, Particles& p) {
+  const std::size_t count = in.size() / kParticleBytes, base = p.size();
+  p.resize(base + count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const unsigned char* o = in.data() + k * kParticleBytes;
+#define SPHDISC_UNPACK(type, name, ...)              \
+  std::memcpy(&p.name[base + k], o, sizeof(type)); \
+  o += sizeof(type);
+    SPHDISC_PARTICLE_FIELDS(SPHDISC_UNPACK)
+#undef SPHDISC_UNPACK
+  }
+  return count;
+}
+
+// The permutation that sorts the array by order (keys are unique).
+std::vector<std::size_t> order_by_key(const Particles& p) {
+  std::vector<std::size_t> perm(p.size());
+  std::iota(perm.begin(), perm.end(), std::size_t{0});
+  if (!std::is_sorted(p.order_key.begin(), p.order_key.end()))
+    std::sort(perm.begin(), perm.end(), [&](std::size_t a, std::size_t b) { return p.order_key[a] < p.order_key[b]; });
+  return perm;
+}
+
+template <class T>
+void permute_vector(std::vector<T>& v, const std::vector<std::size_t>& perm) {
+  std::vector<T> t(v.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) t[i] = v[perm[i]];
+  v.swap(t);
+}
+
+// Morton key: the bits of the coarse cell's coordinates interleaved.
+std::uint64_t morton(const int c[3], int dim) {
+  std::uint64_t key = 0;
+  for (int bit = 0; bit < 21; ++bit)
+    for (int k = 0; k < dim; ++k) key |= static_cast<std::uint64_t>((c[k] >> bit) & 1) << (bit * dim + k);
+  return key;
+}
+
+bool identity(const std::vector<std::size_t>& perm) {
+  for (std::size_t i = 0; i < perm.size(); ++i)
+    if (perm[i] != i) return false;
+  return true;
+}
+
+}  // namespace
+
+int DomainDecomposition::Coarse::coord(int k, double x) const {
+  int c = static_cast<int>(std::floor((x - lo[k]) / w[k]));
+  if (periodic[k]) {
+    c %= n[k];
+    if (c < 0) c += n[k];
+    return c;
+  }
+  return c < 0 ? 0 : (c >= n[k] ? n[k] - 1 : c);
+}
+
+DomainDecomposition::DomainDecomposition(const Domain& domain)
+    : domain_(domain), rank_(processes::rank()), size_(processes::size()) {}
+
+void DomainDecomposition::keep_share(Particles& p) const {
+  const std::size_t n = p.size();
+  const std::size_t lo = n * rank_ / size_, hi = n * (rank_ + 1) / size_;
+  std::vector<char> keep(n, 0);
+  for (std::size_t i = lo; i < hi; ++i) keep[i] = 1;
+  p.compact(keep);
+}
+
+#ifdef SPHDISC_HAVE_MPI
+
+double DomainDecomposition::min_all(double v) {
+  double r = v;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  return r;
+}
+
+std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) {
+  std::uint64_t r = v;
+  MPI_Allreduce(&v, &r, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+  return r;
+}
+
+double DomainDecomposition::max_all(double v) {
+  double r = v;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return r;
+}
+
+bool DomainDecomposition::any_all(bool v) {
+  int a = v ? 1 : 0, r = 0;
+  MPI_Allreduce(&a, &r, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  return r != 0;
+}
+
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const {
+  int mine = static_cast<int>(v.size());
+  std::vector<int> counts(size_), displ(size_, 0);
+  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + counts[r - 1];
+  std::vector<double> all(static_cast<std::size_t>(displ[size_ - 1] + counts[size_ - 1]));
+  MPI_Allgatherv(v.data(), mine, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+  return all;
+}
+
+std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b) {
+  std::vector<int> send(size_), recv(size_), sdispl(size_, 0), rdispl(size_, 0);
+  std::vector<unsigned char> flat;
+  for (int r = 0; r < size_; ++r) {
+    if (b[r].size() > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
+      throw RuntimeError("halo exchange: more than 1 GiB for one process");
+    send[r] = static_cast<int>(b[r].size());
+    sdispl[r] = static_cast<int>(flat.size());
+    flat.insert(flat.end(), b[r].begin(), b[r].end());
+    if (r != rank_ && send[r] > 0) {
+      ++counts_.messages;
+      counts_.bytes += b[r].size();
+    }
+  }
+  MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int r = 1; r < size_; ++r) rdispl[r] = rdispl[r - 1] + recv[r - 1];
+  std::vector<unsigned char> in(static_cast<std::size_t>(rdispl[size_ - 1] + recv[size_ - 1]));
+  MPI_Alltoallv(flat.data(), send.data(), sdispl.data(), MPI_BYTE, in.data(), recv.data(), rdispl.data(), MPI_BYTE,
+                MPI_COMM_WORLD);
+  return in;
+}
+
+void DomainDecomposition::gather_to_root(Particles& p) {
+  std::vector<unsigned char> mine;
+  mine.reserve(p.size() * kParticleBytes);
+  for (std::size_t i = 0; i < p.size(); ++i) pack(p, i, mine);
+  int n = static_cast<int>(mine.size());
+  std::vector<int> counts(size_), displ(size_, 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (rank_ != 0 && n > 0) {
+    ++counts_.messages;
+    counts_.bytes += mine.size();
+  }
+  std::vector<unsigned char> all;
+  if (rank_ == 0) {
+    for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + counts[r - 1];
+    all.resize(static_cast<std::size_t>(displ[size_ - 1] + counts[size_ - 1]));
+  }
+  MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+  p.resize(0);
+  if (rank_ != 0) return;
+  unpack(all, p);
+  const auto perm = order_by_key(p);
+  if (!identity(perm)) p.permute(perm);
+}
+
+#else
+
+double DomainDecomposition::min_all(double v) { return v; }
+std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) { return v; }
+bool DomainDecomposition::any_all(bool v) { return v; }
+double DomainDecomposition::max_all(double v) { return v; }
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const { return v; }
+std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b) {
+  return b[0];
+}
+void DomainDecomposition::gather_to_root(Particles&) {}
+
+#endif
+
+int DomainDecomposition::owner(const Particles& p, std::size_t i) const {
+  const double x[3] = {p.x[i], p.y[i], p.z[i]};
+  int c[3] = {0, 0, 0};
+  for (int k = 0; k < domain_.dimensions; ++k) c[k] = coarse_.coord(k, x[k]);
+  return owner_[coarse_.cell(c)];
+}
+
+void DomainDecomposition::rebalance(const Particles& p, const GridBounds& b, double depth) {
+  // A coarse grid of cells at least `depth` wide over the run's bounds (the
+  // periodic box), at most 2^16 cells (each a unit of the balance).
+  Coarse g;
+  g.depth = depth;
+  const int dim = domain_.dimensions;
+  for (double width = depth;; width *= 1.25) {
+    std::size_t cells = 1;
+    for (int k = 0; k < dim; ++k) {
+      g.periodic[k] = domain_.periodic[k];
+      g.lo[k] = g.periodic[k] ? domain_.box_min[k] : b.lo[k];
+      const double len = g.periodic[k] ? domain_.box_max[k] - domain_.box_min[k] : b.hi[k] - b.lo[k];
+      g.n[k] = std::max(1, static_cast<int>(std::floor(len / width)));
+      g.w[k] = std::max(len / g.n[k], width);
+      cells *= static_cast<std::size_t>(g.n[k]);
+    }
+    if (cells <= 65536) break;
+  }
+  coarse_ = g;
+  const std::size_t ncell = static_cast<std::size_t>(g.n[0]) * g.n[1] * g.n[2];
+  // Each particle's cost from the last evaluation (the mean for those made since).
+  double known = 0;
+  for (float c : cost_) known += c;
+  const double fallback = cost_.empty() ? 1.0 : known / static_cast<double>(cost_.size());
+  std::vector<double> cost(ncell, 0.0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto it = std::lower_bound(cost_order_.begin(), cost_order_.end(), p.order_key[i]);
+    const double c = it != cost_order_.end() && *it == p.order_key[i] ? cost_[it - cost_order_.begin()] : fallback;
+    const double x[3] = {p.x[i], p.y[i], p.z[i]};
+    int cc[3] = {0, 0, 0};
+    for (int k = 0; k < dim; ++k) cc[k] = g.coord(k, x[k]);
+    cost[g.cell(cc)] += c;
+  }
+#ifdef SPHDISC_HAVE_MPI
+  MPI_Allreduce(MPI_IN_PLACE, cost.data(), static_cast<int>(ncell), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+#endif
+  // Cells in Morton order, cut into size_ runs of equal cost.
+  std::vector<std::pair<std::uint64_t, std::size_t>> keyed(ncell);
+  for (int z = 0; z < g.n[2]; ++z)
+    for (int y = 0; y < g.n[1]; ++y)
+      for (int x = 0; x < g.n[0]; ++x) {
+        const int c[3] = {x, y, z};
+        keyed[g.cell(c)] = {morton(c, dim), g.cell(c)};
+      }
+  std::sort(keyed.begin(), keyed.end());
+  const double total = std::accumulate(cost.begin(), cost.end(), 0.0);
+  owner_.assign(ncell, 0);
+  double before = 0;
+  for (std::size_t k = 0; k < ncell; ++k) {
+    const std::size_t c = keyed[k].second;
+    const double mid = total > 0 ? (before + 0.5 * cost[c]) / total : (k + 0.5) / static_cast<double>(ncell);
+    owner_[c] = std::min(size_ - 1, static_cast<int>(mid * size_));
+    before += cost[c];
+  }
+  balanced_ = true;
+  since_rebalance_ = 0;
+  ++counts_.rebalances;
+}
+
+void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid) {
+  ++counts_.exchanges;
+  // The run's bounds and count: the single-process grid's layout.
+  GridBounds b;
+#ifdef SPHDISC_HAVE_MPI
+  double ext[6];
+  for (int k = 0; k < 3; ++k) {
+    double lo = std::numeric_limits<double>::max(), hi = -lo;
+    const auto& c = k == 0 ? p.x : k == 1 ? p.y : p.z;
+    for (double v : c) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    ext[k] = lo;
+    ext[3 + k] = -hi;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, ext, 6, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  b.n = sum_all(p.size());
+  for (int k = 0; k < 3; ++k) {
+    b.lo[k] = b.n ? ext[k] : 0.0;
+    b.hi[k] = b.n ? -ext[3 + k] : 0.0;
+  }
+  // Load imbalance of the last evaluation.
+  double most = 0, sum = 0;
+  MPI_Allreduce(&local_cost_, &most, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Allreduce(&local_cost_, &sum, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  counts_.imbalance = sum > 0 ? most * size_ / sum - 1.0 : 0.0;
+#endif
+  total_ = b.n;
+  // Halo depth: every neighbour of every neighbour ... (`layers` passes), and
+  // whole grid cells around each owned particle (the reorder's cell places).
+  const double diagonal = std::sqrt(static_cast<double>(domain_.dimensions)) * NeighbourGrid::widest_cell(b, radius, domain_);
+  const double depth = std::max(layers * radius, diagonal) * (1.0 + 1e-9);
+  bool narrow = false;
+  for (int k = 0; k < domain_.dimensions; ++k) narrow = narrow || coarse_.w[k] < depth;
+  ++since_rebalance_;
+  if (!balanced_ || narrow || (counts_.imbalance > kRebalanceAbove && since_rebalance_ >= 5))
+    rebalance(p, b, std::max(depth, coarse_.depth));
+
+  // Migration: each particle to its owner.
+  std::vector<std::vector<unsigned char>> out(size_);
+  std::vector<char> keep(p.size(), 1);
+  std::size_t leaving = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int o = owner(p, i);
+    if (o == rank_) continue;
+    pack(p, i, out[o]);
+    keep[i] = 0;
+    ++leaving;
+  }
+  if (leaving) p.compact(keep);
+  counts_.migrated += unpack(exchange_bytes(out), p);
+  const std::size_t owned = p.size();
+
+  // Halo: copies of the owned particles within `depth` of a coarse cell of
+  // another process (cells are at least `depth` wide: the adjacent ones).
+  for (auto& o : out) o.clear();
+  const int dim = domain_.dimensions;
+  const double d2 = depth * depth;
+  std::vector<int> to;
+  for (std::size_t i = 0; i < owned; ++i) {
+    const double x[3] = {p.x[i], p.y[i], p.z[i]};
+    int c[3] = {0, 0, 0};
+    for (int k = 0; k < dim; ++k) c[k] = coarse_.coord(k, x[k]);
+    to.clear();
+    const int span[3] = {dim > 0 ? 1 : 0, dim > 1 ? 1 : 0, dim > 2 ? 1 : 0};
+    for (int oz = -span[2]; oz <= span[2]; ++oz)
+      for (int oy = -span[1]; oy <= span[1]; ++oy)
+        for (int ox = -span[0]; ox <= span[0]; ++ox) {
+          const int off[3] = {ox, oy, oz};
+          int nc[3] = {0, 0, 0};
+          double r2 = 0;
+          bool inside = true;
+          for (int k = 0; k < dim && inside; ++k) {
+            const Coarse& g = coarse_;
+            int ck = c[k] + off[k];
+            if (g.periodic[k]) ck = ((ck % g.n[k]) + g.n[k]) % g.n[k];
+            else if (ck < 0 || ck >= g.n[k]) inside = false;
+            nc[k] = ck;
+            if (!inside) break;
+            // Distance from x to the cell's interval (edge cells reach out
+            // without end: particles beyond the grid are clamped into them).
+            double a = g.lo[k] + ck * g.w[k], e = a + g.w[k];
+            if (!g.periodic[k] && ck == 0) a = -HUGE_VAL;
+            if (!g.periodic[k] && ck == g.n[k] - 1) e = HUGE_VAL;
+            auto gap = [&](double v) { return v < a ? a - v : (v > e ? v - e : 0.0); };
+            double dk = gap(x[k]);
+            if (g.periodic[k]) {
+              const double len = g.w[k] * g.n[k];
+              dk = std::min({dk, gap(x[k] - len), gap(x[k] + len)});
+            }
+            r2 += dk * dk;
+          }
+          if (!inside || r2 >= d2) continue;
+          const int o = owner_[coarse_.cell(nc)];
+          if (o != rank_ && std::find(to.begin(), to.end(), o) == to.end()) to.push_back(o);
+        }
+    for (int o : to) pack(p, i, out[o]);
+  }
+  counts_.halo_particles += unpack(exchange_bytes(out), p);
+  halo_.assign(p.size(), 1);
+  std::fill(halo_.begin(), halo_.begin() + owned, 0);
+
+  // Every array in the single-process relative order.
+  auto sort_by_key = [&] {
+    const auto perm = order_by_key(p);
+    if (identity(perm)) return;
+    p.permute(perm);
+    permute_vector(halo_, perm);
+  };
+  sort_by_key();
+  grid.build(p, radius, domain_, nullptr, &b);
+  if (reorder && b.n > 1) {
+    // Owned particles' cells are whole here (depth >= a cell's diagonal): their
+    // keys are those of the single-process reorder. The halo's are not, but
+    // keep its relative order within each cell, all that this evaluation reads.
+    assign_cell_order(grid, p);
+    p.permute(grid.cell_order());
+    permute_vector(halo_, grid.cell_order());
+    grid.build(p, radius, domain_, nullptr, &b);
+  }
+}
+
+void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
+  cost_order_.clear();
+  cost_.clear();
+  local_cost_ = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (halo_[i]) continue;
+    const double c = 1.0 + static_cast<double>(hydro.neighbour_count(i));
+    cost_order_.push_back(p.order_key[i]);
+    cost_.push_back(static_cast<float>(c));
+    local_cost_ += c;
+  }
+  std::vector<char> keep(halo_.size());
+  for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = !halo_[i];
+  p.compact(keep);
+  halo_.clear();
+}
+
+}  // namespace sphdisc

@@ -1,0 +1,107 @@
+#pragma once
+// One run spread over the processes of an MPI launch (docs/performance.md,
+// "Processes"). Every process holds the particles it owns, those in a range of
+// Morton keys of a coarse grid split by measured cost, and before each force
+// evaluation receives copies (the halo) of every particle within `depth` of
+// its domain. A process's array, owned and halo together, is kept sorted by
+// Particles::order_key, the key of a particle's place in the single-process array,
+// and its neighbour grid is laid out from the whole run's bounds: each owned
+// particle then finds the neighbours of the single-process run in the same
+// order and sums the same terms in the same order, so the results are
+// bitwise those of one process.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "sphdisc/hydro.hpp"
+#include "sphdisc/neighbours.hpp"
+#include "sphdisc/particles.hpp"
+
+namespace sphdisc {
+
+// Particles::order_key of a particle injected with this id: after every other
+// (injection appends), in id order.
+inline std::uint64_t injected_order(std::uint64_t id) { return (std::uint64_t{1} << 63) | id; }
+// The keys of the array sorted into the grid's cell order (Particles::permute
+// with grid.cell_order()): cell, then place in the cell. Set before the
+// permutation; for the particles whose cells the grid holds whole.
+void assign_cell_order(const NeighbourGrid& grid, Particles& p);
+
+// Counted over a run, on this process (for the scaling figures).
+struct DecompositionCounts {
+  std::uint64_t exchanges = 0;       // halo exchanges (one per force evaluation)
+  std::uint64_t halo_particles = 0;  // particle copies received as halo
+  std::uint64_t migrated = 0;        // particles received from their last owner
+  std::uint64_t bytes = 0;           // bytes sent (migration, halo, gathers)
+  std::uint64_t messages = 0;        // point-to-point messages with data sent
+  std::uint64_t rebalances = 0;
+  double imbalance = 0;              // max / mean - 1 of the measured cost, last exchange
+};
+
+class DomainDecomposition {
+ public:
+  // Rebalance when the most loaded process carries this much more than the
+  // mean cost (neighbour pairs + 1 per owned particle in the last density pass).
+  static constexpr double kRebalanceAbove = 0.10;
+
+  explicit DomainDecomposition(const Domain& domain);
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+
+  // Of particles every process holds alike (t = 0, a checkpoint), keeps this
+  // process's contiguous share; the first exchange moves them to their owners.
+  void keep_share(Particles& p) const;
+  // Before a force evaluation: each particle to its owner, then the halo
+  // within `depth` (the kernel support times the passes that read a
+  // neighbour's result, at least the diagonal of a grid cell) added, the
+  // array sorted by order_key and `grid` built on it with the run's bounds. With
+  // `reorder`, the keys are first renumbered in cell order and the array
+  // sorted by them (the single-process reorder).
+  void exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid);
+  // After the evaluation: the owned particles' cost (for the next balance),
+  // then the halo dropped.
+  void finish(Particles& p, const Hydro& hydro);
+  // All particles onto rank 0, in the single-process order; none elsewhere.
+  void gather_to_root(Particles& p);
+
+  // Collectives over the processes.
+  static double min_all(double v);
+  static std::uint64_t sum_all(std::uint64_t v);
+  static double max_all(double v);
+  static bool any_all(bool v);
+  std::vector<double> all_gather(const std::vector<double>& v) const;
+
+  std::size_t total() const { return total_; }  // particles in the run, at the last exchange
+  const DecompositionCounts& counts() const { return counts_; }
+
+ private:
+  struct Coarse {
+    int n[3] = {1, 1, 1};
+    double lo[3] = {0, 0, 0}, w[3] = {1, 1, 1};
+    bool periodic[3] = {false, false, false};
+    double depth = 0;
+    int coord(int k, double x) const;
+    std::size_t cell(const int c[3]) const {
+      return (static_cast<std::size_t>(c[2]) * n[1] + c[1]) * n[0] + c[0];
+    }
+  };
+  void rebalance(const Particles& p, const GridBounds& b, double depth);
+  int owner(const Particles& p, std::size_t i) const;
+  // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order.
+  std::vector<unsigned char> exchange_bytes(const std::vector<std::vector<unsigned char>>& buffers);
+
+  Domain domain_;
+  int rank_ = 0, size_ = 1;
+  std::size_t total_ = 0;
+  Coarse coarse_;
+  bool balanced_ = false;
+  std::uint64_t since_rebalance_ = 0;
+  std::vector<int> owner_;             // per coarse cell
+  std::vector<char> halo_;             // per local particle, between exchange() and finish()
+  std::vector<std::uint64_t> cost_order_;  // owned particles' keys at the last finish(), ascending
+  std::vector<float> cost_;            // and their costs
+  double local_cost_ = 0;
+  DecompositionCounts counts_;
+};
+
+}  // namespace sphdisc
