@@ -57,10 +57,11 @@ void Simulation::init_frame() {
 
 void Simulation::spread_over_processes(Spread spread) {
   if (spread != Spread::kAllProcesses || processes::size() < 2) return;
-  const auto refuse = [&](const std::string& what) {
-    throw InputError(scene_.source + ": " + what + " is not yet spread over processes: run it on one process");
+  const auto refuse = [&](const std::string& what, const std::string& or_else = "") {
+    throw InputError(scene_.source + ": " + what + " is not yet spread over processes: run it on one process" +
+                     or_else);
   };
-  if (scene_.block_steps) refuse("[time] stepping = \"block\" (--set time.stepping=global spreads)");
+  if (scene_.block_steps) refuse("[time] stepping = \"block\"", ", or with --set time.stepping=global");
   if (scene_.adaptive_h) refuse("[sph] smoothing = \"adaptive\"");
   if (hydro_.config().viscous_split) refuse("[viscosity] integrator = \"rkl2\"");
   dd_ = std::make_shared<DomainDecomposition>(domain_);

@@ -1,0 +1,159 @@
+// One run spread over processes (docs/performance.md, "Processes"): under
+// mpirun, `sphdisc simulate` on 2 and 3 processes writes the snapshots and
+// diagnostics of the single-process run bit for bit. No tolerance: every owned
+// particle sums the same neighbour terms in the same order as on one process
+// (the array kept in the single-process order, the grid laid out from the
+// whole run's bounds), the time-step is an all-reduced minimum (exact) and the
+// diagnostics' sums are taken on rank 0 over the gathered particles in the
+// single-process order. A wrong halo depth, a particle lost or duplicated in a
+// migration, a wrong order or a per-process time-step each change the bits.
+// Skipped when built without MPI or without mpirun on the PATH.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/process.hpp"
+#include "common/scratch.hpp"
+#include "robustness/h5_compare.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using test::scratch;
+
+std::string mpirun() {
+  static const std::string path = [] {
+    const auto r = test::shell("command -v mpirun");
+    std::string p = r.out;
+    while (!p.empty() && (p.back() == '\n' || p.back() == ' ')) p.pop_back();
+    return r.rc == 0 ? p : std::string();
+  }();
+  return path;
+}
+
+#define SKIP_WITHOUT_MPI()                                                    \
+  do {                                                                        \
+    if (!kBuiltWithMpi) GTEST_SKIP() << "built without MPI";                  \
+    if (mpirun().empty()) GTEST_SKIP() << "no mpirun on the PATH";            \
+  } while (0)
+
+#ifdef SPHDISC_HAVE_MPI
+constexpr bool kBuiltWithMpi = true;
+#else
+constexpr bool kBuiltWithMpi = false;
+#endif
+
+// `sphdisc simulate ARGS` on np processes (np = 1: plainly, as a user runs it
+// without mpirun), one thread each.
+test::Result simulate_on(int np, const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> cmd;
+  if (np > 1)
+    // Oversubscribed on a shared machine: waiting processes yield their core
+    // (without it each spins in MPI and a run takes three times as long).
+    cmd = {mpirun(), "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+           "--mca", "mpi_yield_when_idle", "1", "-np", std::to_string(np)};
+  cmd.push_back(SPHDISC_BINARY);
+  cmd.push_back("simulate");
+  cmd.insert(cmd.end(), args.begin(), args.end());
+  return test::run(cmd, log.string(), 1);
+}
+
+std::vector<std::string> snapshots_in(const fs::path& dir) {
+  std::vector<std::string> v;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("snapshot_", 0) == 0) v.push_back(e.path().filename().string());
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+void expect_same_outputs(const fs::path& ref, const fs::path& got, std::size_t snapshots) {
+  const auto a = snapshots_in(ref), b = snapshots_in(got);
+  ASSERT_EQ(a.size(), snapshots);
+  ASSERT_EQ(a, b);
+  for (const auto& name : a) {
+    EXPECT_EQ(test::h5_difference((ref / name).string(), (got / name).string()), "") << got / name;
+    EXPECT_GT(test::h5_item_count((ref / name).string()), 40u) << name;  // saw the content
+  }
+  EXPECT_EQ(test::slurp_without_comments((ref / "diagnostics.csv").string()),
+            test::slurp_without_comments((got / "diagnostics.csv").string()))
+      << got;
+}
+
+const std::string kSod = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml";
+const std::string kDefault = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
+
+// The default scene to t = 2 on global steps, its nozzle widened to 7
+// injectors: the stream crosses the Roche lobe (about 340 particles, 1000
+// steps), with injection near L1 and accretion at the primary both crossing
+// domain boundaries.
+std::vector<std::string> default_args(const fs::path& out) {
+  return {kDefault, "--out", out.string(), "--quiet", "--checkpoint-wall", "0",
+          "--set", "time.stepping=global", "--set", "time.end=2", "--set", "time.snapshot_interval=1",
+          "--set", "injection.nozzle_radius=0.015"};
+}
+
+}  // namespace
+
+// Sod's tube (400 particles in 1-D, to t = 0.2): the shock and the
+// rarefaction cross the domain boundaries.
+TEST(Decomposition, SodOnTwoAndThreeProcessesIsTheSingleProcessRun) {
+  SKIP_WITHOUT_MPI();
+  const fs::path logs = scratch("sod_logs");
+  std::vector<fs::path> out;
+  for (int np : {1, 2, 3}) {
+    out.push_back(scratch("sod_np" + std::to_string(np)));
+    const auto r = simulate_on(np, {kSod, "--out", out.back().string(), "--quiet"}, logs / std::to_string(np));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    if (np > 1) EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes"), std::string::npos) << r.out;
+  }
+  expect_same_outputs(out[0], out[1], 1);
+  expect_same_outputs(out[0], out[2], 1);
+}
+
+TEST(Decomposition, DefaultSceneOnTwoAndThreeProcessesIsTheSingleProcessRun) {
+  SKIP_WITHOUT_MPI();
+  const fs::path logs = scratch("default_logs");
+  std::vector<fs::path> out;
+  for (int np : {1, 2, 3}) {
+    out.push_back(scratch("default_np" + std::to_string(np)));
+    const auto r = simulate_on(np, default_args(out.back()), logs / std::to_string(np));
+    ASSERT_EQ(r.rc, 0) << r.err;
+  }
+  expect_same_outputs(out[0], out[1], 2);
+  expect_same_outputs(out[0], out[2], 2);
+}
+
+// A checkpoint holds the particles gathered in the single-process order, so a
+// run checkpointed on 2 processes resumes on 3 (or 1) as if never stopped.
+TEST(Decomposition, CheckpointOfTwoProcessesResumesOnThree) {
+  SKIP_WITHOUT_MPI();
+  const fs::path logs = scratch("resume_logs"), ref = scratch("resume_ref"), run = scratch("resume_run");
+  ASSERT_EQ(simulate_on(1, default_args(ref), logs / "ref").rc, 0);
+  auto args = default_args(run);
+  args.insert(args.end(), {"--checkpoint-every", "0.75"});  // at t = 0.75 and 1.5
+  const auto a = simulate_on(2, args, logs / "np2");
+  ASSERT_EQ(a.rc, 0) << a.err;
+  // Back to the state of a run stopped after its t = 1.5 checkpoint: the
+  // resumed run must write the last snapshot and diagnostics rows again.
+  fs::remove(run / "snapshot_001.h5");
+  const auto b = simulate_on(3, {"--resume", run.string(), "--quiet", "--checkpoint-wall", "0"}, logs / "np3");
+  ASSERT_EQ(b.rc, 0) << b.err;
+  EXPECT_NE(b.out.find("at t = 1.5"), std::string::npos) << b.out;
+  expect_same_outputs(ref, run, 2);
+}
+
+// What is not spread yet says so, on every process count, before any step.
+TEST(Decomposition, BlockStepsRefuseToSpread) {
+  SKIP_WITHOUT_MPI();
+  const fs::path out = scratch("block");
+  const auto r = simulate_on(2, {kSod, "--out", out.string(), "--quiet", "--set", "time.stepping=block"},
+                             scratch("block_logs") / "np2");
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.err.find("sod.toml: [time] stepping = \"block\" is not yet spread over processes"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(out / "snapshot_000.h5"));
+}
