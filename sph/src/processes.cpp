@@ -1,6 +1,7 @@
 #include "sphdisc/processes.hpp"
 
 #include <cstdlib>
+#include <initializer_list>
 
 #ifdef SPHDISC_HAVE_MPI
 #include <mpi.h>

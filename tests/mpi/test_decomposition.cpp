@@ -10,8 +10,12 @@
 // Skipped when built without MPI or without mpirun on the PATH.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -114,6 +118,24 @@ TEST(Decomposition, SodOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   expect_same_outputs(out[0], out[2], 1);
 }
 
+// A periodic box in 2-D with the physical viscosity in the step: halos across
+// the periodic faces, and three passes deep (density, stress, forces).
+TEST(Decomposition, PeriodicViscousShearOnTwoAndThreeProcessesIsTheSingleProcessRun) {
+  SKIP_WITHOUT_MPI();
+  const std::string scene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/shear-decay.toml";
+  const fs::path logs = scratch("shear_logs");
+  std::vector<fs::path> out;
+  for (int np : {1, 2, 3}) {
+    out.push_back(scratch("shear_np" + std::to_string(np)));
+    const auto r = simulate_on(np, {scene, "--out", out.back().string(), "--quiet", "--set", "time.end=0.05",
+                                    "--set", "time.snapshot_interval=0.05"},
+                               logs / std::to_string(np));
+    ASSERT_EQ(r.rc, 0) << r.err;
+  }
+  expect_same_outputs(out[0], out[1], 2);
+  expect_same_outputs(out[0], out[2], 2);
+}
+
 TEST(Decomposition, DefaultSceneOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   SKIP_WITHOUT_MPI();
   const fs::path logs = scratch("default_logs");
@@ -156,4 +178,38 @@ TEST(Decomposition, BlockStepsRefuseToSpread) {
   EXPECT_NE(r.err.find("sod.toml: [time] stepping = \"block\" is not yet spread over processes"), std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(out / "snapshot_000.h5"));
+}
+
+// One process killed (SIGKILL, no chance to clean up): mpirun ends the others
+// (no hang), and the run resumes from its last checkpoint on another process
+// count to the uninterrupted run's outputs.
+TEST(Decomposition, KilledProcessEndsTheRunWhichResumesOnAnotherCount) {
+  SKIP_WITHOUT_MPI();
+  const fs::path logs = scratch("kill_logs"), ref = scratch("kill_ref"), run = scratch("kill_run");
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(simulate_on(2, default_args(ref), logs / "ref").rc, 0);
+  const auto ref_time = std::chrono::steady_clock::now() - t0;
+  auto args = default_args(run);
+  args.insert(args.end(), {"--checkpoint-every", "0.25"});
+  std::vector<std::string> cmd = {mpirun(), "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+                                  "--mca", "mpi_yield_when_idle", "1", "-np", "2", SPHDISC_BINARY, "simulate"};
+  cmd.insert(cmd.end(), args.begin(), args.end());
+  const auto child = test::spawn(cmd, 1, (logs / "killed").string());
+  std::this_thread::sleep_for(ref_time * 0.6);
+  // A rank: a child of this mpirun (its pid, not a name).
+  const auto ranks = test::shell("pgrep -P " + std::to_string(child.pid));
+  int rc = 0;
+  if (test::exited(child, &rc) || ranks.rc != 0) GTEST_SKIP() << "the run finished before the kill (machine too fast)";
+  const pid_t rank = static_cast<pid_t>(std::stol(ranks.out));
+  kill(rank, SIGKILL);
+  const auto killed_at = std::chrono::steady_clock::now();
+  while (!test::exited(child, &rc)) {
+    ASSERT_LT(std::chrono::steady_clock::now() - killed_at, std::chrono::seconds(60)) << "mpirun did not end";
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_NE(rc, 0);
+  ASSERT_TRUE(fs::exists(run / "snapshot_000.h5"));
+  const auto b = simulate_on(3, {"--resume", run.string(), "--quiet", "--checkpoint-wall", "0"}, logs / "np3");
+  ASSERT_EQ(b.rc, 0) << b.err;
+  expect_same_outputs(ref, run, 2);
 }
