@@ -49,14 +49,16 @@ void check_health(const Simulation& sim) {
   SPHDISC_PARTICLE_FIELDS(SPHDISC_CHECK_FIELD)
 #undef SPHDISC_CHECK_FIELD
   if (p.size() > 0 && sim.next_dt() < s.min_dt) {
-    // Name the particle that sets the step: that is where to look.
+    // Name the particle that sets the step: that is where to look (spread
+    // over processes, the process that holds it says so).
     const auto it = std::min_element(p.dt_limit.begin(), p.dt_limit.end());
     const std::size_t i = static_cast<std::size_t>(it - p.dt_limit.begin());
-    throw HealthError(when(sim) + ": time-step " + num(sim.next_dt()) + " fell below [time] min_dt = " +
-                      num(s.min_dt) + " (limited by particle id " + std::to_string(p.id[i]) + ")");
+    if (!sim.spread() || *it <= sim.next_dt())
+      throw HealthError(when(sim) + ": time-step " + num(sim.next_dt()) + " fell below [time] min_dt = " +
+                        num(s.min_dt) + " (limited by particle id " + std::to_string(p.id[i]) + ")");
   }
-  if (p.size() > s.max_particles)
-    throw HealthError(when(sim) + ": " + std::to_string(p.size()) +
+  if (sim.total_particles() > s.max_particles)
+    throw HealthError(when(sim) + ": " + std::to_string(sim.total_particles()) +
                       " particles exceed [sph] max_particles = " + std::to_string(s.max_particles));
 }
 
