@@ -130,17 +130,7 @@ const sphdisc::app::Register reg{
            ->check(CLI::NonNegativeNumber);
        sphdisc::app::add_overwrite_flag(sub, o->overwrite);
        sub.add_flag("--quiet", o->quiet, "no progress line");
-       return [o] {
-         // One process's error would leave the others waiting in a collective:
-         // its message, then all processes ended together.
-         if (sphdisc::processes::size() < 2) return run(*o);
-         try {
-           return run(*o);
-         } catch (const sphdisc::Error& e) {
-           std::fprintf(stderr, "sphdisc: error: %s\n", e.what());
-           std::fflush(stderr);
-           sphdisc::processes::abort_all(static_cast<int>(e.code()));
-         }
-       };
-     }}};
+       return [o] { return run(*o); };
+     },
+     sphdisc::app::Processes::kAll}};
 }  // namespace
