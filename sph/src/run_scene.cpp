@@ -168,14 +168,15 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       check_health(sim);
     });
     auto now = clock::now();
-    bool stop = opt.stop && *opt.stop != 0;
+    int stop_signal = opt.stop ? static_cast<int>(*opt.stop) : 0;
     const bool due_sim = sim.time() >= L.next_checkpoint;
     bool due_wall = ck_wall > 0 && std::chrono::duration<double>(now - last_checkpoint_wall).count() >= ck_wall;
     if (sim.spread()) {  // one process's clock or signal decides for all
-      const bool w = due_wall, s = stop;
+      const bool w = due_wall;
       due_wall = DomainDecomposition::any_all(w);
-      stop = DomainDecomposition::any_all(s);
+      stop_signal = static_cast<int>(DomainDecomposition::max_all(stop_signal));
     }
+    const bool stop = stop_signal != 0;
     const bool writing = sim.time() >= L.next_diagnostics || sim.time() >= end ||
                          (L.next_output < outputs.size() && sim.time() >= outputs[L.next_output]) ||
                          ((due_sim || due_wall || stop) && sim.time() < end);
@@ -202,7 +203,7 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
       last_checkpoint_wall = clock::now();
     }
     if (stop) {
-      out.stopped_by_signal = static_cast<int>(*opt.stop);
+      out.stopped_by_signal = stop_signal;
       if (opt.progress) std::fprintf(stderr, "\n");
       break;
     }
