@@ -17,18 +17,18 @@
 namespace sphdisc {
 
 void assign_cell_order(const NeighbourGrid& grid, Particles& p) {
-  const auto& start = grid.cell_starts();
   const auto& order = grid.cell_order();
   const std::size_t ncell = grid.cell_count();
   constexpr std::uint64_t kPlace = 24;  // bits for the place in a cell
   if (ncell >= (std::uint64_t{1} << (62 - kPlace))) throw RuntimeError("cell order: more than 2^38 cells");
   for (std::size_t c = 0; c < ncell; ++c)
-    if (start[c + 1] - start[c] >= (std::uint64_t{1} << kPlace))
+    if (grid.cell_end(c) - grid.cell_begin(c) >= (std::uint64_t{1} << kPlace))
       throw RuntimeError("cell order: more than 2^24 particles in one cell");
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < ncell; ++c) {
-    for (std::size_t s = start[c]; s < start[c + 1]; ++s)
-      p.order_key[order[s]] = (std::uint64_t{1} << 62) | (static_cast<std::uint64_t>(c) << kPlace) | (s - start[c]);
+    const std::size_t b = grid.cell_begin(c);
+    for (std::size_t s = b; s < grid.cell_end(c); ++s)
+      p.order_key[order[s]] = (std::uint64_t{1} << 62) | (static_cast<std::uint64_t>(c) << kPlace) | (s - b);
   }
 }
 
@@ -393,7 +393,7 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     permute_vector(halo_, perm);
   };
   sort_by_key();
-  grid.build(p, radius, domain_, nullptr, &b);
+  grid.build(p, radius, domain_, nullptr, 0.0, &b);
   if (reorder && b.n > 1) {
     // Owned particles' cells are whole here (depth >= a cell's diagonal): their
     // keys are those of the single-process reorder. The halo's are not, but
@@ -401,7 +401,7 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     assign_cell_order(grid, p);
     p.permute(grid.cell_order());
     permute_vector(halo_, grid.cell_order());
-    grid.build(p, radius, domain_, nullptr, &b);
+    grid.build(p, radius, domain_, nullptr, 0.0, &b);
   }
 }
 

@@ -142,7 +142,6 @@ void Simulation::compute_forces() {
 }
 
 void Simulation::compute_forces(const ActiveSet& active) {
-  if (!hydro_.adaptive_h()) grid_.build(p_, hydro_.support_radius(), domain_);
   hydro_.compute(p_, grid_, &active);
   add_hydro_clamps();
   particle_updates_ += active.size();
@@ -272,9 +271,10 @@ double Simulation::step(double t_stop) {
   apply_boundaries();
   n = p_.size();
   // v and eps at the end of the step from the half-step values and the current
-  // accelerations. Particles injected in this step (ids from
-  // first_injected_id_ on, wherever the force evaluation's reorder put them) start now: they keep their injection state and get their first half kick
-  // when the next step opens, as under block steps.
+  // accelerations. Particles injected in this step (ids from first_injected_id_
+  // on, wherever the force evaluation's reorder put them) start now: they keep
+  // their injection state and get their first half kick when the next step
+  // opens, as under block steps.
   auto close_step = [&](bool closing) {
     n = p_.size();  // spread: the force evaluation hands particles to other processes
     p_.vx = p_.vhx;

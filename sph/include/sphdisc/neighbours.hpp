@@ -51,17 +51,29 @@ class NeighbourGrid {
  public:
   // Bins the particles into cells of width >= `radius` (the kernel support 2h).
   // With `subset`, only those particle indices are binned (one level of a
-  // LevelGrid); with `bounds`, the cells are those of that box and count.
+  // LevelGrid). With `margin`, the cells are radius + margin wide: the fixed-h
+  // searches (collect, for_each_neighbour) stay exact while no binned particle
+  // has moved more than `margin` from where it was binned, wherever the
+  // searching point is (the block substeps keep one grid for many substeps).
+  // With `bounds`, the cells are those of that box and count.
   void build(const Particles& p, double radius, const Domain& domain,
-             const std::vector<std::size_t>* subset = nullptr, const GridBounds* bounds = nullptr);
-  // The widest cell of the grid build() would lay out for these bounds.
+             const std::vector<std::size_t>* subset = nullptr, double margin = 0.0,
+             const GridBounds* bounds = nullptr);
+  // The widest cell of the grid build() would lay out for these bounds (no margin).
   static double widest_cell(const GridBounds& bounds, double radius, const Domain& domain);
-  // The cell of position (x, y, z) (after build()).
-  std::size_t cell_of(double x, double y, double z) const {
-    return (static_cast<std::size_t>(cell_coord(2, z)) * n_[1] + cell_coord(1, y)) * n_[0] + cell_coord(0, x);
-  }
-  // First index in cell_order() of each cell, cell_count() + 1 of them.
-  const std::vector<std::size_t>& cell_starts() const { return cell_start_; }
+
+  // f(cell) for each cell within `rings` cells of the one holding (x, y, z),
+  // each once: with rings = 1 the cells collect() and for_each_neighbour()
+  // search from that point.
+  template <class F>
+  void for_each_cell_around(double x, double y, double z, int rings, F&& f) const;
+  // The particles binned in a cell: cell_order()[cell_begin(c) .. cell_end(c)).
+  std::size_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
+  std::size_t cell_end(std::size_t cell) const { return cell_end_[cell]; }
+  // A grid built with a margin leaves spare room in each cell: particle j
+  // (binned) is moved to the cell of (x, y, z), where it then counts as
+  // binned. False, and nothing changed, when that cell is full.
+  bool rebin(std::size_t j, double x, double y, double z);
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
@@ -99,14 +111,18 @@ class NeighbourGrid {
   // Largest support_per_h h among each cell's particles (after h changed).
   void set_cell_support(const Particles& p, double support_per_h);
 
-  // Particle indices in cell order (a space-filling order for the arrays).
+  // Particle indices in cell order (a space-filling order for the arrays;
+  // of a grid built without a margin, which has no spare room).
   const std::vector<std::size_t>& cell_order() const { return order_; }
   double radius() const { return radius_; }
   std::size_t cell_count() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
 
  private:
   int cell_coord(int k, double x) const {
-    int c = static_cast<int>(std::floor((x - lo_[k]) * inv_cell_[k]));
+    // Bounded before the conversion: a point far outside the grid (a removed
+    // particle of a block substep is parked far away) clamps to an edge cell.
+    const double f = std::clamp(std::floor((x - lo_[k]) * inv_cell_[k]), -1e9, 1e9);
+    int c = static_cast<int>(f);
     if (periodic_[k]) {
       c %= n_[k];
       if (c < 0) c += n_[k];
@@ -122,6 +138,9 @@ class NeighbourGrid {
   double lo_[3] = {0, 0, 0}, inv_cell_[3] = {1, 1, 1}, length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
   int n_[3] = {1, 1, 1};
   std::vector<std::size_t> cell_start_;  // size cells + 1
+  std::vector<std::size_t> cell_end_;    // end of each cell's particles (before its spare room)
+  std::vector<std::size_t> slot_;        // with a margin: each binned particle's place in order_
+  std::vector<std::uint32_t> cell_of_;   // and its cell
   std::vector<std::size_t> order_;       // particle indices sorted by cell
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
 
@@ -146,7 +165,7 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
 // expressions of scan's per-particle test (so the same pairs and values).
 inline void NeighbourGrid::compact_cell(const Particles& p, std::size_t cell, double xi, double yi, double zi,
                                         std::size_t i, double r2max, PairBuffer& out) const {
-  const std::size_t b = cell_start_[cell], e = cell_start_[cell + 1];
+  const std::size_t b = cell_start_[cell], e = cell_end_[cell];
   out.ensure(e - b);
   std::size_t n = out.used;
   std::uint32_t* oj = out.j.data();
@@ -287,7 +306,7 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
         if (!cell_ok(cell, cmin, cmax)) continue;
         // A branch per candidate: cheaper than compact_cell's stores where
         // few candidates are taken (the scatter searches of adaptive h).
-        for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+        for (std::size_t s = cell_start_[cell]; s < cell_end_[cell]; ++s) {
           const std::size_t j = order_[s];
           if (j == skip) continue;
           double dx = xi - p.x[j], dy = yi - p.y[j], dz = zi - p.z[j];
@@ -300,6 +319,32 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
       }
     }
   }
+}
+
+template <class F>
+void NeighbourGrid::for_each_cell_around(double x, double y, double z, int rings, F&& f) const {
+  if (order_.empty()) return;
+  const double pos[3] = {x, y, z};
+  int start[3], count[3];
+  for (int k = 0; k < 3; ++k) {
+    const int c = cell_coord(k, pos[k]);
+    if (k >= dim_ || n_[k] == 1) {
+      start[k] = c;
+      count[k] = 1;
+    } else if (periodic_[k]) {
+      start[k] = 2 * rings + 1 > n_[k] ? 0 : c - rings;
+      count[k] = std::min(2 * rings + 1, n_[k]);
+    } else {
+      start[k] = std::max(0, c - rings);
+      count[k] = std::min(n_[k] - 1, c + rings) - start[k] + 1;
+    }
+  }
+  auto wrap = [&](int k, int c) { return periodic_[k] ? ((c % n_[k]) + n_[k]) % n_[k] : c; };
+  for (int oz = 0; oz < count[2]; ++oz)
+    for (int oy = 0; oy < count[1]; ++oy) {
+      const std::size_t row = (static_cast<std::size_t>(wrap(2, start[2] + oz)) * n_[1] + wrap(1, start[1] + oy)) * n_[0];
+      for (int ox = 0; ox < count[0]; ++ox) f(row + wrap(0, start[0] + ox));
+    }
 }
 
 // The neighbours of each particle as one fixed-h grid scan found them, in the
@@ -351,6 +396,9 @@ class NeighbourList {
   };
   std::vector<Where> where_;
   std::vector<PairBuffer> buffers_;
+  // The particles each thread recorded since the last reset: a reset for the
+  // same n forgets only those (a block substep records few of many).
+  std::vector<std::vector<std::size_t>> recorded_;
 };
 
 // A fixed-h grid with the lists its first pass records (what the fixed-h
