@@ -15,6 +15,7 @@
 #include "sphdisc/error.hpp"
 #include "sphdisc/health.hpp"
 #include "sphdisc/output.hpp"
+#include "sphdisc/processes.hpp"
 #include "sphdisc/scene.hpp"
 
 namespace {
@@ -47,6 +48,9 @@ struct Options {
 
 int run(const Options& o) {
   using namespace sphdisc;
+  // Under mpirun the processes run one simulation together (Spread); rank 0
+  // alone claims the folder, writes and prints.
+  const bool root = processes::is_root();
   if (o.scene.empty() == o.resume.empty())
     throw InputError("simulate: give either a scene file or --resume DIR (not both)");
   RunOptions ro;
@@ -54,6 +58,7 @@ int run(const Options& o) {
   ro.checkpoint_wall_s = o.checkpoint_wall_s;
   ro.checkpoint_interval = o.checkpoint_interval;
   ro.stop = &g_stop_signal;
+  ro.spread = true;
   Scene scene;
   Checkpoint resumed;
   std::optional<OutputClaim> claim;
@@ -74,12 +79,13 @@ int run(const Options& o) {
     if (!o.set.empty() && scene.end_time <= resumed.state.time)
       throw InputError(o.resume + ": --set " + o.set.back() + ": the checkpoint is at t = " +
                        std::to_string(resumed.state.time) + "; expected a later end time");
-    claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
-    for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
+    if (root) claim.emplace(OutputClaim::folder(o.resume, {"simulate", "", ClaimMode::kResume}));
+    if (root)
+      for (const auto& why : passed_over) std::fprintf(stderr, "sphdisc: warning: skipped %s\n", why.c_str());
     ro.scene_source = resumed.scene;
     ro.resume = &resumed;
     out_dir = o.resume;
-    std::printf("resuming %s at t = %.10g (step %zu)\n", resumed.path.c_str(), resumed.state.time,
+    if (root) std::printf("resuming %s at t = %.10g (step %zu)\n", resumed.path.c_str(), resumed.state.time,
                 resumed.state.steps);
   } else {
     std::error_code ec;
@@ -91,15 +97,16 @@ int run(const Options& o) {
     ss << in.rdbuf();
     ro.scene_source = {o.scene, ss.str(), o.set};
     scene = parse_scene(ro.scene_source.text, o.scene, o.set);
-    claim.emplace(OutputClaim::folder(o.out, {"simulate", o.scene, new_or_overwrite(o.overwrite)}));
+    if (root) claim.emplace(OutputClaim::folder(o.out, {"simulate", o.scene, new_or_overwrite(o.overwrite)}));
   }
   const MemoryEstimate m = estimate_memory(scene);
-  std::printf("memory: about %.1f MiB for up to %zu particles (%s); %.0f MiB available\n",
+  if (root) std::printf("memory: about %.1f MiB for up to %zu particles (%s); %.0f MiB available\n",
               m.bytes / 1048576.0, m.particles, m.basis.c_str(), m.available / 1048576.0);
   std::fflush(stdout);
   refuse_if_too_large(scene, m);
   install_stop_handlers();
   const auto summary = run_scene(scene, out_dir, ro);
+  if (!root) return summary.stopped_by_signal ? 128 + summary.stopped_by_signal : 0;
   if (summary.stopped_by_signal) {
     std::printf("stopped by signal %d at step %zu; checkpoint: %s (continue with: sphdisc simulate --resume %s)\n",
                 summary.stopped_by_signal, summary.steps, summary.last_checkpoint.c_str(), out_dir.c_str());
@@ -110,6 +117,7 @@ int run(const Options& o) {
               summary.final_particles, scene.end_time);
   for (const auto& s : summary.snapshots) std::printf("snapshot: %s\n", s.c_str());
   std::printf("diagnostics: %s\n", summary.diagnostics.c_str());
+  if (!summary.decomposition.empty()) std::printf("decomposition: %s\n", summary.decomposition.c_str());
   if (const std::string c = describe_clamps(summary.clamps); !c.empty())
     std::printf("floors, caps and limiter that acted (counts over the run, docs/robustness.md):\n%s", c.c_str());
   return 0;

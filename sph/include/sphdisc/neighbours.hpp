@@ -39,6 +39,14 @@ struct PairBuffer {
   }
 };
 
+// The box and particle count a grid's cells are laid out from: by default
+// those of the particles binned; a process holding part of a run gives the
+// whole run's (all-reduced), so that its cells are the single-process ones.
+struct GridBounds {
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  std::size_t n = 0;
+};
+
 class NeighbourGrid {
  public:
   // Bins the particles into cells of width >= `radius` (the kernel support 2h).
@@ -47,8 +55,12 @@ class NeighbourGrid {
   // searches (collect, for_each_neighbour) stay exact while no binned particle
   // has moved more than `margin` from where it was binned, wherever the
   // searching point is (the block substeps keep one grid for many substeps).
+  // With `bounds`, the cells are those of that box and count.
   void build(const Particles& p, double radius, const Domain& domain,
-             const std::vector<std::size_t>* subset = nullptr, double margin = 0.0);
+             const std::vector<std::size_t>* subset = nullptr, double margin = 0.0,
+             const GridBounds* bounds = nullptr);
+  // The widest cell of the grid build() would lay out for these bounds (no margin).
+  static double widest_cell(const GridBounds& bounds, double radius, const Domain& domain);
 
   // f(cell) for each cell within `rings` cells of the one holding (x, y, z),
   // each once: with rings = 1 the cells collect() and for_each_neighbour()
@@ -348,6 +360,8 @@ class NeighbourList {
   // Forgets every list (keeping the buffers' memory) for n particles.
   void reset(std::size_t n);
   bool has(std::size_t i) const { return where_[i].count != kNone; }
+  // How many neighbours i's list holds (0 if none was recorded).
+  std::size_t count(std::size_t i) const { return i < where_.size() && has(i) ? where_[i].count : 0; }
   // Records i's neighbours (grid.collect) into the calling thread's buffer.
   void record(const NeighbourGrid& grid, const Particles& p, std::size_t i);
   // The calling thread's buffer, to fill directly, and i's list as its pairs
