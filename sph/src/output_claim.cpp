@@ -262,10 +262,12 @@ OutputClaim OutputClaim::folder(const std::string& dir, const ClaimRequest& r) {
     if (!old.is_object()) old = json::object();
   }
   std::vector<fs::path> entries;
+  std::vector<fs::path> stale_records;  // partial records of killed runs: we hold the lock, nobody writes them
   std::string unrecorded;  // a file no run recorded
   std::size_t n_unrecorded = 0;
   for (fs::directory_iterator it(dir, ec), e; !ec && it != e; it.increment(ec)) {
     const std::string name = it->path().filename().string();
+    if (is_record_temporary(name, kManifestName)) stale_records.push_back(it->path());
     if (name == kLockName || is_record_temporary(name, kManifestName)) continue;
     entries.push_back(it->path());
     if (name != kManifestName && name.rfind(kReplacedPrefix, 0) != 0) {
@@ -274,6 +276,8 @@ OutputClaim OutputClaim::folder(const std::string& dir, const ClaimRequest& r) {
     }
   }
   if (ec) throw IoError(dir + ": cannot list the output folder: " + ec.message());
+  for (const auto& p : stale_records) fs::remove(p, ec);
+  ec.clear();
 
   const bool resumable =
       r.command == "simulate" && field(old, "command") == "simulate" && field(old, "status") != "finished";
