@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "common/mpi.hpp"
 #include "common/process.hpp"
 #include "common/scratch.hpp"
 #include "robustness/h5_compare.hpp"
@@ -29,28 +30,6 @@ namespace {
 
 using test::scratch;
 
-std::string mpirun() {
-  static const std::string path = [] {
-    const auto r = test::shell("command -v mpirun");
-    std::string p = r.out;
-    while (!p.empty() && (p.back() == '\n' || p.back() == ' ')) p.pop_back();
-    return r.rc == 0 ? p : std::string();
-  }();
-  return path;
-}
-
-#define SKIP_WITHOUT_MPI()                                                    \
-  do {                                                                        \
-    if (!kBuiltWithMpi) GTEST_SKIP() << "built without MPI";                  \
-    if (mpirun().empty()) GTEST_SKIP() << "no mpirun on the PATH";            \
-  } while (0)
-
-#ifdef SPHDISC_HAVE_MPI
-constexpr bool kBuiltWithMpi = true;
-#else
-constexpr bool kBuiltWithMpi = false;
-#endif
-
 // `sphdisc simulate ARGS` on np processes (np = 1: plainly, as a user runs it
 // without mpirun), one thread each.
 test::Result simulate_on(int np, const std::vector<std::string>& args, const fs::path& log) {
@@ -58,7 +37,7 @@ test::Result simulate_on(int np, const std::vector<std::string>& args, const fs:
   if (np > 1)
     // Oversubscribed on a shared machine: waiting processes yield their core
     // (without it each spins in MPI and a run takes three times as long).
-    cmd = {mpirun(), "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+    cmd = {test::mpirun_path(), "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
            "--mca", "mpi_yield_when_idle", "1", "-np", std::to_string(np)};
   cmd.push_back(SPHDISC_BINARY);
   cmd.push_back("simulate");
@@ -191,7 +170,7 @@ TEST(Decomposition, KilledProcessEndsTheRunWhichResumesOnAnotherCount) {
   const auto ref_time = std::chrono::steady_clock::now() - t0;
   auto args = default_args(run);
   args.insert(args.end(), {"--checkpoint-every", "0.25"});
-  std::vector<std::string> cmd = {mpirun(), "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+  std::vector<std::string> cmd = {test::mpirun_path(), "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
                                   "--mca", "mpi_yield_when_idle", "1", "-np", "2", SPHDISC_BINARY, "simulate"};
   cmd.insert(cmd.end(), args.begin(), args.end());
   const auto child = test::spawn(cmd, 1, (logs / "killed").string());

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/mpi.hpp"
 #include "common/process.hpp"
 #include "observe/observe_builders.hpp"
 #include "sphdisc/ensemble.hpp"
@@ -33,31 +34,14 @@ const std::string kScene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/defau
 // The launcher as the README gives it: root in CI containers, more processes
 // than cores on small machines, no binding (each process may run OpenMP
 // threads), and -q so that Open MPI adds no notices to sphdisc's own lines.
-std::string mpirun_path() {
-  const auto r = test::shell("command -v mpirun");
-  std::string p = r.out;
-  while (!p.empty() && (p.back() == '\n' || p.back() == ' ')) p.pop_back();
-  return r.rc == 0 ? p : std::string();
-}
 const std::vector<std::string> kFlags = {"--allow-run-as-root", "--oversubscribe", "--bind-to", "none", "-q"};
 
 std::string mpirun(int np, const std::string& args) {
-  std::string cmd = mpirun_path();
+  std::string cmd = test::mpirun_path();
   for (const auto& f : kFlags) cmd += " " + f;
   return cmd + " -np " + std::to_string(np) + " " + SPHDISC_BINARY + " " + args;
 }
 
-#define SKIP_WITHOUT_MPI()                                                   \
-  do {                                                                       \
-    if (!kBuiltWithMpi) GTEST_SKIP() << "built without MPI (SPHDISC_MPI)";   \
-    if (mpirun_path().empty()) GTEST_SKIP() << "mpirun is not on the PATH"; \
-  } while (0)
-
-#ifdef SPHDISC_HAVE_MPI
-constexpr bool kBuiltWithMpi = true;
-#else
-constexpr bool kBuiltWithMpi = false;
-#endif
 
 int lines(const std::string& s) {
   int n = 0;
@@ -258,7 +242,7 @@ TEST_P(MpiKill, EndsTheWholeJob) {
   SKIP_WITHOUT_MPI();
   const KillCase k = GetParam();
   const fs::path dir = test::scratch(std::string("kill_") + k.name);
-  std::vector<std::string> args = {mpirun_path()};
+  std::vector<std::string> args = {test::mpirun_path()};
   args.insert(args.end(), kFlags.begin(), kFlags.end());
   for (const std::string a : {std::string("-np"), std::string("2"), std::string(SPHDISC_BINARY)}) args.push_back(a);
   std::istringstream words(k.args);
