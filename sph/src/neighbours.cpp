@@ -58,6 +58,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   radius_ = radius;
   radius_sq_ = radius * radius;
   margin_ = margin;
+  slack_ = margin;
   dim_ = d.dimensions;
   const std::size_t n = subset ? subset->size() : p.size();
   auto index = [&](std::size_t k) { return subset ? (*subset)[k] : k; };

@@ -92,6 +92,13 @@ class NeighbourGrid {
   // The pairs for_each_within(p, x_i, .., radius, i, f) would visit, in its
   // order, appended to `out`.
   void collect_within(const Particles& p, std::size_t i, double radius, PairBuffer& out) const;
+  // A grid built with a margin: the searches reach the margin beyond their
+  // radius, as far as a binned particle may have moved. Given a smaller bound
+  // on how far every binned particle has moved since it was binned, they
+  // reach only that far (never beyond the margin): fewer cells, the same
+  // pairs in the same order. build() and rebin() leave it as it was.
+  void set_moved(double bound) { slack_ = std::clamp(bound, 0.0, margin_); }
+
   // Whether a search of this radius visits every cell of some periodic
   // direction in plain order (the grid wraps onto itself). If not, the pairs
   // within a smaller radius are visited in the same relative order.
@@ -146,6 +153,7 @@ class NeighbourGrid {
   }
 
   double radius_ = 0, radius_sq_ = 0, margin_ = 0;
+  double slack_ = 0;  // how far beyond its radius a search reaches (margin_ or less, set_moved)
   int dim_ = 3;
   bool periodic_[3] = {false, false, false};
   double lo_[3] = {0, 0, 0}, inv_cell_[3] = {1, 1, 1}, length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
@@ -343,8 +351,10 @@ void NeighbourGrid::runs_within(double xi, double yi, double zi, double reach, F
     });
   };
   // A grid with a margin holds particles that drifted since it was built,
-  // some across a periodic edge: the minimum image per candidate there too.
-  if (spare_ || wraps(reach)) runs(std::true_type{});
+  // some across a periodic edge: the minimum image per candidate there too
+  // (a grid with no periodic axis has no image to take).
+  const bool periodic = periodic_[0] || periodic_[1] || periodic_[2];
+  if ((spare_ && periodic) || wraps(reach)) runs(std::true_type{});
   else runs(std::false_type{});
 }
 
@@ -375,7 +385,7 @@ void NeighbourGrid::within_cells(const Particles& p, std::size_t first, int m, d
 template <class F>
 void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi, double zi, std::size_t skip,
                                        F&& f) const {
-  runs_within(xi, yi, zi, radius_ + margin_,
+  runs_within(xi, yi, zi, radius_ + slack_,
               [&](std::size_t first, int m, double x, double y, double z, auto image) {
                 within_cells<decltype(image)::value>(p, first, m, x, y, z, radius_sq_, skip, f);
               });
@@ -410,7 +420,7 @@ inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, 
 }
 
 inline void NeighbourGrid::collect(const Particles& p, std::size_t i, PairBuffer& out) const {
-  runs_within(p.x[i], p.y[i], p.z[i], radius_ + margin_,
+  runs_within(p.x[i], p.y[i], p.z[i], radius_ + slack_,
               [&](std::size_t first, int m, double x, double y, double z, auto image) {
                 compact_cells<decltype(image)::value>(p, first, m, x, y, z, i, radius_sq_, out);
               });
@@ -418,7 +428,7 @@ inline void NeighbourGrid::collect(const Particles& p, std::size_t i, PairBuffer
 
 inline void NeighbourGrid::collect_within(const Particles& p, std::size_t i, double radius, PairBuffer& out) const {
   const double r2max = radius * radius;
-  runs_within(p.x[i], p.y[i], p.z[i], radius + margin_,
+  runs_within(p.x[i], p.y[i], p.z[i], radius + slack_,
               [&](std::size_t first, int m, double x, double y, double z, auto image) {
                 compact_cells<decltype(image)::value>(p, first, m, x, y, z, i, r2max, out);
               });
@@ -428,7 +438,7 @@ template <class F>
 void NeighbourGrid::for_each_within(const Particles& p, double xi, double yi, double zi, double radius,
                                     std::size_t skip, F&& f) const {
   const double r2max = radius * radius;
-  runs_within(xi, yi, zi, radius + margin_,
+  runs_within(xi, yi, zi, radius + slack_,
               [&](std::size_t first, int m, double x, double y, double z, auto image) {
                 within_cells<decltype(image)::value>(p, first, m, x, y, z, r2max, skip, f);
               });
@@ -461,9 +471,9 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
   if (order_.empty()) return;
   const double r2max = radius * radius;
   Span sp[3];
-  span(0, xi, radius + margin_, sp[0], true);
-  span(1, yi, radius + margin_, sp[1], true);
-  span(2, zi, radius + margin_, sp[2], true);
+  span(0, xi, radius + slack_, sp[0], true);
+  span(1, yi, radius + slack_, sp[1], true);
+  span(2, zi, radius + slack_, sp[2], true);
   auto far = [&](int k, int o) { return sp[k].exact ? sp[k].dmax[o] : HUGE_VAL; };
   for (int oz = 0; oz < sp[2].count; ++oz) {
     const int cz = wrap(2, sp[2].start + oz);
