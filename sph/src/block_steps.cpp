@@ -51,6 +51,8 @@
 #include <limits>
 #include <numeric>
 
+#include <omp.h>
+
 #include "parallel_filter.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/simulation.hpp"
@@ -74,6 +76,30 @@ constexpr double kGone = 1e30;
 // Loops over fewer particles than this run on one thread: a few memory
 // passes over a handful of particles cost less than waking the team.
 constexpr std::size_t kTeamFrom = 2048;
+// A substep's passes over every particle (the list of those due, a grid
+// build) run on the team only in runs of at least this many particles: such
+// a pass costs about a nanosecond per particle.
+constexpr std::size_t kTeamForAllFrom = 16384;
+
+// The team of the calling thread's parallel regions in a part of a block step
+// (omp_set_num_threads; no result depends on it): a substep whose work is a
+// few particles runs all its loops, the hydro passes' included, on one
+// thread, as its parallel regions would cost more than their work (half the
+// default scene's substeps move fewer than 16 particles). Restored when the
+// block step ends, also on a throw.
+class TeamSize {
+ public:
+  void use(std::size_t particles) const { omp_set_num_threads(particles >= kTeamFrom ? all_ : 1); }
+  void use_for_all(std::size_t n) const { omp_set_num_threads(n >= kTeamForAllFrom ? all_ : 1); }
+  void all() const { omp_set_num_threads(all_); }
+  TeamSize(const TeamSize&) = delete;
+  TeamSize& operator=(const TeamSize&) = delete;
+  TeamSize() = default;
+  ~TeamSize() { omp_set_num_threads(all_); }
+
+ private:
+  const int all_ = omp_get_max_threads();
+};
 
 // The longest power-of-two step (ticks) that starts at `now` on the hierarchy,
 // ends by the end of the big step and does not exceed dt_limit.
@@ -371,7 +397,9 @@ double Simulation::step_block(double t_stop) {
   ActiveSet ending;
   std::vector<std::size_t> injected, woken;
   std::uint64_t now = 0;
+  const TeamSize team;
   while (now < kTicks) {
+    team.use_for_all(p.size());
     std::uint64_t next = kTicks;
     if (local) {
       // Every level-L step ends on a multiple of 2^L: the shortest level ends first.
@@ -458,6 +486,7 @@ double Simulation::step_block(double t_stop) {
       ending.insert(ending.end(), injected.begin(), injected.end());
       std::sort(ending.begin(), ending.end());
     }
+    team.use(ending.size());
     // The particles this substep reads: those binned in the cells around the
     // ending ones.
     const std::vector<std::size_t>* touched = nullptr;
@@ -536,6 +565,7 @@ double Simulation::step_block(double t_stop) {
       if (now < kTicks) start_step(i, now);
     }
     clamps_.energy_floor += floored;
+    team.use_for_all(p.size());
     if (now < kTicks) {
       // A particle starting a step is binned where it is now (its
       // displacement counts from here); a full cell means a new grid.
@@ -556,6 +586,7 @@ double Simulation::step_block(double t_stop) {
       if (full) rebuild_substep_grid(now, tick_dt);
     }
   }
+  team.all();
   if (b.any_gone) {
     std::vector<char> keep(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) keep[i] = !b.gone[i];

@@ -222,7 +222,9 @@ void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
 void NeighbourList::reset(std::size_t n) {
   // Indices are stored in 32 bits ([sph] max_particles is at most 2e9).
   if (n >= kNone) throw std::length_error("NeighbourList: more than 2^32 - 1 particles");
-  const std::size_t threads = static_cast<std::size_t>(omp_get_max_threads());
+  // As many buffers as the largest team so far: a block step runs some
+  // substeps on one thread, and a smaller team keeps the others' memory.
+  const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), recorded_.size());
   if (where_.size() == n && recorded_.size() == threads) {
     for (auto& r : recorded_) {
       for (std::size_t i : r) where_[i] = Where{};
