@@ -41,9 +41,13 @@ double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, cons
   return rho;
 }
 
-// Per-thread scratch list of (r, m_j) for the h iteration.
-std::vector<std::pair<double, double>>& candidates_scratch() {
-  thread_local std::vector<std::pair<double, double>> v;
+// Per-thread scratch of the h iteration: the candidates' r and m_j (SoA, so
+// that the iteration's kernel sums are loops the compiler vectorises).
+struct Candidates {
+  std::vector<double> r, m;
+};
+Candidates& candidates_scratch() {
+  thread_local Candidates v;
   return v;
 }
 
@@ -67,7 +71,9 @@ double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g,
   // Candidates within a radius a little beyond the support are gathered
   // once and reused by the iterations (gathered again only if h outgrows it).
   // The last gather is kept as i's list for the later passes (their radius
-  // 2 h_i is within it), unless the grid wraps at its radius.
+  // 2 h_i is within it, and the force pass takes from it also the j whose
+  // 2 h_j reaches i within the gather's radius), unless the grid wraps at its
+  // radius.
   auto& cand = candidates_scratch();
   PairBuffer& buf = g.list.buffer();
   const std::size_t start = buf.used;
@@ -80,20 +86,42 @@ double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g,
       buf.used = start;
       g.levels.all().collect_within(p, i, gathered, buf);
       keep = !g.levels.all().wraps(gathered);
-      cand.clear();
-      for (std::size_t k = start; k < buf.used; ++k) cand.push_back({std::sqrt(buf.r2[k]), p.mass[buf.j[k]]});
+      const std::size_t nc = buf.used - start;
+      cand.r.resize(nc);
+      cand.m.resize(nc);
+      const double* r2 = buf.r2.data() + start;
+      const std::uint32_t* jj = buf.j.data() + start;
+      double *cr = cand.r.data(), *cm = cand.m.data();
+      for (std::size_t k = 0; k < nc; ++k) cr[k] = std::sqrt(r2[k]);
+      for (std::size_t k = 0; k < nc; ++k) cm[k] = p.mass[jj[k]];
     }
     const double inv_h = 1.0 / h, norm = W.sigma * W.inv_pow(inv_h);
     // Self term: W(0, h) and dW(0, h)/dh = -d W(0, h) / h.
     rho = m_i * norm * K::w(0.0);
     dsum = -d * rho * inv_h;
-    for (const auto& [r, m_j] : cand) {
-      const double q = r * inv_h;
-      if (q >= K::kSupport) continue;
-      const double w = K::w(q);
-      rho += m_j * norm * w;
-      // dW/dh = -(sigma / h^(d+1)) (d w + q w')
-      dsum -= m_j * norm * inv_h * (d * w + q * K::dw_dq(q));
+    // A block of terms at a time (a loop without branches: 0 beyond the
+    // support), added in the candidates' order: the sums of a loop over
+    // the neighbours alone.
+    const double dd = d;
+    const double* cr = cand.r.data();
+    const double* cm = cand.m.data();
+    const std::size_t nc = cand.r.size();
+    constexpr std::size_t kBlock = 32;
+    alignas(64) double tw[kBlock], td[kBlock];
+    for (std::size_t base = 0; base < nc; base += kBlock) {
+      const std::size_t n = std::min(kBlock, nc - base);
+      for (std::size_t k = 0; k < n; ++k) {
+        const double q = cr[base + k] * inv_h, m_j = cm[base + k];
+        const double w = K::w(q);
+        const bool in = q < K::kSupport;
+        tw[k] = in ? m_j * norm * w : 0.0;
+        // dW/dh = -(sigma / h^(d+1)) (d w + q w')
+        td[k] = in ? m_j * norm * inv_h * (dd * w + q * K::dw_dq(q)) : 0.0;
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        rho += tw[k];
+        dsum -= td[k];
+      }
     }
     const double rho_h = m_i * eta_d * norm / W.sigma;  // m (eta/h)^d
     const double f = rho - rho_h;
@@ -127,7 +155,8 @@ double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g,
   }
   p.smoothing_length[i] = h;
   p.grad_h[i] = omega;
-  if (keep) g.list.set(i, start);
+  // (The cap of 100 iterations may leave h beyond the last gather: no list.)
+  if (keep && K::kSupport * h <= gathered) g.list.set(i, start, gathered);
   else buf.used = start;
   return rho;
 }

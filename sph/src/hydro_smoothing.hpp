@@ -161,18 +161,20 @@ struct AdaptiveH {
     s.list.for_each_closer(i, radius * radius, f);
     s.levels.scatter(p, i, radius, f);
   }
-  // pairs() as i's listed pairs with r2 < r2max (the gather part), then
-  // beyond_list() (the scatter search); false where i has no list.
-  bool listed(const Search& s, std::size_t i, const Centre& ci, NeighbourList::View& v, double& r2max) const {
+  // pairs() as i's listed pairs (all within the gather's radius, which
+  // exceeds 2 h_i: the pair terms keep those inside either support), then
+  // beyond_list(): the scatter search for the j beyond that radius whose
+  // support reaches i (none where no h_j exceeds it, as in a uniform box);
+  // false where i has no list.
+  bool listed(const Search& s, std::size_t i, const Centre&, NeighbourList::View& v, double& r2max) const {
     if (!s.list.has(i)) return false;
     v = s.list.view(i);
-    const double radius = K::kSupport * ci.h;
-    r2max = radius * radius;
+    r2max = HUGE_VAL;
     return true;
   }
   template <class F>
-  void beyond_list(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
-    s.levels.scatter(p, i, K::kSupport * ci.h, f);
+  void beyond_list(const Search& s, const Particles& p, std::size_t i, const Centre&, F&& f) const {
+    s.levels.scatter(p, i, s.list.radius(i), f);
   }
   double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {
     return m_over_rho * W.grad_over_r(r, ci.inv_h);

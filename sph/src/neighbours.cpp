@@ -4,9 +4,31 @@
 
 #include <algorithm>
 #include <limits>
+#include <cstdlib>
+#include <new>
 #include <stdexcept>
 
+#include <sys/mman.h>
+
 namespace sphdisc {
+
+void* allocate_pair_storage(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  if (bytes < 2 * kHuge) {
+    void* p = std::malloc(std::max<std::size_t>(bytes, 1));
+    if (!p) throw std::bad_alloc();
+    return p;
+  }
+  const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = std::aligned_alloc(kHuge, rounded);
+  if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(p, rounded, MADV_HUGEPAGE);  // advice only: ignored where unsupported
+#endif
+  return p;
+}
+
+void free_pair_storage(void* p) noexcept { std::free(p); }
 
 namespace {
 // Cell width >= `radius` (the width asked for). Keep the number of cells bounded by ~4N + 1e5 so a
@@ -237,9 +259,11 @@ void NeighbourList::reset(std::size_t n) {
 
 PairBuffer& NeighbourList::buffer() { return buffers_[static_cast<std::size_t>(omp_get_thread_num())]; }
 
-void NeighbourList::set(std::size_t i, std::size_t start) {
+void NeighbourList::set(std::size_t i, std::size_t start) { set(i, start, 0.0); }
+
+void NeighbourList::set(std::size_t i, std::size_t start, double radius) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start)};
+  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start), radius};
   recorded_[t].push_back(i);
 }
 

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "sphdisc/particles.hpp"
@@ -22,14 +23,42 @@ struct Domain {
   double box_min[3] = {0, 0, 0}, box_max[3] = {1, 1, 1};
 };
 
+// Storage for the large scratch arrays of the pair lists: elements left
+// uninitialised on growth (a list's arrays are written before they are
+// read), and arrays of megabytes in 2 MiB-aligned memory the kernel is asked
+// to back with huge pages (madvise), so that the first evaluation of a run
+// takes a few hundred page faults instead of tens of thousands (measured: a
+// sixth of the 32^3 box's CPU time went to filling the lists' pages).
+void* allocate_pair_storage(std::size_t bytes);
+void free_pair_storage(void* p) noexcept;
+template <class T>
+struct PairStorage {
+  using value_type = T;
+  PairStorage() = default;
+  template <class U>
+  PairStorage(const PairStorage<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocate_pair_storage(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t) noexcept { free_pair_storage(p); }
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;  // default-initialised: no zeroing
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+  template <class U>
+  bool operator==(const PairStorage<U>&) const noexcept { return true; }
+};
+
 // One thread's store of neighbour pairs (NeighbourList): j and r_i - r_j,
 // |r_i - r_j|^2 as the grid scan computed them, structure of arrays. The
 // arrays are kept at their grown length and `used` marks the filled part, so
 // that a scan can write every candidate and keep only the neighbours (no
 // branch per candidate).
 struct PairBuffer {
-  std::vector<std::uint32_t> j;
-  std::vector<double> dx, dy, dz, r2;
+  std::vector<std::uint32_t, PairStorage<std::uint32_t>> j;
+  std::vector<double, PairStorage<double>> dx, dy, dz, r2;
   std::size_t used = 0;
   void ensure(std::size_t more) {
     if (used + more <= j.size()) return;
@@ -538,6 +567,10 @@ class NeighbourList {
   // from `start` to its end.
   PairBuffer& buffer();
   void set(std::size_t i, std::size_t start);
+  // The same for a list of every pair within `radius` (an adaptive-h
+  // gather wider than the support), which radius() then returns.
+  void set(std::size_t i, std::size_t start, double radius);
+  double radius(std::size_t i) const { return where_[i].radius; }
   // f over i's recorded pairs with r2 < r2max, in order: the pairs of a
   // search of a smaller radius than the recorded one (NeighbourGrid::wraps).
   template <class F>
@@ -572,6 +605,7 @@ class NeighbourList {
   struct Where {
     std::size_t start = 0;
     std::uint32_t thread = 0, count = kNone;
+    double radius = 0;  // set(i, start, radius) only
   };
   std::vector<Where> where_;
   std::vector<PairBuffer> buffers_;
