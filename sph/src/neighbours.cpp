@@ -145,25 +145,6 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cell_of[k]]++] = index(k);
   slot_.clear();
   cell_of_.clear();
-  // (i is compared as 32 bits with the packed indices: a particle index of
-  // 2^32 or more keeps the unpacked search.)
-  packed_ = !spare && n > 0;
-  for (std::size_t k = 0; k < n && packed_; ++k) packed_ = index(k) < 0xffffffffu;
-  if (packed_) {
-    const std::size_t m = order_.size();
-    sx_.resize(m);
-    sy_.resize(m);
-    sz_.resize(m);
-    sj_.resize(m);
-#pragma omp parallel for schedule(static)
-    for (std::size_t s = 0; s < m; ++s) {
-      const std::size_t j = order_[s];
-      sx_[s] = p.x[j];
-      sy_[s] = p.y[j];
-      sz_[s] = p.z[j];
-      sj_[s] = static_cast<std::uint32_t>(j);
-    }
-  }
   if (spare) {
     std::size_t top = 0;
     for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);

@@ -185,12 +185,6 @@ class NeighbourGrid {
   std::vector<std::uint32_t> cell_of_;   // and its cell
   std::vector<std::size_t> order_;       // particle indices sorted by cell
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
-  // Without a margin: the binned positions and indices in cell order, so
-  // that a run of cells is read as contiguous arrays (no gather through
-  // order_). Such a grid is searched at the positions it was built from.
-  std::vector<double> sx_, sy_, sz_;
-  std::vector<std::uint32_t> sj_;
-  bool packed_ = false;
   bool spare_ = false;                   // built with a margin: cells have spare room
   int divisions_ = 1;
 
@@ -225,14 +219,9 @@ class NeighbourGrid {
   template <bool MinImage>
   void separation(const Particles& p, std::size_t j, double xi, double yi, double zi, double& dx, double& dy,
                   double& dz) const {
-    separation<MinImage>(p.x[j], p.y[j], p.z[j], xi, yi, zi, dx, dy, dz);
-  }
-  template <bool MinImage>
-  void separation(double xj, double yj, double zj, double xi, double yi, double zi, double& dx, double& dy,
-                  double& dz) const {
-    dx = xi - xj;
-    dy = yi - yj;
-    dz = zi - zj;
+    dx = xi - p.x[j];
+    dy = yi - p.y[j];
+    dz = zi - p.z[j];
     if constexpr (MinImage) {
       if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
       if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
@@ -432,27 +421,6 @@ inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, 
   std::size_t n = out.used;
   std::uint32_t* oj = out.j.data();
   double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
-  if (packed_) {
-    // The run's positions contiguous (the same values as p's).
-    const std::size_t b = cell_start_[first], e = cell_start_[first + m];
-    const double *X = sx_.data(), *Y = sy_.data(), *Z = sz_.data();
-    const std::uint32_t* J = sj_.data();
-    const std::uint32_t self = static_cast<std::uint32_t>(i);
-    for (std::size_t s = b; s < e; ++s) {
-      double dx, dy, dz;
-      separation<MinImage>(X[s], Y[s], Z[s], xi, yi, zi, dx, dy, dz);
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      const std::uint32_t j = J[s];
-      oj[n] = j;
-      ox[n] = dx;
-      oy[n] = dy;
-      oz[n] = dz;
-      o2[n] = r2;
-      n += static_cast<std::size_t>((r2 < r2max) & (j != self));
-    }
-    out.used = n;
-    return;
-  }
   for_each_run(first, m, [&](std::size_t b, std::size_t e) {
     for (std::size_t s = b; s < e; ++s) {
       const std::size_t j = order_[s];
