@@ -543,9 +543,10 @@ double Simulation::step_block(double t_stop) {
       p.internal_energy[i] = std::max(p.u_half[i] + e * p.du_dt[i], 1e-3 * p.u_half[i]);
     }
     // The searches reach only as far beyond the support as a particle may
-    // have moved since it was binned (with a part in 1e6 for the rounding of
-    // the bound), not the whole margin: fewer candidates, the same pairs.
-    if (local) grid_.set_moved(substep_displacement_bound(now, tick_dt) * (1 + 1e-6));
+    // have moved since it was binned (widened by a part in 1e6 of itself and
+    // of the margin for the rounding of the bound and of the positions), not
+    // the whole margin: fewer candidates, the same pairs.
+    if (local) grid_.set_moved(substep_displacement_bound(now, tick_dt) * (1 + 1e-6) + 1e-6 * margin);
     compute_forces(ending);
     // Close the ending steps with the new forces and open the next ones.
     for (std::size_t i : ending)
