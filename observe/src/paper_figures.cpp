@@ -533,8 +533,14 @@ void transport_figure(const std::string& path, const Model& a, const Model& b) {
                     m->value("pitch_bins"));
     else
       std::snprintf(pt, sizeof pt, "m = 2 (no pitch: < 3 bins)");
+    char pts[96];
+    if (std::isfinite(m->value("pitch_angle_supersonic_deg")))
+      std::snprintf(pts, sizeof pts, "m = 2, |M#dr#u| > 1 (pitch %.0f#(2218) from %.0f bins)",
+                    m->value("pitch_angle_supersonic_deg"), m->value("pitch_bins_supersonic"));
+    else
+      std::snprintf(pts, sizeof pts, "m = 2, |M#dr#u| > 1");
     f.legend({LegendEntry(pt, plot::series_colour(0)), LegendEntry("m = 1", plot::series_colour(1)),
-              LegendEntry("m = 2, |M#dr#u| > 1", plot::series_colour(2), LegendEntry::kDashed),
+              LegendEntry(pts, plot::series_colour(2), LegendEntry::kDashed),
               LegendEntry("4 / sqrt(N)", plot::kGrey, LegendEntry::kDashed)},
              "tr");
     f.axes("r#dxy#u (d#d12#u)", "Fourier amplitude #gd#gS / #gS", "", true);

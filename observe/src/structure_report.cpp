@@ -6,6 +6,8 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <string>
+#include <tuple>
 
 #include "sphdisc/error.hpp"
 #include "sphdisc/files.hpp"
@@ -98,17 +100,27 @@ std::vector<SummaryRow> summary_rows(const StructureResult& r, const AccretionSu
     add("alpha_steady", "effective alpha_ss of a steady disc fed at the mean accretion rate, bulk mean",
         t.alpha_steady);
     add("alpha_reynolds", "Reynolds-stress alpha <dv_r dv_phi> / <c_s^2>, bulk mean", t.alpha_reynolds);
-    add("alpha_av_estimate", "artificial viscosity's alpha_ss, continuum estimate (2 alpha/gamma) h / (10 H), bulk mean",
+    add("alpha_av_estimate",
+        "artificial viscosity's alpha_ss, continuum estimate for approaching pairs: the next two, bulk mean",
         t.alpha_av_estimate);
+    add("alpha_av_linear", "its linear term (1/20)(2 alpha/gamma) h / H, bulk mean", t.alpha_av_linear);
+    add("alpha_av_beta", "its beta term (3/(35 pi))(2 beta/gamma)(h / H)^2, bulk mean", t.alpha_av_beta);
     add("av_alpha", "alpha of Eq. 12 used for that estimate (0: artificial viscosity off)", r.av_alpha);
+    add("av_beta", "beta of Eq. 12 used for that estimate (0: artificial viscosity off)", r.av_beta);
     add("smoothing_h", "the scene's smoothing length h (d12; the estimate takes the particles' own where the snapshot has them)", r.smoothing_h);
     add("aspect_ratio", "H / r = c_s / v_K, bulk mean", t.aspect_ratio);
     add("fourier_a2", "m = 2 Fourier amplitude of the surface density, bulk mean", t.fourier_a2);
     add("fourier_a2_supersonic", "m = 2 Fourier amplitude of the supersonic radial flux (|M_r| > 1), bulk mean",
         t.fourier_a2_supersonic);
-    add("pitch_bins", "bins with a significant m = 2 amplitude used for the pitch angle", static_cast<double>(t.pitch_bins));
-    add("phase2_slope_deg", "d (m = 2 phase) / d ln r (deg; < 0 trailing)", t.phase2_slope_deg);
-    add("pitch_angle_deg", "pitch angle of the m = 2 pattern (deg)", t.pitch_angle_deg);
+    for (const auto& [suffix, what, f] : {std::tuple{"", "surface density", &t.pitch},
+                                          std::tuple{"_supersonic", "supersonic radial flux", &t.pitch_supersonic}}) {
+      const std::string sfx = suffix, of = std::string(" of the ") + what + "'s m = 2 pattern";
+      add("pitch_bins" + sfx, "bulk bins with a significant m = 2 amplitude used for the pitch angle" + of,
+          static_cast<double>(f->bins));
+      add("phase2_slope" + sfx + "_deg", "d (m = 2 phase) / d ln r (deg; < 0 trailing)" + of, f->phase2_slope_deg);
+      add("pitch_angle" + sfx + "_deg", "pitch angle (deg)" + of, f->pitch_angle_deg);
+      add("pitch_angle" + sfx + "_err_deg", "its standard error from the phases' noise (deg)", f->pitch_angle_err_deg);
+    }
   }
   if (a.present) {
     add("accretion_time", "diagnostics row used: time", a.time);
@@ -206,15 +218,17 @@ void write_structure_csvs(const std::string& dir, const Snapshot& s, const Parti
   }
   {
     std::string t = "r_lo,r_hi,r_c,count,surface_density,mass_flux,nu_sigma,nu_eff,sound_speed2,aspect_ratio,"
-                    "alpha_eff,alpha_steady,alpha_reynolds,alpha_av_estimate,fourier_a1,fourier_a2,"
-                    "fourier_phase2_deg,count_supersonic,fourier_a2_supersonic\n";
+                    "alpha_eff,alpha_steady,alpha_reynolds,alpha_av_estimate,alpha_av_linear,alpha_av_beta,"
+                    "fourier_a1,fourier_a2,fourier_phase2_deg,count_supersonic,fourier_a2_supersonic,"
+                    "fourier_phase2_supersonic_deg\n";
     for (const auto& b : r.transport)
       t += num(b.r_lo) + "," + num(b.r_hi) + "," + num(b.r_c) + "," + std::to_string(b.count) + "," +
            num(b.surface_density) + "," + num(b.mass_flux) + "," + num(b.nu_sigma) + "," + num(b.nu_eff) + "," +
            num(b.sound_speed2) + "," + num(b.aspect_ratio) + "," + num(b.alpha_eff) + "," +
            num(b.alpha_steady) + "," + num(b.alpha_reynolds) + "," + num(b.alpha_av_estimate) + "," +
-           num(b.fourier_a1) + "," + num(b.fourier_a2) + "," + num(b.fourier_phase2_deg) + "," +
-           std::to_string(b.count_supersonic) + "," + num(b.fourier_a2_supersonic) + "\n";
+           num(b.alpha_av_linear) + "," + num(b.alpha_av_beta) + "," + num(b.fourier_a1) + "," +
+           num(b.fourier_a2) + "," + num(b.fourier_phase2_deg) + "," + std::to_string(b.count_supersonic) + "," +
+           num(b.fourier_a2_supersonic) + "," + num(b.fourier_phase2_supersonic_deg) + "\n";
     write_csv("transport.csv", t);
   }
   if (history) {

@@ -5,7 +5,9 @@
 //    with velocity fluctuations of known correlation on top;
 //  * the Lynden-Bell & Pringle (1974) spreading ring, constant nu: a disc that is
 //    not steady (Mdot changes sign across the ring);
-//  * a logarithmic m = 2 spiral of known amplitude and pitch angle.
+//  * a logarithmic m = 2 spiral of known amplitude and pitch angle, on rings and
+//    as random particles (the pitch angle's particle noise);
+//  * the artificial viscosity's continuum estimate at chosen h / H.
 // Particles sit on rings (spacing a tenth of a profile bin) at evenly spaced
 // azimuths, each ring carrying the mass 2 pi r Sigma(r) dr. The measurements'
 // only errors are then the bins' midpoint sums, (dr^2 / 24) f''/f: below 0.6%
@@ -15,6 +17,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <random>
 
 #include "sphdisc/observe/structure.hpp"
 #include "structure_builders.hpp"
@@ -107,8 +110,10 @@ TEST(StructureTransport, SteadyDiscOfKnownAlpha) {
     EXPECT_LT(r2.transport[k].alpha_steady, 1.02 * alpha) << t.r_c;
     EXPECT_NEAR(t.alpha_reynolds, fa * fb / 2, 1e-3 * fa * fb) << t.r_c;
     EXPECT_NEAR(t.aspect_ratio, c / std::sqrt(m1 / t.r_c), 1e-9) << t.r_c;
-    // (1/10) (2 alpha / gamma) h / H with H = r c_s / v_K.
-    EXPECT_NEAR(t.alpha_av_estimate, 0.1 * 2 / 1.01 * 0.005 / (t.r_c * c / std::sqrt(m1 / t.r_c)), 1e-9);
+    // No sph.beta in this snapshot: beta = 0, and the estimate is the linear term alone,
+    // (1/20) (2 alpha / gamma) h / H with H = r c_s / v_K.
+    EXPECT_NEAR(t.alpha_av_estimate, 0.05 * 2 / 1.01 * 0.005 / (t.r_c * c / std::sqrt(m1 / t.r_c)), 1e-9);
+    EXPECT_DOUBLE_EQ(t.alpha_av_beta, 0.0);
     EXPECT_LT(t.fourier_a2, 1e-9);  // axisymmetric
   }
   double worst = 0;
@@ -126,7 +131,8 @@ TEST(StructureTransport, SteadyDiscOfKnownAlpha) {
                   1e-9 * r.transport[k].alpha_av_estimate);
   EXPECT_GT(r.transport_summary.alpha_eff, 0.98 * alpha);
   EXPECT_LT(r.transport_summary.alpha_eff, 1.02 * alpha);
-  EXPECT_TRUE(std::isnan(r.transport_summary.pitch_angle_deg));  // no significant arms
+  EXPECT_TRUE(std::isnan(r.transport_summary.pitch.pitch_angle_deg));  // no significant arms
+  EXPECT_TRUE(std::isnan(r.transport_summary.pitch_supersonic.pitch_angle_deg));  // nothing supersonic
 }
 
 TEST(StructureTransport, SpreadingRingIsNotSteadyButNuIsRecovered) {
@@ -204,9 +210,109 @@ TEST(StructureTransport, LogarithmicTwoArmedSpiral) {
     EXPECT_NEAR(static_cast<double>(t.count_supersonic) / t.count, 0.5, 0.02) << t.r_c;
   }
   const auto& s = r.transport_summary;
-  std::printf("spiral: pitch %.3f deg from %zu bins, bulk A2 %.4f\n", s.pitch_angle_deg, s.pitch_bins, s.fourier_a2);
-  EXPECT_GE(s.pitch_bins, 10u);
-  EXPECT_LT(s.phase2_slope_deg, 0);  // trailing
-  EXPECT_NEAR(s.pitch_angle_deg, 25.0, 0.5);
-  EXPECT_NEAR(s.phase2_slope_deg, -180 / kPi / std::tan(pitch), 0.02 * 180 / kPi / std::tan(pitch));
+  std::printf("spiral: pitch %.3f deg from %zu bins, bulk A2 %.4f; supersonic flux: pitch %.3f deg from %zu bins\n",
+              s.pitch.pitch_angle_deg, s.pitch.bins, s.fourier_a2, s.pitch_supersonic.pitch_angle_deg,
+              s.pitch_supersonic.bins);
+  for (const auto* f : {&s.pitch, &s.pitch_supersonic}) {
+    EXPECT_GE(f->bins, 10u);
+    EXPECT_LT(f->phase2_slope_deg, 0);  // trailing
+    EXPECT_NEAR(f->pitch_angle_deg, 25.0, 0.5);
+    EXPECT_NEAR(f->phase2_slope_deg, -180 / kPi / std::tan(pitch), 0.02 * 180 / kPi / std::tan(pitch));
+  }
+}
+
+TEST(StructureTransport, PitchAngleOfRandomParticlesInALogSpiral) {
+  // N particles at random, uniform in area on r = 0.05-0.25, azimuths drawn from
+  // 1 + A cos(2 (phi - phi0(r))) with phi0 = 1 - cot(i) ln(r / 0.1) (i = 25 deg,
+  // trailing), the arms' half (cos > 0) moving out at twice the sound speed.
+  // Expected error of the fit, from particle noise alone: a bin's m = 2 phase has
+  // sigma = 1 / (A2 sqrt(2 N_bin)) rad. The bulk (10%-90% of the mass, r = 0.092-0.238)
+  // holds the 13 bins 0.10-0.23 with N_bin = 2,100-4,500 (A = 0.3, A2 = 0.30) and, in
+  // the supersonic half, 1,050-2,250 (A2 = 2 (2/pi + A/2) / (1 + 2A/pi) = 1.32): sigma =
+  // 0.011-0.017 rad over ln r = -2.25 to -1.49, a slope error ~0.028 rad per unit ln r,
+  // and, with di = ds / (1 + cot^2 i) = ds / 5.6, ~0.15 deg for the supersonic flux,
+  // ~0.5 deg for the density (the same estimator in numpy over 200 seeds: standard
+  // deviations 0.145 and 0.52 deg, means 25.005 and 25.03). The bins' width biases the
+  // phase's radius by (dr / r)^2 / 24 in ln r, below 4e-4: < 0.01 deg. Bounds: 4 sigma
+  // either side. A slope taken of the m = 2 phase (2 phi) rather than an arm's azimuth
+  // gives 13 deg, atan instead of acot 65 deg.
+  SnapshotBuilder b(1.0, 1.01);
+  const double A = 0.3, pitch = 25.0 * kPi / 180, r0 = 0.05, r1 = 0.25;
+  const double u = b.u_of_temperature(1e4), c = std::sqrt(1.01 * 0.01 * u), m1 = b.m1();
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int n = 60000;
+  for (int k = 0; k < n; ++k) {
+    const double r = std::sqrt(r0 * r0 + uni(rng) * (r1 * r1 - r0 * r0));
+    const double phi0 = 1 - std::log(r / 0.1) / std::tan(pitch);
+    double phi = 0;
+    do phi = 2 * kPi * uni(rng);
+    while (uni(rng) * (1 + A) > 1 + A * std::cos(2 * (phi - phi0)));
+    const double vr = std::cos(2 * (phi - phi0)) > 0 ? 2 * c : 0.0, vk = std::sqrt(m1 / r);
+    b.add(Vec3(r * std::cos(phi), r * std::sin(phi), 0),
+          Vec3(vr * std::cos(phi) - vk * std::sin(phi), vr * std::sin(phi) + vk * std::cos(phi), 0), u, 1e-6);
+  }
+  const auto r = measure(b.s);
+  const auto& s = r.transport_summary;
+  std::printf("random spiral: pitch %.3f +- %.3f deg (density, %zu bins), %.3f +- %.3f deg (supersonic, %zu bins)\n",
+              s.pitch.pitch_angle_deg, s.pitch.pitch_angle_err_deg, s.pitch.bins, s.pitch_supersonic.pitch_angle_deg,
+              s.pitch_supersonic.pitch_angle_err_deg, s.pitch_supersonic.bins);
+  EXPECT_EQ(s.pitch_supersonic.bins, 13u);
+  EXPECT_LT(s.pitch_supersonic.phase2_slope_deg, 0);
+  EXPECT_NEAR(s.pitch_supersonic.pitch_angle_deg, 25.0, 4 * 0.15);
+  // The reported error is the noise's: within a factor 2 of the expected 0.15 deg.
+  EXPECT_GT(s.pitch_supersonic.pitch_angle_err_deg, 0.075);
+  EXPECT_LT(s.pitch_supersonic.pitch_angle_err_deg, 0.3);
+  EXPECT_EQ(s.pitch.bins, 13u);
+  EXPECT_LT(s.pitch.phase2_slope_deg, 0);
+  EXPECT_NEAR(s.pitch.pitch_angle_deg, 25.0, 4 * 0.52);
+  EXPECT_GT(s.pitch.pitch_angle_err_deg, 0.26);
+  EXPECT_LT(s.pitch.pitch_angle_err_deg, 1.04);
+}
+
+TEST(StructureTransport, ArtificialViscosityEstimateAtChosenHOverH) {
+  // Each particle's smoothing length is x H of its bin, H = c_s / Omega_K(r_c), so
+  // every bin has h / H = x. The estimate (1/20)(2 alpha / gamma) x + (3 / (35 pi))
+  // (2 beta / gamma) x^2 for alpha = 1, beta = 2, gamma = 1.01, by hand:
+  //   x = 0.5: 0.1 / 1.01 x 0.5 = 0.0495050, 12 / (35 pi 1.01) x 0.25 = 0.0270136,
+  //            sum 0.0765185;
+  //   x = 2:   0.1 / 1.01 x 2 = 0.1980198, 12 / (35 pi 1.01) x 4 = 0.4322171,
+  //            sum 0.6302369.
+  // With beta = 0 the estimate is the linear term alone.
+  struct Case {
+    double x;
+    const char* beta;
+    double linear, quad;
+  };
+  for (const Case& k : {Case{0.5, "2", 0.0495050, 0.0270136}, Case{2.0, "2", 0.1980198, 0.4322171},
+                        Case{0.5, "0", 0.0495050, 0.0}}) {
+    SnapshotBuilder b(1.0, 1.01);
+    RingDisc d;
+    d.u = b.u_of_temperature(1e4) * 100;
+    d.sigma = [](double) { return 1e-3; };
+    d.v_r = [](double) { return 0.0; };
+    d.fill(b);
+    const double c = std::sqrt(1.01 * 0.01 * d.u), m1 = b.m1();
+    for (std::size_t i = 0; i < b.s.size(); ++i) {
+      const double rc = (std::floor(std::hypot(b.s.x[i], b.s.y[i]) / 0.01) + 0.5) * 0.01;
+      b.s.smoothing_length.push_back(k.x * c / std::sqrt(m1 / (rc * rc * rc)));
+    }
+    b.s.parameters["sph.alpha"] = "1";
+    b.s.parameters["sph.beta"] = k.beta;
+    b.s.parameters["sph.h"] = "0.005";
+    const auto r = measure(b.s);
+    int checked = 0;
+    for (const auto& t : r.transport) {
+      if (t.count == 0) continue;
+      ++checked;
+      EXPECT_NEAR(t.alpha_av_linear, k.linear, 1e-7) << t.r_c;
+      EXPECT_NEAR(t.alpha_av_beta, k.quad, 1e-7) << t.r_c;
+      EXPECT_NEAR(t.alpha_av_estimate, k.linear + k.quad, 2e-7) << t.r_c;
+    }
+    EXPECT_EQ(checked, 28);
+    EXPECT_NEAR(r.transport_summary.alpha_av_estimate, k.linear + k.quad, 2e-7);
+    // The artificial viscosity switched off: no estimate.
+    b.s.parameters["physics.artificial_viscosity"] = "false";
+    EXPECT_DOUBLE_EQ(measure(b.s).transport_summary.alpha_av_estimate, 0.0);
+  }
 }

@@ -47,6 +47,7 @@ struct StructureOptions {
   // /Parameters (sph.alpha with physics.artificial_viscosity, sph.h,
   // boundaries.accretion_radius_h x sph.h), else 0.
   double av_alpha = std::numeric_limits<double>::quiet_NaN();  // the paper's alpha of Eq. 12
+  double av_beta = std::numeric_limits<double>::quiet_NaN();   // and its beta (sph.beta)
   double smoothing_h = std::numeric_limits<double>::quiet_NaN();
   double accretion_radius = std::numeric_limits<double>::quiet_NaN();
 };
@@ -135,26 +136,37 @@ struct TransportBin {
   double alpha_eff = 0;         // nu_eff Omega_K / <c_s^2>
   double alpha_steady = 0;      // from the mean accretion rate, steady disc (NaN without diagnostics)
   double alpha_reynolds = 0;    // <dv_r dv_phi> / <c_s^2>
-  double alpha_av_estimate = 0;  // continuum estimate of the artificial viscosity (0 when off), with the
-                                 // bin's mean smoothing length (the scene's h where the snapshot has none)
+  // Continuum estimate of the artificial viscosity's alpha_ss (0 when off) for the
+  // one-sided (approaching pairs) form, with h the bin's mass-weighted mean smoothing
+  // length (the scene's h where the snapshot has none) and H = sqrt(<c_s^2>) / Omega_K:
+  // alpha_av_linear = (1/20)(2 alpha / gamma) h / H, alpha_av_beta = (3 / (35 pi))
+  // (2 beta / gamma)(h / H)^2, alpha_av_estimate their sum (docs/structure.md).
+  double alpha_av_estimate = 0, alpha_av_linear = 0, alpha_av_beta = 0;
   double fourier_a1 = 0, fourier_a2 = 0;  // 2 |sum m e^{-i m phi}| / sum m: delta Sigma / Sigma of a cos(m phi) wave
   double fourier_phase2_deg = 0;          // azimuth of an m = 2 maximum, [0, 180)
-  // The same m = 2 amplitude of the supersonic radial flux alone (|M_r| > 1, Fig. 2), and
-  // its particle count: the paper's spirals show there.
+  // The same m = 2 amplitude and phase of the supersonic radial flux alone (|M_r| > 1,
+  // Fig. 2), and its particle count: the paper's spirals show there.
   std::size_t count_supersonic = 0;
-  double fourier_a2_supersonic = 0;
+  double fourier_a2_supersonic = 0, fourier_phase2_supersonic_deg = 0;
+};
+// Pitch angle of an m = 2 pattern from its phase by radius (docs/structure.md, "Spiral arms").
+struct PitchFit {
+  std::size_t bins = 0;         // bulk bins with A2 > 4 / sqrt(N_eff) that enter the fit (NaN below 3)
+  double phase2_slope_deg = 0;  // d phase2 / d ln r (deg); < 0: trailing in this counter-clockwise disc
+  double pitch_angle_deg = 0;   // atan(1 / |d phase2 / d ln r|)
+  double pitch_angle_err_deg = 0;  // from the phases' particle noise, scaled up by sqrt(chi^2 / dof) where > 1
 };
 struct TransportSummary {
   double bulk_r_lo = 0, bulk_r_hi = 0;  // the bins fully between the radii enclosing 10% and 90% of the disc mass
   std::size_t bulk_bins = 0;
   // Mass-weighted means over the bulk bins.
-  double alpha_eff = 0, alpha_steady = 0, alpha_reynolds = 0, alpha_av_estimate = 0, aspect_ratio = 0;
+  double alpha_eff = 0, alpha_steady = 0, alpha_reynolds = 0, aspect_ratio = 0;
+  double alpha_av_estimate = 0, alpha_av_linear = 0, alpha_av_beta = 0;
   double fourier_a2 = 0, fourier_a2_supersonic = 0;
-  // Pitch angle of the m = 2 pattern: least-squares line of the unwrapped phase
-  // against ln r over the bulk bins where A2 > 4 / sqrt(count) (noise: ~1.8 / sqrt(count)).
-  std::size_t pitch_bins = 0;
-  double phase2_slope_deg = 0;  // d phase2 / d ln r (deg); < 0: trailing in this counter-clockwise disc
-  double pitch_angle_deg = 0;   // atan(1 / |d phase2 / d ln r|)
+  // Pitch angles of the m = 2 pattern of the surface density and of the supersonic
+  // radial flux: weighted least-squares line of the unwrapped phase against ln r over
+  // the bulk bins where A2 > 4 / sqrt(N_eff) (noise: ~1.8 / sqrt(N_eff)).
+  PitchFit pitch, pitch_supersonic;
 };
 
 struct StructureResult {
@@ -192,7 +204,7 @@ struct StructureResult {
 
   std::vector<TransportBin> transport;
   TransportSummary transport_summary;
-  double av_alpha = 0, smoothing_h = 0, accretion_radius = 0;  // as used by measure_transport
+  double av_alpha = 0, av_beta = 0, smoothing_h = 0, accretion_radius = 0;  // as used by measure_transport
 };
 
 StructureResult measure_structure(const Snapshot& s, const ParticleMeasures& pm,
@@ -230,10 +242,13 @@ AccretionSummary summarise_accretion(const AccretionHistory& h, double snapshot_
 //    nu Sigma = Mdot (1 - sqrt(r_in / r)) / (3 pi), r_in the accretion radius.
 //  * alpha_reynolds: the velocity fluctuations' stress, v_phi taken about the
 //    local Keplerian speed.
-//  * alpha_av_estimate: SPH artificial viscosity in the continuum limit,
-//    nu = (1/10) alpha_AV c_s h (Lodato & Price 2010, standard Monaghan form,
-//    M4 kernel, linear term), where the paper's Eq. 14 (1 + eta) form is the
-//    standard form with alpha_AV = 2 alpha / gamma (derivation: docs/structure.md).
+//  * alpha_av_estimate: SPH artificial viscosity in the continuum limit of a
+//    uniform Keplerian shear, acting on approaching pairs only (as sphdisc's does):
+//    nu = (1/20) alpha_AV c_s h + (2 / (35 pi)) beta_AV h^2 |S|, |S| = 1.5 Omega_K
+//    (half of Lodato & Price 2010's 1/10 for the two-sided linear term, plus the
+//    beta term), where the paper's Eq. 14 (1 + eta) form is the standard form with
+//    alpha_AV = 2 alpha / gamma, beta_AV = 2 beta / gamma (derivation:
+//    docs/structure.md and docs/paper.md).
 void measure_transport(const Snapshot& s, const ParticleMeasures& pm, const StructureOptions& o,
                        StructureResult& r, const AccretionSummary* accretion = nullptr);
 
