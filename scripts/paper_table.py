@@ -7,6 +7,19 @@ Prints the Markdown table, one column per rung (default: every rung found, in
 the order paper005, nozzle010, nozzle005, nozzle0025, then the others).
 Ratios are viscous / inviscid, except the particle number (inviscid / viscous,
 as the paper states it).
+
+Two rows are computed here from the committed per-bin and per-particle files,
+with sphdisc structure's definitions (docs/structure.md), so that every rung has
+them whichever sphdisc wrote its summary:
+  - the artificial viscosity's continuum estimate, (1/20)(2 alpha/gamma) h/H +
+    (3/(35 pi))(2 beta/gamma)(h/H)^2, from transport.csv (h/H = h / (r_c H/r) of
+    each bin, the runs' fixed h), bulk mean weighted by the bins' mass; beta is
+    the summary's av_beta, or the paper scenes' 2 where an older summary lacks it;
+  - the pitch angle of the supersonic radial flux's m = 2 pattern, from
+    particles.csv: the noise-weighted line of the arms' azimuth phi_2 against
+    ln r over the bulk bins with A_2 > 4 / sqrt(N_eff), tan i = 1 / |d phi_2 / d ln r|.
+Where the summary has them (pitch_angle_supersonic_deg, alpha_av_beta) they
+must agree, or the script stops.
 """
 import csv
 import math
@@ -58,6 +71,77 @@ def supersonic_arms(path, m):
     return {k: v / wsum for k, v in amp.items()}, noise / wsum
 
 
+def rows_of(path):
+    with open(path) as f:
+        return list(csv.DictReader(r for r in f if not r.startswith("#")))
+
+
+def in_bulk(lo_edge, hi_edge, m):
+    return lo_edge >= m["bulk_r_lo"] - 1e-12 and hi_edge <= m["bulk_r_hi"] + 1e-12
+
+
+def av_estimate(path, m):
+    """Bulk means of the AV estimate's linear and beta terms (docs/structure.md)."""
+    alpha, gamma, h = m["av_alpha"], m["gamma"], m["smoothing_h"]
+    beta = m.get("av_beta", 2.0 if alpha > 0 else 0.0)
+    lin = quad = w = 0.0
+    for b in rows_of(path):
+        lo, hi = float(b["r_lo"]), float(b["r_hi"])
+        if int(b["count"]) == 0 or not in_bulk(lo, hi, m):
+            continue
+        mass = float(b["surface_density"]) * math.pi * (hi * hi - lo * lo)
+        x = h / (float(b["aspect_ratio"]) * float(b["r_c"]))
+        lin += mass * 0.05 * (2 * alpha / gamma) * x
+        quad += mass * 3 / (35 * math.pi) * (2 * beta / gamma) * x * x
+        w += mass
+    lin, quad = lin / w, quad / w
+    if "alpha_av_beta" in m and not (math.isclose(lin, m["alpha_av_linear"], rel_tol=1e-6, abs_tol=1e-9) and
+                                     math.isclose(quad, m["alpha_av_beta"], rel_tol=1e-6, abs_tol=1e-9)):
+        sys.exit(f"{path}: AV estimate {lin:.6g} + {quad:.6g} here against the summary's "
+                 f"{m['alpha_av_linear']:.6g} + {m['alpha_av_beta']:.6g}")
+    return lin, quad
+
+
+def supersonic_pitch(path, m):
+    """Pitch angle (deg), its error (deg), slope d phi_2 / d ln r (deg) and bins of
+    the supersonic disc particles' m = 2 pattern, as sphdisc structure fits it."""
+    bins = {}
+    for r in rows_of(path):
+        if r["class"] != "disc" or abs(float(r["M_r"])) <= 1:
+            continue
+        k = int(float(r["r_xy"]) / 0.01)
+        if in_bulk(k * 0.01, (k + 1) * 0.01, m):
+            bins.setdefault(k, []).append((math.radians(float(r["phi_deg"])), float(r["mass"])))
+    pts = []
+    for k in sorted(bins):
+        ps = bins[k]
+        w, w2 = sum(q for _, q in ps), sum(q * q for _, q in ps)
+        c = sum(q * complex(math.cos(2 * ph), -math.sin(2 * ph)) for ph, q in ps)
+        a2, neff = 2 * abs(c) / w, w * w / w2
+        if not a2 > 4 / math.sqrt(neff):
+            continue
+        ph = math.degrees(-math.atan2(c.imag, c.real) / 2) % 180
+        if pts:
+            ph += 180 * round((pts[-1][1] - ph) / 180)
+        pts.append((math.log((k + 0.5) * 0.01), ph, math.degrees(1) ** 2 / (2 * neff * a2 * a2)))
+    if len(pts) < 3:
+        return math.nan, math.nan, math.nan, len(pts)
+    sw = sum(1 / v for _, _, v in pts)
+    mx = sum(x / v for x, _, v in pts) / sw
+    my = sum(y / v for _, y, v in pts) / sw
+    sxx = sum((x - mx) ** 2 / v for x, _, v in pts)
+    slope = sum((x - mx) * (y - my) / v for x, y, v in pts) / sxx
+    chi2 = sum((y - my - slope * (x - mx)) ** 2 / v for x, y, v in pts)
+    err = max(1.0, math.sqrt(chi2 / (len(pts) - 2))) / math.sqrt(sxx)
+    s_rad = math.radians(slope)
+    pitch, perr = math.degrees(math.atan(1 / abs(s_rad))), err / (1 + s_rad * s_rad)
+    key = "pitch_angle_supersonic_deg"
+    if key in m and not (math.isclose(pitch, m[key], rel_tol=1e-4, abs_tol=1e-4) or
+                         (math.isnan(m[key]) and math.isnan(pitch))):
+        sys.exit(f"{path}: supersonic pitch angle {pitch:.6g} deg here against the summary's {m[key]:.6g}")
+    return pitch, perr, slope, len(pts)
+
+
 def load(results, rung):
     s = {}
     for m in ("inviscid", "viscous"):
@@ -65,7 +149,10 @@ def load(results, rung):
         if not os.path.isfile(p):
             sys.exit(f"{p}: missing (expected sphdisc structure's summary.csv of the {m} model)")
         s[m] = summary(p)
-        s[m]["arms"] = supersonic_arms(os.path.join(results, rung, m, "structure", "particles.csv"), s[m])
+        d = os.path.join(results, rung, m, "structure")
+        s[m]["arms"] = supersonic_arms(os.path.join(d, "particles.csv"), s[m])
+        s[m]["pitch_s"] = supersonic_pitch(os.path.join(d, "particles.csv"), s[m])
+        s[m]["av"] = av_estimate(os.path.join(d, "transport.csv"), s[m])
     return s
 
 
@@ -90,6 +177,18 @@ def pair(s, key, fmt="{:.3f}"):
 def shells(m):
     v = [m[f"mach_t_shell_{k}"] for k in range(6)]
     return f"{v[5]:.1f} to {max(v):.1f}"
+
+
+def pitch_s(m):
+    p, e, slope, n = m["pitch_s"]
+    if n < 3 or not math.isfinite(p):
+        return f"none ({n} bins)"
+    return f"{p:.1f} +- {e:.1f} deg ({'trailing' if slope < 0 else 'leading'}, {n} bins)"
+
+
+def av(m):
+    lin, quad = m["av"]
+    return f"{m['alpha_steady']:.3f} / {lin + quad:.3f} ({lin:.3f} + {quad:.3f})"
 
 
 def pitch(m):
@@ -122,12 +221,13 @@ ROWS = [
      lambda s: pair(s, "fourier_a2_supersonic", "{:.2f}")),
     ("supersonic radial flux: bulk A_1, A_2, A_3, inviscid", "two arms", lambda s: arms(s["inviscid"])),
     ("the same, viscous", "two arms", lambda s: arms(s["viscous"])),
-    ("m = 2 pitch angle, inviscid / viscous", "more open when viscous",
+    ("m = 2 pitch angle of Sigma, inviscid / viscous", "more open when viscous",
      lambda s: pitch(s["inviscid"]) + " / " + pitch(s["viscous"])),
-    ("alpha_steady / AV estimate at this snapshot, inviscid", "",
-     lambda s: f"{s['inviscid']['alpha_steady']:.3f} / {s['inviscid']['alpha_av_estimate']:.3f}"),
-    ("alpha_steady / AV estimate at this snapshot, viscous", "",
-     lambda s: f"{s['viscous']['alpha_steady']:.3f} / {s['viscous']['alpha_av_estimate']:.3f}"),
+    ("m = 2 pitch angle of the supersonic radial flux, inviscid", "more open when viscous",
+     lambda s: pitch_s(s["inviscid"])),
+    ("the same, viscous", "", lambda s: pitch_s(s["viscous"])),
+    ("alpha_steady / AV estimate (linear + beta term) at this snapshot, inviscid", "", lambda s: av(s["inviscid"])),
+    ("the same, viscous", "", lambda s: av(s["viscous"])),
     ("H / r, bulk mean, inviscid / viscous", "", lambda s: pair(s, "aspect_ratio")),
     ("mean disc temperature, inviscid / viscous", "",
      lambda s: f"{s['inviscid']['temperature_mean_K'] / 1e5:.1f} / {s['viscous']['temperature_mean_K'] / 1e5:.1f} x 1e5 K"),
