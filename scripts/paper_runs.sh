@@ -6,8 +6,8 @@
 #       nozzle010 the same scenes with the nozzle stream (radius 0.0074635, the
 #                 paper's flux) at h = 0.01, accretion radius kept at 0.02
 #       nozzle005 the nozzle stream at the paper's h = 0.005
-#       nozzle0025 the nozzle stream at h = 0.0025 (~3,200-3,500 s of CPU time
-#                 per model, measured to t = 4 and projected: docs/paper.md)
+#       nozzle0025 the nozzle stream at h = 0.0025 (~6,400 s of CPU time per
+#                 model, measured to t = 5.8 and projected: docs/paper.md)
 # MODEL: inviscid, viscous (default both). Each run writes RUNS_DIR/RUNG/MODEL
 # and its wall time (/usr/bin/time -v) to RUNS_DIR/RUNG/MODEL.time.
 set -euo pipefail

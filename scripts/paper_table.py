@@ -102,6 +102,25 @@ def av_estimate(path, m):
     return lin, quad
 
 
+def density_m2(path, m):
+    """The surface density's m = 2 amplitude against particle noise in the bulk bins:
+    how many exceed 4 / sqrt(N), and the median of A_2 sqrt(N) (2 sqrt(ln 2) = 1.67
+    for N random azimuths: the Rayleigh distribution of 2 |sum e^{-2 i phi}| / sqrt(N))."""
+    n_bins = n_sig = 0
+    z = []
+    for b in rows_of(path):
+        n = int(b["count"])
+        if n == 0 or not in_bulk(float(b["r_lo"]), float(b["r_hi"]), m):
+            continue
+        a2 = float(b["fourier_a2"])
+        n_bins += 1
+        n_sig += a2 > 4 / math.sqrt(n)
+        z.append(a2 * math.sqrt(n))
+    z.sort()
+    med = (z[(len(z) - 1) // 2] + z[len(z) // 2]) / 2 if z else math.nan
+    return n_sig, n_bins, med
+
+
 def supersonic_pitch(path, m):
     """Pitch angle (deg), its error (deg), slope d phi_2 / d ln r (deg) and bins of
     the supersonic disc particles' m = 2 pattern, as sphdisc structure fits it."""
@@ -153,6 +172,7 @@ def load(results, rung):
         s[m]["arms"] = supersonic_arms(os.path.join(d, "particles.csv"), s[m])
         s[m]["pitch_s"] = supersonic_pitch(os.path.join(d, "particles.csv"), s[m])
         s[m]["av"] = av_estimate(os.path.join(d, "transport.csv"), s[m])
+        s[m]["m2"] = density_m2(os.path.join(d, "transport.csv"), s[m])
     return s
 
 
@@ -186,6 +206,10 @@ def pitch_s(m):
     return f"{p:.1f} +- {e:.1f} deg ({'trailing' if slope < 0 else 'leading'}, {n} bins)"
 
 
+def m2(s):
+    return " / ".join("{} of {}, {:.2f}".format(*s[k]["m2"]) for k in ("inviscid", "viscous"))
+
+
 def av(m):
     lin, quad = m["av"]
     return f"{m['alpha_steady']:.3f} / {lin + quad:.3f} ({lin:.3f} + {quad:.3f})"
@@ -217,6 +241,8 @@ ROWS = [
     ("mean radius / the cubic through the paper's points + 0.1 alpha_ss", "1",
      lambda s: pair(s, "r_mean_over_cubic_alpha", "{:.2f}")),
     ("m = 2 amplitude of Sigma, bulk mean, inviscid / viscous", "two spirals", lambda s: pair(s, "fourier_a2")),
+    ("Sigma's m = 2 against noise: bulk bins with A_2 > 4 / sqrt(N); median A_2 sqrt(N) (random: 1.67)", "",
+     m2),
     ("m = 2 amplitude of the supersonic radial flux alone, bulk mean", "two spirals in it",
      lambda s: pair(s, "fourier_a2_supersonic", "{:.2f}")),
     ("supersonic radial flux: bulk A_1, A_2, A_3, inviscid", "two arms", lambda s: arms(s["inviscid"])),
