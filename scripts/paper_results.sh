@@ -22,7 +22,11 @@ mkdir -p "$res"
 # Mach selections (particles.csv holds them) and the folders' locks.
 rm -f "$res/observe/trailed_spectra.fits" "$res/structure/radial_mach_selections.csv" \
   "$res/structure/.sphdisc.lock" "$res/observe/.sphdisc.lock"
-# Up to the snapshot's time (a run still going has written rows beyond it).
+# Up to the snapshot's time (a run still going has written rows beyond it): the
+# diagnostics, and structure's copy of their accretion columns.
 t=$(awk -F, '$1 == "time" { print $2 }' "$res/structure/summary.csv")
-awk -F, -v t="$t" '/^#/ || $1 == "time" || $1 + 0 <= t + 1e-9' "$run/diagnostics.csv" > "$res/diagnostics.csv"
+upto() { awk -F, -v t="$t" '/^#/ || $1 == "time" || $1 + 0 <= t + 1e-9' "$1"; }
+upto "$run/diagnostics.csv" > "$res/diagnostics.csv"
+upto "$res/structure/accretion.csv" > "$res/structure/accretion.csv.part"
+mv "$res/structure/accretion.csv.part" "$res/structure/accretion.csv"
 echo "$res: from $snap"
