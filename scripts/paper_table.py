@@ -19,7 +19,8 @@ them whichever sphdisc wrote its summary:
     particles.csv: the noise-weighted line of the arms' azimuth phi_2 against
     ln r over the bulk bins with A_2 > 4 / sqrt(N_eff), tan i = 1 / |d phi_2 / d ln r|.
 Where the summary has them (pitch_angle_supersonic_deg, alpha_av_beta) they
-must agree, or the script stops.
+must agree (the pitch angle to a fiftieth of its error, the CSV's rounding of
+M_r), or the script stops.
 """
 import csv
 import math
@@ -154,8 +155,11 @@ def supersonic_pitch(path, m):
     err = max(1.0, math.sqrt(chi2 / (len(pts) - 2))) / math.sqrt(sxx)
     s_rad = math.radians(slope)
     pitch, perr = math.degrees(math.atan(1 / abs(s_rad))), err / (1 + s_rad * s_rad)
+    # particles.csv rounds M_r to 6 digits: a particle within 5e-6 of |M_r| = 1 can fall on
+    # the other side here, moving one bin's phase by ~1 / (N A_2) rad; a fiftieth of the
+    # error bounds that.
     key = "pitch_angle_supersonic_deg"
-    if key in m and not (math.isclose(pitch, m[key], rel_tol=1e-4, abs_tol=1e-4) or
+    if key in m and not (math.isclose(pitch, m[key], abs_tol=0.02 * perr + 1e-6) or
                          (math.isnan(m[key]) and math.isnan(pitch))):
         sys.exit(f"{path}: supersonic pitch angle {pitch:.6g} deg here against the summary's {m[key]:.6g}")
     return pitch, perr, slope, len(pts)
