@@ -458,19 +458,6 @@ void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
   halo_.clear();
 }
 
-namespace {
-// Overwrites particle i with the one packed at `o`, but for its dt_signal.
-void unpack_into(const unsigned char* o, Particles& p, std::size_t i) {
-  const double signal = p.dt_signal[i];
-#define SPHDISC_UNPACK_AT(type, name, ...)     \
-  std::memcpy(&p.name[i], o, sizeof(type)); \
-  o += sizeof(type);
-  SPHDISC_PARTICLE_FIELDS(SPHDISC_UNPACK_AT)
-#undef SPHDISC_UNPACK_AT
-  p.dt_signal[i] = signal;
-}
-}  // namespace
-
 ForceShare::ForceShare() : rank_(processes::rank()), size_(processes::size()) { counts_.shared = true; }
 
 ActiveSet ForceShare::cut(const Particles& p, const ActiveSet* active, int dimensions) {
@@ -501,15 +488,21 @@ ActiveSet ForceShare::cut(const Particles& p, const ActiveSet* active, int dimen
 
 #ifdef SPHDISC_HAVE_MPI
 
-void ForceShare::exchange(Particles& p, int pass, double cost) {
-  std::vector<unsigned char> mine;
-  mine.reserve(runs_[rank_].size() * kParticleBytes);
-  for (std::size_t i : runs_[rank_]) pack(p, i, mine);
-  if (runs_[rank_].size() * kParticleBytes > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
+void ForceShare::exchange(const std::vector<SharedField>& written, const Hydro* measured) {
+  const std::size_t per = written.size() * 8;  // bytes per particle
+  const ActiveSet& own_run = runs_[rank_];
+  if (own_run.size() * per > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
     throw RuntimeError("force share: more than 1 GiB for one process");
+  std::vector<unsigned char> mine(own_run.size() * per);
+  for (std::size_t k = 0; k < own_run.size(); ++k)
+    for (std::size_t f = 0; f < written.size(); ++f)
+      std::memcpy(mine.data() + k * per + 8 * f, written[f].data + 8 * own_run[k], 8);
+  double cost = 0;
+  if (measured)
+    for (std::size_t i : own_run) cost += 1.0 + static_cast<double>(measured->neighbour_count(i));
   // Every process cut the same active set alike; each says how long its own
   // run is (a check that the copies of the run have not parted) and its cost.
-  const double own[2] = {static_cast<double>(runs_[rank_].size()), cost};
+  const double own[2] = {static_cast<double>(own_run.size()), cost};
   std::vector<double> said(2 * size_, 0.0);
   MPI_Allgather(own, 2, MPI_DOUBLE, said.data(), 2, MPI_DOUBLE, MPI_COMM_WORLD);
   counts_.messages += size_ - 1;
@@ -520,7 +513,7 @@ void ForceShare::exchange(Particles& p, int pass, double cost) {
                          std::to_string(static_cast<std::size_t>(said[2 * r])) + " particles where process " +
                          std::to_string(rank_) + " expected " + std::to_string(runs_[r].size()) +
                          ": the processes' copies of the run differ");
-  if (pass == 1) {
+  if (measured) {
     double most = 0, sum = 0;
     for (int r = 0; r < size_; ++r) {
       most = std::max(most, said[2 * r + 1]);
@@ -532,7 +525,7 @@ void ForceShare::exchange(Particles& p, int pass, double cost) {
     ++counts_.exchanges;
   }
   std::vector<int> bytes(size_), displ(size_, 0);
-  for (int r = 0; r < size_; ++r) bytes[r] = static_cast<int>(runs_[r].size() * kParticleBytes);
+  for (int r = 0; r < size_; ++r) bytes[r] = static_cast<int>(runs_[r].size() * per);
   for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + bytes[r - 1];
   std::vector<unsigned char> all(static_cast<std::size_t>(displ[size_ - 1]) + bytes[size_ - 1]);
   MPI_Allgatherv(mine.data(), bytes[rank_], MPI_BYTE, all.data(), bytes.data(), displ.data(), MPI_BYTE,
@@ -544,10 +537,8 @@ void ForceShare::exchange(Particles& p, int pass, double cost) {
   for (int r = 0; r < size_; ++r) {
     if (r == rank_) continue;
     const unsigned char* o = all.data() + displ[r];
-    for (std::size_t i : runs_[r]) {
-      unpack_into(o, p, i);
-      o += kParticleBytes;
-    }
+    for (std::size_t i : runs_[r])
+      for (std::size_t f = 0; f < written.size(); ++f, o += 8) std::memcpy(written[f].data + 8 * i, o, 8);
     counts_.halo_particles += runs_[r].size();
   }
 }
@@ -570,7 +561,7 @@ void ForceShare::sum_all(std::uint64_t* v, int count) {
 
 #else
 
-void ForceShare::exchange(Particles&, int, double) {}
+void ForceShare::exchange(const std::vector<SharedField>&, const Hydro*) {}
 void ForceShare::min_signal(Particles&, const std::vector<std::size_t>*) {}
 void ForceShare::sum_all(std::uint64_t*, int) {}
 

@@ -131,10 +131,12 @@ class ForceShare {
   // process's runs kept for exchange(). Estimated cost of a particle: 1 + the
   // neighbours its density implies, rho_i V(2 h_i) / m_i.
   ActiveSet cut(const Particles& p, const ActiveSet* active, int dimensions);
-  // Every process's run, all fields but dt_signal (a minimum over the
-  // neighbours' signals: min_signal), onto every process. After the force
-  // pass (pass 1), `cost` is this process's measured cost (pairs + particles).
-  void exchange(Particles& p, int pass, double cost);
+  // Of every process's run, the `written` fields (those the pass wrote of its
+  // particles; dt_signal, a minimum over the neighbours' signals, goes by
+  // min_signal) onto every process. With `measured` (the force pass that ends
+  // an evaluation), this process's cost is measured from its neighbour lists
+  // (pairs + particles) for the imbalance figure.
+  void exchange(const std::vector<SharedField>& written, const Hydro* measured);
   // p.dt_signal of the particles in `which` (all when nullptr): the minimum
   // over the processes (each lowered it from the pairs of its own run).
   void min_signal(Particles& p, const std::vector<std::size_t>* which);

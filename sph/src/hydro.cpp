@@ -79,29 +79,53 @@ Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
   else compose_kernel<FixedH>(c, density_pass_, gradient_pass_, force_pass_, viscous_gradient_, viscous_force_);
 }
 
-void Hydro::compute_viscous(Particles& p, const NeighbourGrid& grid) {
-  compute_viscous_stress(p, grid);
-  compute_viscous_rates(p, grid);
+std::vector<SharedField> Hydro::density_fields(Particles& p) const {
+  std::vector<SharedField> f{SharedField(p.density), SharedField(p.pressure), SharedField(p.sound_speed)};
+  if (cfg_.adaptive_h) f.insert(f.end(), {SharedField(p.smoothing_length), SharedField(p.grad_h)});
+  return f;
 }
 
-void Hydro::compute_viscous_stress(Particles& p, const NeighbourGrid& grid) {
+std::vector<SharedField> Hydro::force_fields(Particles& p) const {
+  std::vector<SharedField> f{SharedField(p.ax), SharedField(p.ay), SharedField(p.az), SharedField(p.du_dt),
+                             SharedField(p.dt_limit)};
+  if (cfg_.dissipation_rate) f.emplace_back(p.heating);
+  if (cfg_.limiter) f.emplace_back(p.tick_neighbour);
+  return f;
+}
+
+std::vector<SharedField> Hydro::stress_fields() {
+  return {SharedField(visc_.sxx), SharedField(visc_.syy), SharedField(visc_.szz), SharedField(visc_.sxy),
+          SharedField(visc_.sxz), SharedField(visc_.syz), SharedField(visc_.nu)};
+}
+
+std::vector<SharedField> Hydro::rate_fields() {
+  return {SharedField(visc_.ax), SharedField(visc_.ay), SharedField(visc_.az), SharedField(visc_.du)};
+}
+
+void Hydro::compute_viscous(Particles& p, const NeighbourGrid& grid, const HydroShare* share) {
+  compute_viscous_stress(p, grid, share);
+  compute_viscous_rates(p, grid, share);
+}
+
+void Hydro::compute_viscous_stress(Particles& p, const NeighbourGrid& grid, const HydroShare* share) {
   // No density pass here to record lists (and the last ones may be of other
   // positions or another grid): emptied, so both passes search.
   list_.reset(p.size());
+  const ActiveSet* mine = share ? &share->mine : nullptr;
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);  // from the h of the last density pass: exact
-    adaptive_viscous_gradient_(p, ListedLevels{levels_, list_}, visc_, nullptr);
-    return;
+    adaptive_viscous_gradient_(p, ListedLevels{levels_, list_}, visc_, mine);
+  } else {
+    viscous_gradient_(p, ListedGrid{grid, list_}, visc_, mine);
   }
-  viscous_gradient_(p, ListedGrid{grid, list_}, visc_, nullptr);
+  if (share) share->exchange(stress_fields(), false);
 }
 
-void Hydro::compute_viscous_rates(Particles& p, const NeighbourGrid& grid) {
-  if (cfg_.adaptive_h) {
-    adaptive_viscous_force_(p, ListedLevels{levels_, list_}, visc_, nullptr);
-    return;
-  }
-  viscous_force_(p, ListedGrid{grid, list_}, visc_, nullptr);
+void Hydro::compute_viscous_rates(Particles& p, const NeighbourGrid& grid, const HydroShare* share) {
+  const ActiveSet* mine = share ? &share->mine : nullptr;
+  if (cfg_.adaptive_h) adaptive_viscous_force_(p, ListedLevels{levels_, list_}, visc_, mine);
+  else viscous_force_(p, ListedGrid{grid, list_}, visc_, mine);
+  if (share) share->exchange(rate_fields(), false);
 }
 
 void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
@@ -121,7 +145,7 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
   // Shared: each pass on this process's cut, then every cut's results to all.
   const ActiveSet* mine = share ? &share->mine : active;
   auto passed = [&](int pass) {
-    if (share) share->exchange(p, pass);
+    if (share) share->exchange(pass == 0 ? density_fields(p) : force_fields(p), pass == 1);
   };
   if (cfg_.adaptive_h) {
     // Levels from the h of the last step (a good guess); after the density

@@ -57,15 +57,11 @@ void Simulation::init_frame() {
 
 void Simulation::spread_over_processes(Spread spread) {
   if (spread != Spread::kAllProcesses || processes::size() < 2) return;
-  const auto refuse = [&](const std::string& what, const std::string& or_else = "") {
-    throw InputError(scene_.source + ": " + what + " is not yet spread over processes: run it on one process" +
-                     or_else);
-  };
-  if (hydro_.config().viscous_split) refuse("[viscosity] integrator = \"rkl2\"");
   // Block substeps keep their neighbour grid (and its in-cell order) across
-  // substeps, and adaptive h lays its grids out from all particles' h: both
-  // run whole on every process, the force work cut (ForceShare).
-  if (scene_.block_steps || scene_.adaptive_h) {
+  // substeps, adaptive h lays its grids out from all particles' h, and the
+  // split viscosity's stages each read the last stage's stress of every
+  // neighbour: these run whole on every process, the force work cut (ForceShare).
+  if (scene_.block_steps || scene_.adaptive_h || hydro_.config().viscous_split) {
     share_ = std::make_shared<ForceShare>();
     return;
   }
@@ -88,19 +84,21 @@ void Simulation::compute_hydro(const ActiveSet* active) {
     hydro_.compute(p_, grid_, active);
     return;
   }
-  HydroShare s;
-  s.mine = share_->cut(p_, active, domain_.dimensions);
-  s.exchange = [&](Particles& p, int pass) {
-    double cost = 0;
-    if (pass == 1)
-      for (std::size_t i : s.mine) cost += 1.0 + static_cast<double>(hydro_.neighbour_count(i));
-    share_->exchange(p, pass, cost);
-  };
+  const HydroShare s = share_of(active);
   hydro_.compute(p_, grid_, active, &s);
   // The limiter's signals reach the neighbours of the active particles: those
   // a fixed-h substep touched, or any.
   if (hydro_.config().limiter)
     share_->min_signal(p_, active && !hydro_.adaptive_h() ? &sub_.touched : nullptr);
+}
+
+HydroShare Simulation::share_of(const ActiveSet* active) {
+  HydroShare s;
+  s.mine = share_->cut(p_, active, domain_.dimensions);
+  s.exchange = [this](const std::vector<SharedField>& written, bool last) {
+    share_->exchange(written, last ? &hydro_ : nullptr);
+  };
+  return s;
 }
 
 void Simulation::init(Spread spread) {

@@ -32,8 +32,14 @@ void Simulation::viscous_substep(double tau) {
   if (!hydro_.config().viscous_split || n == 0 || !(tau > 0)) return;
   if (!hydro_.adaptive_h()) grid_.build(p, hydro_.support_radius(), domain_);
   const ViscousState& vs = hydro_.viscous();
+  // Spread over processes (every one holding every particle): each stage's two
+  // passes cut over them, their results sent to all. Densities and h are held
+  // through P, so one cut serves every stage.
+  HydroShare cut;
+  if (share_) cut = share_of(nullptr);
+  const HydroShare* share = share_ ? &cut : nullptr;
   // Y_0 and M(Y_0): the stress, viscous accelerations and heating at the start.
-  hydro_.compute_viscous(p, grid_);
+  hydro_.compute_viscous(p, grid_, share);
   // The explicit step of the stiffest particle, C_v h^2 / nu, sets the stages.
   double dt_par = std::numeric_limits<double>::max();
 #pragma omp parallel for reduction(min : dt_par) schedule(static)
@@ -74,7 +80,7 @@ void Simulation::viscous_substep(double tau) {
   //       + gamma~_j tau M(Y_0), with mu_j = (2j - 1) b_j / (j b_{j-1}),
   // nu_j = -(j - 1) b_j / (j b_{j-2}), mu~_j = mu_j w_1, gamma~_j = -a_{j-1} mu~_j.
   for (int j = 2; j <= s; ++j) {
-    hydro_.compute_viscous(p, grid_);
+    hydro_.compute_viscous(p, grid_, share);
     const double mu = (2.0 * j - 1.0) / j * b(j) / b(j - 1);
     const double nu = -(j - 1.0) / j * b(j) / b(j - 2);
     const double c0 = 1.0 - mu - nu;
@@ -106,14 +112,14 @@ void Simulation::viscous_substep(double tau) {
     p.vx = z1x;
     p.vy = z1y;
     p.vz = z1z;
-    hydro_.compute_viscous_stress(p, grid_);
+    hydro_.compute_viscous_stress(p, grid_, share);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       p.vx[i] = 0.5 * (y0x[i] + ysx[i]);
       p.vy[i] = 0.5 * (y0y[i] + ysy[i]);
       p.vz[i] = 0.5 * (y0z[i] + ysz[i]);
     }
-    hydro_.compute_viscous_rates(p, grid_);
+    hydro_.compute_viscous_rates(p, grid_, share);
     p.vx = ysx;
     p.vy = ysy;
     p.vz = ysz;

@@ -210,18 +210,41 @@ TEST(Decomposition, ViscousRingOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   expect_same_outputs(out[0], out[2], 2);
 }
 
-// What is not spread yet says so, on every process count, before any step.
-TEST(Decomposition, SplitViscosityRefusesToSpread) {
+// The split viscosity ([viscosity] integrator = "rkl2"): each stage of the
+// super-step's stress and viscous-rate passes cut over the processes, their
+// results sent to all before the next stage reads them. The shear box to
+// t = 0.5 (periodic, fixed h, global steps up to 0.3 h / c_s = 0.19, 13
+// explicit viscous steps: up to 5 stages per half-step) and the viscous ring
+// (adaptive h, spacing 0.03) to t = 1 on block steps. A stage whose stress or
+// rates do not reach the other processes changes the bits.
+TEST(Decomposition, SplitViscosityOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   SKIP_WITHOUT_MPI();
-  const std::string scene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/shear-decay.toml";
-  const fs::path out = scratch("rkl2");
-  const auto r = simulate_on(2, {scene, "--out", out.string(), "--quiet", "--set", "viscosity.integrator=rkl2"},
-                             scratch("rkl2_logs") / "np2");
-  EXPECT_NE(r.rc, 0);
-  EXPECT_NE(r.err.find("shear-decay.toml: [viscosity] integrator = \"rkl2\" is not yet spread over processes"),
-            std::string::npos)
-      << r.err;
-  EXPECT_FALSE(fs::exists(out / "snapshot_000.h5"));
+  const std::string dir = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
+      {"shear-decay",
+       {"--set", "time.max_dt=0.2", "--set", "time.end=0.5", "--set", "time.snapshot_interval=0.25", "--set",
+        "time.diagnostics_interval=0.25"}},
+      {"viscous-ring",
+       {"--set", "initial.spacing=0.03", "--set", "time.stepping=block", "--set", "time.end=1", "--set",
+        "time.snapshots=[0.5]"}}};
+  for (const auto& [name, extra] : runs) {
+    const fs::path logs = scratch("rkl2_logs_" + name);
+    std::vector<fs::path> out;
+    for (int np : {1, 2, 3}) {
+      out.push_back(scratch("rkl2_" + name + "_np" + std::to_string(np)));
+      std::vector<std::string> args = {dir + name + ".toml", "--out", out.back().string(), "--quiet",
+                                       "--checkpoint-wall", "0", "--set", "viscosity.integrator=\"rkl2\""};
+      args.insert(args.end(), extra.begin(), extra.end());
+      const auto r = simulate_on(np, args, logs / std::to_string(np));
+      ASSERT_EQ(r.rc, 0) << r.err;
+      if (np > 1)
+        EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes sharing the force work"),
+                  std::string::npos)
+            << r.out;
+    }
+    expect_same_outputs(out[0], out[1], 2);
+    expect_same_outputs(out[0], out[2], 2);
+  }
 }
 
 // One process killed (SIGKILL, no chance to clean up): mpirun ends the others

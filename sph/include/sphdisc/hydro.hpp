@@ -111,13 +111,23 @@ struct HydroFloors {
   std::uint64_t omega_floor = 0, h_max = 0, h_min = 0;
 };
 
+// One per-particle array a pass writes (8-byte elements, double or uint64),
+// for a share to send: its values at the indices of a cut.
+struct SharedField {
+  unsigned char* data;
+  template <class T>
+  explicit SharedField(std::vector<T>& v) : data(reinterpret_cast<unsigned char*>(v.data())) {
+    static_assert(sizeof(T) == 8, "a shared field has 8-byte elements");
+  }
+};
+
 // This process's part of a force evaluation spread over processes that each
-// hold every particle (Hydro::compute).
+// hold every particle (Hydro::compute, Hydro::compute_viscous).
 struct HydroShare {
   ActiveSet mine;
-  // After a pass over `mine` (0: density, 1: forces): every process's results
-  // of that pass onto every process.
-  std::function<void(Particles&, int pass)> exchange;
+  // After a pass over `mine`: the fields it wrote, of every process's cut,
+  // onto every process; `last` after the force pass that ends an evaluation.
+  std::function<void(const std::vector<SharedField>& written, bool last)> exchange;
 };
 
 class Hydro {
@@ -142,14 +152,15 @@ class Hydro {
   // a super-time-stepping stage). Densities, sound speeds (hence the
   // alpha-law nu) and h are those of the last compute(); `grid` must be built
   // on the current positions (fixed h; adaptive h bins by h itself).
-  void compute_viscous(Particles& p, const NeighbourGrid& grid);
+  // With `share`, each of its two passes runs on share->mine and is exchanged.
+  void compute_viscous(Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
   // The two halves of compute_viscous, so that the stress and the pair velocities of the
   // heating may come from different velocity fields (the super-step's energy-conserving
   // heating, super_time_stepping.cpp): the stress from the current p.vx.., then the
   // accelerations and heating from the stored stress with the then-current p.vx.. as the pair
   // velocities. Positions must not change between the two.
-  void compute_viscous_stress(Particles& p, const NeighbourGrid& grid);
-  void compute_viscous_rates(Particles& p, const NeighbourGrid& grid);
+  void compute_viscous_stress(Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
+  void compute_viscous_rates(Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
   const HydroConfig& config() const { return cfg_; }
   const ViscousState& viscous() const { return visc_; }
   // The floors that bound in the last compute() or compute_density().
@@ -169,6 +180,13 @@ class Hydro {
   using PassOn = std::function<void(Particles&, const Search&, ViscousState&, const ActiveSet*)>;
 
  private:
+  // The fields each pass writes of the particles it runs on (density_pass,
+  // store_forces, store_stress, store_viscous_rates): what a share sends.
+  std::vector<SharedField> density_fields(Particles& p) const;
+  std::vector<SharedField> force_fields(Particles& p) const;
+  std::vector<SharedField> stress_fields();
+  std::vector<SharedField> rate_fields();
+
   HydroConfig cfg_;
   ViscousState visc_;
   HydroFloors floors_;

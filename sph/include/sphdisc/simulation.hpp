@@ -142,9 +142,9 @@ class Simulation {
   // Spread over several processes: particles() are this process's own, in the
   // single-process order; gather_particles() (collective) brings all of them
   // to rank 0 (none stay elsewhere) for diagnostics and files, until the next
-  // force evaluation hands them out again. Block steps and adaptive h share
-  // the force work instead: every process holds every particle throughout and
-  // gather_particles() does nothing.
+  // force evaluation hands them out again. Block steps, adaptive h and the
+  // split viscosity share the force work instead: every process holds every
+  // particle throughout and gather_particles() does nothing.
   bool spread() const { return dd_ != nullptr || share_ != nullptr; }
   void gather_particles();
   // Particles in the run (all processes) as of the last force evaluation.
@@ -258,11 +258,13 @@ class Simulation {
   bool coriolis_ = false;
   // Spread runs only (shared, not copied: a spread Simulation is never copied).
   std::shared_ptr<DomainDecomposition> dd_;
-  // Block steps or adaptive h: every process holds every particle, the force
-  // work is cut (ForceShare); particles() are then all of them on every process.
+  // Block steps, adaptive h or split viscosity: every process holds every
+  // particle, the force work is cut (ForceShare); particles() are then all of
+  // them on every process.
   std::shared_ptr<ForceShare> share_;
   void spread_over_processes(Spread spread);
   void compute_hydro(const ActiveSet* active);  // hydro_.compute, its work cut when shared
+  HydroShare share_of(const ActiveSet* active);  // this process's cut of `active` (all: nullptr)
 };
 
 }  // namespace sphdisc
