@@ -186,7 +186,8 @@ std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v
   return all;
 }
 
-std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b) {
+std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
+                                                              std::vector<int>* from) {
   std::vector<int> send(size_), recv(size_), sdispl(size_, 0), rdispl(size_, 0);
   std::vector<unsigned char> flat;
   for (int r = 0; r < size_; ++r) {
@@ -206,6 +207,7 @@ std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector
   std::vector<unsigned char> in(static_cast<std::size_t>(rdispl[size_ - 1] + recv[size_ - 1]));
   MPI_Alltoallv(flat.data(), send.data(), sdispl.data(), MPI_BYTE, in.data(), recv.data(), rdispl.data(), MPI_BYTE,
                 MPI_COMM_WORLD);
+  if (from) *from = recv;
   return in;
 }
 
@@ -240,7 +242,9 @@ std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) { return v; }
 bool DomainDecomposition::any_all(bool v) { return v; }
 double DomainDecomposition::max_all(double v) { return v; }
 std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const { return v; }
-std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b) {
+std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
+                                                              std::vector<int>* from) {
+  if (from) from->assign(1, static_cast<int>(b[0].size()));
   return b[0];
 }
 void DomainDecomposition::gather_to_root(Particles&) {}
@@ -346,8 +350,9 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   counts_.imbalance = sum > 0 ? most * size_ / sum - 1.0 : 0.0;
 #endif
   total_ = b.n;
-  // Halo depth: every neighbour of every neighbour ... (`layers` passes), and
-  // whole grid cells around each owned particle (the reorder's cell places).
+  // Halo depth: `layers` kernel supports (the neighbours of each owned
+  // particle), and whole grid cells around each owned particle (the
+  // reorder's cell places).
   const double diagonal = std::sqrt(static_cast<double>(domain_.dimensions)) * NeighbourGrid::widest_cell(b, radius, domain_);
   const double depth = std::max(layers * radius, diagonal) * (1.0 + 1e-9);
   bool narrow = false;
@@ -374,6 +379,7 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   // Halo: copies of the owned particles within `depth` of a coarse cell of
   // another process (cells are at least `depth` wide: the adjacent ones).
   for (auto& o : out) o.clear();
+  send_ids_.assign(size_, {});
   const int dim = domain_.dimensions;
   const double d2 = depth * depth;
   std::vector<int> to;
@@ -414,11 +420,18 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
           const int o = owner_[coarse_.cell(nc)];
           if (o != rank_ && std::find(to.begin(), to.end(), o) == to.end()) to.push_back(o);
         }
-    for (int o : to) pack(p, i, out[o]);
+    for (int o : to) {
+      pack(p, i, out[o]);
+      send_ids_[o].push_back(p.id[i]);
+    }
   }
-  counts_.halo_particles += unpack(exchange_bytes(out), p);
+  std::vector<int> from;
+  counts_.halo_particles += unpack(exchange_bytes(out, &from), p);
   halo_.assign(p.size(), 1);
   std::fill(halo_.begin(), halo_.begin() + owned, 0);
+  recv_ids_.assign(size_, {});
+  for (std::size_t r = 0, i = owned; r < from.size(); ++r)
+    for (std::size_t k = 0; k < static_cast<std::size_t>(from[r]) / kParticleBytes; ++k) recv_ids_[r].push_back(p.id[i++]);
 
   // Every array in the single-process relative order.
   auto sort_by_key = [&] {
@@ -438,6 +451,60 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     permute_vector(halo_, grid.cell_order());
     grid.build(p, radius, domain_, nullptr, 0.0, &b);
   }
+  link_halo(p);
+}
+
+void DomainDecomposition::link_halo(const Particles& p) {
+  // Both ends list a peer's copies in id order: the values a refresh sends
+  // land on the copies they belong to.
+  std::vector<std::pair<std::uint64_t, std::size_t>> by_id(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) by_id[i] = {p.id[i], i};
+  std::sort(by_id.begin(), by_id.end());
+  auto indices = [&](std::vector<std::uint64_t>& ids) {
+    std::sort(ids.begin(), ids.end());
+    std::vector<std::size_t> at(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      at[k] = std::lower_bound(by_id.begin(), by_id.end(), std::pair{ids[k], std::size_t{0}})->second;
+    return at;
+  };
+  send_at_.assign(size_, {});
+  recv_at_.assign(size_, {});
+  for (int r = 0; r < size_; ++r) {
+    send_at_[r] = indices(send_ids_[r]);
+    recv_at_[r] = indices(recv_ids_[r]);
+  }
+  owned_.clear();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!halo_[i]) owned_.push_back(i);
+}
+
+void DomainDecomposition::refresh(const std::vector<SharedField>& written) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  const std::size_t per = 8 * written.size();
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r) {
+    out[r].resize(send_at_[r].size() * per);
+    unsigned char* o = out[r].data();
+    for (std::size_t i : send_at_[r])
+      for (const SharedField& f : written) {
+        std::memcpy(o, f.data + 8 * i, 8);
+        o += 8;
+      }
+  }
+  std::vector<int> from;
+  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  const unsigned char* o = in.data();
+  for (int r = 0; r < size_; ++r) {
+    if (static_cast<std::size_t>(from[r]) != recv_at_[r].size() * per)
+      throw RuntimeError("halo refresh: process " + std::to_string(r) + " sent " + std::to_string(from[r]) +
+                         " bytes where " + std::to_string(recv_at_[r].size() * per) + " were expected");
+    for (std::size_t i : recv_at_[r])
+      for (const SharedField& f : written) {
+        std::memcpy(f.data + 8 * i, o, 8);
+        o += 8;
+      }
+  }
+  ++counts_.refreshes;
 }
 
 void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
@@ -456,6 +523,9 @@ void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
   for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = !halo_[i];
   p.compact(keep);
   halo_.clear();
+  owned_.clear();
+  send_at_.clear();
+  recv_at_.clear();
 }
 
 ForceShare::ForceShare() : rank_(processes::rank()), size_(processes::size()) { counts_.shared = true; }

@@ -35,6 +35,7 @@ struct DecompositionCounts {
   std::uint64_t bytes = 0;           // bytes sent (migration, halo, gathers)
   std::uint64_t messages = 0;        // point-to-point messages with data sent
   std::uint64_t rebalances = 0;
+  std::uint64_t refreshes = 0;       // halo refreshes between the passes
   double imbalance = 0;              // max / mean - 1 of the measured cost, last exchange
   bool shared = false;               // counted by a ForceShare (halo_particles: results received)
   // CPU seconds of this process's thread in exchange() and finish() (halo
@@ -57,12 +58,16 @@ class DomainDecomposition {
   // process's contiguous share; the first exchange moves them to their owners.
   void keep_share(Particles& p) const;
   // Before a force evaluation: each particle to its owner, then the halo
-  // within `depth` (the kernel support times the passes that read a
-  // neighbour's result, at least the diagonal of a grid cell) added, the
-  // array sorted by order_key and `grid` built on it with the run's bounds. With
-  // `reorder`, the keys are first renumbered in cell order and the array
-  // sorted by them (the single-process reorder).
+  // within `depth` (`layers` kernel supports, at least the diagonal of a grid
+  // cell) added, the array sorted by order_key and `grid` built on it with the
+  // run's bounds. With `reorder`, the keys are first renumbered in cell order
+  // and the array sorted by them (the single-process reorder).
   void exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid);
+  // Between exchange() and finish(): the owned particles' indices, and the
+  // halo's copies of the `written` fields overwritten with their owners'
+  // values (after a pass over the owned particles, for the next pass to read).
+  const ActiveSet& owned() const { return owned_; }
+  void refresh(const std::vector<SharedField>& written);
   // After the evaluation: the owned particles' cost (for the next balance),
   // then the halo dropped.
   void finish(Particles& p, const Hydro& hydro);
@@ -95,8 +100,12 @@ class DomainDecomposition {
   };
   void rebalance(const Particles& p, const GridBounds& b, double depth);
   int owner(const Particles& p, std::size_t i) const;
-  // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order.
-  std::vector<unsigned char> exchange_bytes(const std::vector<std::vector<unsigned char>>& buffers);
+  // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order
+  // (from: the bytes from each rank).
+  std::vector<unsigned char> exchange_bytes(const std::vector<std::vector<unsigned char>>& buffers,
+                                            std::vector<int>* from = nullptr);
+  // The indices of the copies each peer holds and of those it sent (refresh).
+  void link_halo(const Particles& p);
 
   Domain domain_;
   int rank_ = 0, size_ = 1;
@@ -106,6 +115,9 @@ class DomainDecomposition {
   std::uint64_t since_rebalance_ = 0;
   std::vector<int> owner_;             // per coarse cell
   std::vector<char> halo_;             // per local particle, between exchange() and finish()
+  ActiveSet owned_;                    // the indices of the owned particles, the same
+  std::vector<std::vector<std::uint64_t>> send_ids_, recv_ids_;  // per peer: ids of the copies sent, received
+  std::vector<std::vector<std::size_t>> send_at_, recv_at_;      // and their indices, in id order
   std::vector<std::uint64_t> cost_order_;  // owned particles' keys at the last finish(), ascending
   std::vector<float> cost_;            // and their costs
   double local_cost_ = 0;

@@ -144,6 +144,10 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
   floors_ = {};
   // Shared: each pass on this process's cut, then every cut's results to all.
   const ActiveSet* mine = share ? &share->mine : active;
+  // The stress pass runs on every particle (below), but on this process's
+  // part alone, exchanged, where that part covers all of them (an evaluation
+  // of every particle: no `active`).
+  const bool whole_stress = !share || active;
   auto passed = [&](int pass) {
     if (share) share->exchange(pass == 0 ? density_fields(p) : force_fields(p), pass == 1);
   };
@@ -157,7 +161,10 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
     adaptive_density_(p, g, mine, floors_);
     passed(0);
     levels_.update_support(p);
-    if (adaptive_gradient_) adaptive_gradient_(p, g, visc_, nullptr);
+    if (adaptive_gradient_) {
+      adaptive_gradient_(p, g, visc_, whole_stress ? nullptr : mine);
+      if (!whole_stress) share->exchange(stress_fields(), false);
+    }
     adaptive_force_(p, g, visc_, mine);
     passed(1);
     return;
@@ -171,7 +178,10 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
   // The stress of every particle is recomputed (from its current, predicted
   // velocity): active particles need their inactive neighbours' stresses, and
   // per-index state would not survive the removals between block substeps.
-  if (gradient_pass_) gradient_pass_(p, g, visc_, nullptr);
+  if (gradient_pass_) {
+    gradient_pass_(p, g, visc_, whole_stress ? nullptr : mine);
+    if (!whole_stress) share->exchange(stress_fields(), false);
+  }
   force_pass_(p, g, visc_, mine);
   passed(1);
 }

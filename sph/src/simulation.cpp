@@ -143,11 +143,16 @@ void Simulation::compute_forces() {
   // Cell order keeps neighbours close in memory (cache-friendly loops).
   const bool reorder = scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0;
   if (dd_) {
-    // The passes that read a neighbour's result of an earlier pass set the
-    // halo's depth: density -> forces, or density -> stress -> forces.
-    const HydroConfig& c = hydro_.config();
-    dd_->exchange(p_, support, c.physical_viscosity && !c.viscous_split ? 3 : 2, reorder, grid_);
-    hydro_.compute(p_, grid_);
+    // A halo one support deep: the passes run on the owned particles, and what
+    // a pass wrote of them reaches their halo copies before the next pass
+    // reads it (density -> forces, density -> stress -> forces).
+    dd_->exchange(p_, support, 1, reorder, grid_);
+    HydroShare s;
+    s.mine = dd_->owned();
+    s.exchange = [this](const std::vector<SharedField>& written, bool last) {
+      if (!last) dd_->refresh(written);
+    };
+    hydro_.compute(p_, grid_, nullptr, &s);
     dd_->finish(p_, hydro_);
   } else {
     if (reorder && p_.size() > 1) {

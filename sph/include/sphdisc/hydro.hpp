@@ -121,12 +121,14 @@ struct SharedField {
   }
 };
 
-// This process's part of a force evaluation spread over processes that each
-// hold every particle (Hydro::compute, Hydro::compute_viscous).
+// This process's part of a force evaluation spread over processes
+// (Hydro::compute, Hydro::compute_viscous): a cut of the active set where every
+// process holds every particle, or the owned particles of a domain with a halo.
 struct HydroShare {
   ActiveSet mine;
-  // After a pass over `mine`: the fields it wrote, of every process's cut,
-  // onto every process; `last` after the force pass that ends an evaluation.
+  // After a pass over `mine`: the fields it wrote of those particles onto the
+  // other processes' copies of them; `last` after the force pass that ends an
+  // evaluation.
   std::function<void(const std::vector<SharedField>& written, bool last)> exchange;
 };
 
@@ -138,10 +140,11 @@ class Hydro {
   // velocities at the force time.
   // With `active`, only those particles get new densities and forces; the
   // others' densities and pressures are their last ones.
-  // With `share` (a run spread over processes that each hold every particle),
-  // the density and force passes run on share->mine alone, a cut of the
-  // active set, and share->exchange after each makes every process hold every
-  // cut's results; the floors count this process's cut only.
+  // With `share` (a run spread over processes), the density and force passes
+  // run on share->mine alone, and share->exchange after each sends their
+  // results to the other processes' copies; so does the stress pass where
+  // there is no `active` (else it runs on every particle, whole). The floors
+  // count share->mine only.
   void compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active = nullptr,
                const HydroShare* share = nullptr);
   // Density and equation of state only.
