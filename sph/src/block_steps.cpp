@@ -51,6 +51,7 @@
 #include <limits>
 #include <numeric>
 
+#include "domain_decomposition.hpp"
 #include "parallel_filter.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/simulation.hpp"
@@ -210,6 +211,31 @@ double Simulation::substep_displacement_bound(std::uint64_t now, double tick_dt)
   return b.shifted + d;
 }
 
+void Simulation::predict_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic, bool drift) {
+  auto& p = p_;
+  if (drift) drift_one(i, now, tick_dt, periodic);
+  const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
+  double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
+  double e = half;  // time since the midpoint
+  if (p.tick_start[i] + p.tick_length[i] == now) {
+    half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);
+  } else {
+    e = static_cast<double>(now - p.tick_start[i]) * tick_dt - half;
+    double ax = p.ax[i], ay = p.ay[i];
+    if (coriolis_) {
+      ax += 2.0 * vy;
+      ay -= 2.0 * vx;
+    }
+    vx += e * ax;
+    vy += e * ay;
+    vz += e * p.az[i];
+  }
+  p.vx[i] = vx;
+  p.vy[i] = vy;
+  p.vz[i] = vz;
+  p.internal_energy[i] = std::max(p.u_half[i] + e * p.du_dt[i], 1e-3 * p.u_half[i]);
+}
+
 // The injectors' test (Sect. 3) at `now`: a particle is made at an injector
 // with no particle within h of it.
 void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected) {
@@ -231,15 +257,26 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
         if (!b.gone[order[s]]) near.push_back(order[s]);
     drift_to(now, tick_dt, &near);
   }
+  std::vector<double> at;  // x, y, z of each near particle
+  for (std::size_t i : near) at.insert(at.end(), {p.x[i], p.y[i], p.z[i]});
+  // On domains every process tests every near particle and so decides alike;
+  // the owner of the injector's place makes the particle.
+  if (dd_) at = dd_->all_gather(at);
   const double h2 = scene_.h * scene_.h;
   for (const Injector& inj : injectors_) {
     bool free = true;
-    for (std::size_t i : near)
-      if ((Vec3(p.x[i], p.y[i], p.z[i]) - inj.position).squaredNorm() < h2) {
+    for (std::size_t k = 0; k < at.size(); k += 3)
+      if ((Vec3(at[k], at[k + 1], at[k + 2]) - inj.position).squaredNorm() < h2) {
         free = false;
         break;
       }
     if (!free) continue;
+    at.insert(at.end(), {inj.position.x(), inj.position.y(), inj.position.z()});
+    ++counts_.injected;
+    if (dd_ && !dd_->owns(inj.position.x(), inj.position.y(), inj.position.z())) {
+      ++next_id_;
+      continue;
+    }
     const std::size_t k = p.append();
     p.x[k] = inj.position.x();
     p.y[k] = inj.position.y();
@@ -255,6 +292,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     p.u_half[k] = u_injection_;
     p.smoothing_length[k] = scene_.h;
     p.id[k] = next_id_++;
+    p.order_key[k] = injected_order(p.id[k]);
     p.tick_start[k] = now;  // a step of length 0: it ends now
     b.x0.push_back(p.x[k]);
     b.y0.push_back(p.y[k]);
@@ -264,9 +302,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     b.zb.push_back(p.z[k]);
     b.gone.push_back(0);
     b.level.push_back(-1);
-    near.push_back(k);
     injected.push_back(k);
-    ++counts_.injected;
   }
 }
 
@@ -319,8 +355,12 @@ double Simulation::step_block(double t_stop) {
   // Split viscosity: P(big/2) on all particles at both synchronisation points
   // of the big step (super_time_stepping.cpp).
   viscous_substep(0.5 * big);
-  if (scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0 && p.size() > 1) {
+  const BoundaryCounts before = counts_;
+  if (dd_) {
+    begin_big_step_on_domains();  // with the reorder
+  } else if (scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0 && p.size() > 1) {
     grid_.build(p, hydro_.support_radius(), domain_);
+    assign_cell_order(grid_, p);  // the array's order as its keys (gathered outputs on domains)
     p.permute(grid_.cell_order());
   }
   const bool limiter = scene_.step_limiter;
@@ -386,6 +426,7 @@ double Simulation::step_block(double t_stop) {
       for (std::size_t i = 0; i < n0; ++i)
         if (!b.gone[i]) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
     }
+    if (dd_) next = static_cast<std::uint64_t>(dd_->min_all(static_cast<double>(next)));  // exact below 2^53
     now = std::min(next, kTicks);
     if (!local) drift_to(now, tick_dt, nullptr);
     else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
@@ -490,29 +531,9 @@ double Simulation::step_block(double t_stop) {
 #pragma omp parallel for schedule(static) if (m >= kTeamFrom)
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t i = touched ? (*touched)[k] : k;
-      if (b.gone[i]) continue;
-      if (touched) drift_one(i, now, tick_dt, periodic);
-      const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
-      double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
-      double e = half;  // time since the midpoint
-      if (p.tick_start[i] + p.tick_length[i] == now) {
-        half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], vx, vy, vz);
-      } else {
-        e = static_cast<double>(now - p.tick_start[i]) * tick_dt - half;
-        double ax = p.ax[i], ay = p.ay[i];
-        if (coriolis_) {
-          ax += 2.0 * vy;
-          ay -= 2.0 * vx;
-        }
-        vx += e * ax;
-        vy += e * ay;
-        vz += e * p.az[i];
-      }
-      p.vx[i] = vx;
-      p.vy[i] = vy;
-      p.vz[i] = vz;
-      p.internal_energy[i] = std::max(p.u_half[i] + e * p.du_dt[i], 1e-3 * p.u_half[i]);
+      if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
     }
+    if (dd_) import_ghosts(now, tick_dt, ending, rings);
     compute_forces(ending);
     // Close the ending steps with the new forces and open the next ones.
     for (std::size_t i : ending)
@@ -552,11 +573,13 @@ double Simulation::step_block(double t_stop) {
       if (full) rebuild_substep_grid(now, tick_dt);
     }
   }
+  if (dd_) dd_->measure(p, hydro_);  // every particle had forces in the last substep
   if (b.any_gone) {
     std::vector<char> keep(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) keep[i] = !b.gone[i];
     p.compact(keep);
   }
+  if (dd_) end_big_step_on_domains(before);
   viscous_substep(0.5 * big);
   // All steps end together at the end of the big step: the last substep gave
   // every particle its forces and limits (dt_next_ is the global minimum).

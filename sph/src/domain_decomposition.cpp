@@ -507,6 +507,122 @@ void DomainDecomposition::refresh(const std::vector<SharedField>& written) {
   ++counts_.refreshes;
 }
 
+void DomainDecomposition::drop_halo(Particles& p) {
+  std::vector<char> keep(halo_.size());
+  for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = !halo_[i];
+  p.compact(keep);
+  halo_.clear();
+}
+
+bool DomainDecomposition::owns(double x, double y, double z) const {
+  const double r[3] = {x, y, z};
+  int c[3] = {0, 0, 0};
+  for (int k = 0; k < domain_.dimensions; ++k) c[k] = coarse_.coord(k, r[k]);
+  return owner_[coarse_.cell(c)] == rank_;
+}
+
+void DomainDecomposition::measure(const Particles& p, const Hydro& hydro) {
+  cost_order_.clear();
+  cost_.clear();
+  local_cost_ = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double c = 1.0 + static_cast<double>(hydro.neighbour_count(i));
+    cost_order_.push_back(p.order_key[i]);
+    cost_.push_back(static_cast<float>(c));
+    local_cost_ += c;
+  }
+  std::vector<std::size_t> perm(cost_order_.size());
+  std::iota(perm.begin(), perm.end(), std::size_t{0});
+  std::sort(perm.begin(), perm.end(), [&](std::size_t a, std::size_t b) { return cost_order_[a] < cost_order_[b]; });
+  permute_vector(cost_order_, perm);
+  permute_vector(cost_, perm);
+}
+
+void DomainDecomposition::import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  ++counts_.exchanges;
+  exported_ = exports;
+  own_ = p.size();
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t i : exports[r]) pack(p, i, out[r]);
+  std::vector<int> from;
+  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  ghost_from_.assign(size_ + 1, own_);
+  for (int r = 0; r < size_; ++r)
+    ghost_from_[r + 1] = ghost_from_[r] + static_cast<std::size_t>(from[r]) / kParticleBytes;
+  ghosts_ = unpack(in, p);
+  counts_.halo_particles += ghosts_;
+}
+
+void DomainDecomposition::refresh_ghosts(const std::vector<SharedField>& written, const ActiveSet& active) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  const std::size_t per = 8 * written.size();
+  mark_.resize(own_, 0);
+  for (std::size_t i : active) mark_[i] = 1;
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t k = 0; k < exported_[r].size(); ++k) {
+      const std::size_t i = exported_[r][k];
+      if (!mark_[i]) continue;
+      auto& o = out[r];
+      const std::uint64_t at = k;
+      o.resize(o.size() + 8 + per);
+      unsigned char* w = o.data() + o.size() - 8 - per;
+      std::memcpy(w, &at, 8);
+      for (const SharedField& f : written) std::memcpy(w += 8, f.data + 8 * i, 8);
+    }
+  for (std::size_t i : active) mark_[i] = 0;
+  std::vector<int> from;
+  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  const unsigned char* o = in.data();
+  for (int r = 0; r < size_; ++r)
+    for (int b = 0; b < from[r]; b += static_cast<int>(8 + per)) {
+      std::uint64_t at = 0;
+      std::memcpy(&at, o, 8);
+      const std::size_t g = ghost_from_[r] + at;
+      if (g >= ghost_from_[r + 1]) throw RuntimeError("ghost refresh: a ghost out of range");
+      for (const SharedField& f : written) std::memcpy(f.data + 8 * g, o += 8, 8);
+      o += 8;
+    }
+  ++counts_.refreshes;
+}
+
+std::vector<std::size_t> DomainDecomposition::return_signals(Particles& p) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r) {
+    const std::size_t n = ghost_from_[r + 1] - ghost_from_[r];
+    out[r].resize(8 * n);
+    for (std::size_t k = 0; k < n; ++k) std::memcpy(out[r].data() + 8 * k, &p.dt_signal[ghost_from_[r] + k], 8);
+  }
+  std::vector<int> from;
+  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  std::vector<std::size_t> arrived;
+  const unsigned char* o = in.data();
+  for (int r = 0; r < size_; ++r) {
+    if (static_cast<std::size_t>(from[r]) != 8 * exported_[r].size())
+      throw RuntimeError("ghost signals: process " + std::to_string(r) + " returned " + std::to_string(from[r] / 8) +
+                         " where " + std::to_string(exported_[r].size()) + " were sent");
+    for (std::size_t i : exported_[r]) {
+      double v = 0;
+      std::memcpy(&v, o, 8);
+      o += 8;
+      if (v < p.dt_signal[i]) {
+        p.dt_signal[i] = v;
+        arrived.push_back(i);
+      }
+    }
+  }
+  return arrived;
+}
+
+void DomainDecomposition::drop_ghosts(Particles& p) {
+  p.resize(own_);
+  ghosts_ = 0;
+  exported_.clear();
+}
+
 void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
   const CpuTimer in_exchange(counts_.exchange_cpu_s);
   cost_order_.clear();

@@ -74,6 +74,27 @@ class DomainDecomposition {
   // All particles onto rank 0, in the single-process order; none elsewhere.
   void gather_to_root(Particles& p);
 
+  // Block steps on domains ([time] block_domains): between big steps a
+  // process holds its own particles alone. exchange() then drop_halo() hands
+  // them to their owners at a big step's start; measure() after its last
+  // substep (every particle active) records their costs.
+  void drop_halo(Particles& p);
+  void measure(const Particles& p, const Hydro& hydro);
+  bool owns(double x, double y, double z) const;
+  // Within a substep: `exports[r]` (this process's particles, their state
+  // predicted at the substep's time) sent to process r; what the others send
+  // here is appended to p as ghosts, for this process's active particles to
+  // read. After a pass over the active particles, refresh_ghosts() sends the
+  // `written` fields of those of them that are ghosts elsewhere;
+  // return_signals() sends the ghosts' dt_signal (lowered by the force pass)
+  // back to their owners, which keep the minimum, and returns the particles
+  // whose signal arrived; drop_ghosts() ends the substep.
+  void import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports);
+  void refresh_ghosts(const std::vector<SharedField>& written, const ActiveSet& active);
+  std::vector<std::size_t> return_signals(Particles& p);
+  void drop_ghosts(Particles& p);
+  std::size_t ghosts() const { return ghosts_; }
+
   // Collectives over the processes.
   static double min_all(double v);
   static std::uint64_t sum_all(std::uint64_t v);
@@ -115,6 +136,12 @@ class DomainDecomposition {
   std::uint64_t since_rebalance_ = 0;
   std::vector<int> owner_;             // per coarse cell
   std::vector<char> halo_;             // per local particle, between exchange() and finish()
+  // The ghosts of a substep: what was sent to each process, where each
+  // process's ghosts start here, and a mark per own particle.
+  std::vector<std::vector<std::size_t>> exported_;
+  std::vector<std::size_t> ghost_from_;
+  std::size_t own_ = 0, ghosts_ = 0;
+  std::vector<char> mark_;
   ActiveSet owned_;                    // the indices of the owned particles, the same
   std::vector<std::vector<std::uint64_t>> send_ids_, recv_ids_;  // per peer: ids of the copies sent, received
   std::vector<std::vector<std::size_t>> send_at_, recv_at_;      // and their indices, in id order

@@ -260,6 +260,8 @@ const std::vector<SceneKey> kKeys = {
                             "global or individual power-of-two time-steps (docs/physics.md); the default scene uses block"),
     boolean<&S::step_limiter>("time", "limiter", true,
                               "block steps: no step above 4x a neighbour's, and a particle a neighbour's signal reaches is woken (docs/physics.md); false only to show what it prevents"),
+    boolean<&S::block_domains>("time", "block_domains", false,
+                               "block steps under mpirun: each process holds its own domain and imports what each substep reads (fixed h; equal to the 1-process run to round-off, not bit for bit: docs/performance.md)"),
     number<&S::min_dt>("time", "min_dt", 1e-10, closed(0, 1e9), "code", "a step below this stops the run (collapse)"),
     number<&S::checkpoint_wall_s>("time", "checkpoint_wall_s", 900.0, closed(0, 1e9), "s",
                                   "restart checkpoint every this many wall-clock seconds, 0: off (docs/robustness.md)"),

@@ -39,6 +39,7 @@ Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& s
   next_id_ = st.next_id;
   particle_mass_ = st.particle_mass;
   clamps_ = st.clamps;
+  clamps_summed_ = clamps_;
 }
 
 SimulationState Simulation::state() const {
@@ -60,8 +61,14 @@ void Simulation::spread_over_processes(Spread spread) {
   // Block substeps keep their neighbour grid (and its in-cell order) across
   // substeps, adaptive h lays its grids out from all particles' h, and the
   // split viscosity's stages each read the last stage's stress of every
-  // neighbour: these run whole on every process, the force work cut (ForceShare).
-  if (scene_.block_steps || scene_.adaptive_h || hydro_.config().viscous_split) {
+  // neighbour: these run whole on every process, the force work cut
+  // (ForceShare), bitwise the single process. Or, asked for, block steps on
+  // domains (block_domains.cpp): memory split, the answers to round-off.
+  const bool domains = scene_.block_steps && scene_.block_domains;
+  if (domains && (scene_.adaptive_h || hydro_.config().viscous_split))
+    throw InputError(scene_.source + ": [time] block_domains = true takes fixed h and the explicit viscosity " +
+                     "(not [sph] smoothing = \"adaptive\" nor [viscosity] integrator = \"rkl2\")");
+  if (!domains && (scene_.block_steps || scene_.adaptive_h || hydro_.config().viscous_split)) {
     share_ = std::make_shared<ForceShare>();
     return;
   }
@@ -70,7 +77,14 @@ void Simulation::spread_over_processes(Spread spread) {
 }
 
 void Simulation::gather_particles() {
-  if (dd_) dd_->gather_to_root(p_);
+  if (!dd_) return;
+  dd_->gather_to_root(p_);
+  // Each process counted the clamps of its own particles: summed.
+#define SPHDISC_SUM_CLAMP(name, ...) \
+  clamps_.name = clamps_summed_.name + dd_->sum_all(clamps_.name - clamps_summed_.name);
+  SPHDISC_CLAMPS(SPHDISC_SUM_CLAMP)
+#undef SPHDISC_SUM_CLAMP
+  clamps_summed_ = clamps_;
 }
 
 std::size_t Simulation::total_particles() const { return dd_ ? dd_->total() : p_.size(); }
@@ -80,6 +94,20 @@ const DecompositionCounts* Simulation::decomposition() const {
 }
 
 void Simulation::compute_hydro(const ActiveSet* active) {
+  if (dd_ && active) {  // a block substep on domains (block_domains.cpp)
+    HydroShare s;
+    s.mine = *active;
+    s.exchange = [this, active](const std::vector<SharedField>& written, bool last) {
+      if (!last) dd_->refresh_ghosts(written, *active);
+    };
+    hydro_.compute(p_, ghost_grid_, active, &s);
+    if (hydro_.config().limiter) {  // the next substep's wake-up candidates
+      const auto arrived = dd_->return_signals(p_);
+      sub_.touched.insert(sub_.touched.end(), arrived.begin(), arrived.end());
+    }
+    dd_->drop_ghosts(p_);
+    return;
+  }
   if (!share_) {
     hydro_.compute(p_, grid_, active);
     return;

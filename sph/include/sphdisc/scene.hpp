@@ -127,6 +127,10 @@ struct Scene {
   // wake-up of Durier & Dalla Vecchia (2012) (docs/physics.md). Off only to
   // show what it prevents.
   bool step_limiter;
+  // Block steps under mpirun: each process holds its own domain's particles
+  // and imports the others it reads at each substep (docs/performance.md,
+  // "Processes"), instead of holding every particle. Fixed h only.
+  bool block_domains;
   double min_dt;               // a time-step below this stops the run (collapse)
   double checkpoint_wall_s;    // restart checkpoint every this many wall seconds (0: off)
   double checkpoint_interval;  // and every this much simulated time (0: off)

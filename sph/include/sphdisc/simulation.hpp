@@ -222,6 +222,14 @@ class Simulation {
   void rebuild_substep_grid(std::uint64_t now, double tick_dt);
   double substep_displacement_bound(std::uint64_t now, double tick_dt) const;
   void inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected);
+  // Velocity and energy of particle i at `now` (its position too where
+  // `drift`): closing values where its step ends, else predicted.
+  void predict_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic, bool drift);
+  // Block steps on domains (block_domains.cpp): the big step's start and end,
+  // and the ghosts a substep reads.
+  void begin_big_step_on_domains();
+  void end_big_step_on_domains(const BoundaryCounts& before);
+  void import_ghosts(std::uint64_t now, double tick_dt, const ActiveSet& active, int rings);
   void add_hydro_clamps();           // the hydro's floor counts of its last compute()
   void drift(double dt);             // all particles with their half-step velocities
   // Split viscosity: velocities and thermal energies advanced over tau by the
@@ -238,11 +246,13 @@ class Simulation {
   Domain domain_;
   Hydro hydro_;
   NeighbourGrid grid_;
+  NeighbourGrid ghost_grid_;  // block steps on domains: a substep's touched particles and ghosts
   SubstepState sub_;
   Particles p_;
   std::vector<Injector> injectors_;
   BoundaryCounts counts_;
   ClampCounts clamps_;
+  ClampCounts clamps_summed_;  // spread over domains: clamps_ as of the last sum over the processes
   std::uint64_t first_injected_id_ = 0;  // id of the first particle the last apply_boundaries() made
   double particle_mass_ = 0;
   double u_injection_ = 0;
