@@ -32,7 +32,7 @@ namespace sphdisc {
 
 void Simulation::begin_big_step_on_domains() {
   const bool reorder = scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0;
-  dd_->exchange(p_, hydro_.support_radius(), 1, reorder, grid_);
+  dd_->exchange(p_, hydro_.support_radius(), 0, reorder, grid_);  // a halo only for the reorder
   dd_->drop_halo(p_);
 }
 
@@ -73,7 +73,7 @@ void Simulation::import_ghosts(std::uint64_t now, double tick_dt, const ActiveSe
   for (const auto& e : exports)
     for (std::size_t i : e) predict_one(i, now, tick_dt, periodic, true);
   const std::size_t own = p_.size();
-  dd_->import_ghosts(p_, exports);
+  dd_->import_ghosts(p_, exports, now);
   std::vector<std::size_t> subset = b.touched;
   for (std::size_t g = own; g < p_.size(); ++g) subset.push_back(g);
   ghost_grid_.build(p_, hydro_.support_radius(), domain_, &subset, 0.0);

@@ -187,7 +187,7 @@ std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v
 }
 
 std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
-                                                              std::vector<int>* from) {
+                                                              std::vector<int>* from, const std::vector<int>* expect) {
   std::vector<int> send(size_), recv(size_), sdispl(size_, 0), rdispl(size_, 0);
   std::vector<unsigned char> flat;
   for (int r = 0; r < size_; ++r) {
@@ -202,7 +202,8 @@ std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector
     }
   }
   const CpuTimer in_mpi(counts_.mpi_cpu_s);
-  MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  if (expect) recv = *expect;
+  else MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 1; r < size_; ++r) rdispl[r] = rdispl[r - 1] + recv[r - 1];
   std::vector<unsigned char> in(static_cast<std::size_t>(rdispl[size_ - 1] + recv[size_ - 1]));
   MPI_Alltoallv(flat.data(), send.data(), sdispl.data(), MPI_BYTE, in.data(), recv.data(), rdispl.data(), MPI_BYTE,
@@ -243,7 +244,7 @@ bool DomainDecomposition::any_all(bool v) { return v; }
 double DomainDecomposition::max_all(double v) { return v; }
 std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const { return v; }
 std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
-                                                              std::vector<int>* from) {
+                                                              std::vector<int>* from, const std::vector<int>*) {
   if (from) from->assign(1, static_cast<int>(b[0].size()));
   return b[0];
 }
@@ -351,15 +352,15 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
 #endif
   total_ = b.n;
   // Halo depth: `layers` kernel supports (the neighbours of each owned
-  // particle), and whole grid cells around each owned particle (the
-  // reorder's cell places).
+  // particle), and for a reorder whole grid cells around each owned particle
+  // (the reorder's cell places).
   const double diagonal = std::sqrt(static_cast<double>(domain_.dimensions)) * NeighbourGrid::widest_cell(b, radius, domain_);
-  const double depth = std::max(layers * radius, diagonal) * (1.0 + 1e-9);
+  const double depth = std::max(layers * radius, reorder ? diagonal : 0.0) * (1.0 + 1e-9);
   bool narrow = false;
   for (int k = 0; k < domain_.dimensions; ++k) narrow = narrow || coarse_.w[k] < depth;
   ++since_rebalance_;
   if (!balanced_ || narrow || (counts_.imbalance > kRebalanceAbove && since_rebalance_ >= 5))
-    rebalance(p, b, std::max(depth, coarse_.depth));
+    rebalance(p, b, std::max({depth, coarse_.depth, radius}));
 
   // Migration: each particle to its owner.
   std::vector<std::vector<unsigned char>> out(size_);
@@ -538,10 +539,12 @@ void DomainDecomposition::measure(const Particles& p, const Hydro& hydro) {
   permute_vector(cost_, perm);
 }
 
-void DomainDecomposition::import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports) {
+void DomainDecomposition::import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports,
+                                        std::uint64_t now) {
   const CpuTimer in_exchange(counts_.exchange_cpu_s);
   ++counts_.exchanges;
   exported_ = exports;
+  now_ = now;
   own_ = p.size();
   std::vector<std::vector<unsigned char>> out(size_);
   for (int r = 0; r < size_; ++r)
@@ -555,36 +558,27 @@ void DomainDecomposition::import_ghosts(Particles& p, const std::vector<std::vec
   counts_.halo_particles += ghosts_;
 }
 
-void DomainDecomposition::refresh_ghosts(const std::vector<SharedField>& written, const ActiveSet& active) {
+void DomainDecomposition::refresh_ghosts(Particles& p, const std::vector<SharedField>& written) {
   const CpuTimer in_exchange(counts_.exchange_cpu_s);
   const std::size_t per = 8 * written.size();
-  mark_.resize(own_, 0);
-  for (std::size_t i : active) mark_[i] = 1;
+  auto active = [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now_; };
   std::vector<std::vector<unsigned char>> out(size_);
-  for (int r = 0; r < size_; ++r)
-    for (std::size_t k = 0; k < exported_[r].size(); ++k) {
-      const std::size_t i = exported_[r][k];
-      if (!mark_[i]) continue;
-      auto& o = out[r];
-      const std::uint64_t at = k;
-      o.resize(o.size() + 8 + per);
-      unsigned char* w = o.data() + o.size() - 8 - per;
-      std::memcpy(w, &at, 8);
-      for (const SharedField& f : written) std::memcpy(w += 8, f.data + 8 * i, 8);
-    }
-  for (std::size_t i : active) mark_[i] = 0;
-  std::vector<int> from;
-  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  std::vector<int> expect(size_, 0);
+  for (int r = 0; r < size_; ++r) {
+    for (std::size_t i : exported_[r])
+      if (active(i))
+        for (const SharedField& f : written) out[r].insert(out[r].end(), f.data + 8 * i, f.data + 8 * i + 8);
+    for (std::size_t g = ghost_from_[r]; g < ghost_from_[r + 1]; ++g) expect[r] += active(g) ? static_cast<int>(per) : 0;
+  }
+  const std::vector<unsigned char> in = exchange_bytes(out, nullptr, &expect);
   const unsigned char* o = in.data();
   for (int r = 0; r < size_; ++r)
-    for (int b = 0; b < from[r]; b += static_cast<int>(8 + per)) {
-      std::uint64_t at = 0;
-      std::memcpy(&at, o, 8);
-      const std::size_t g = ghost_from_[r] + at;
-      if (g >= ghost_from_[r + 1]) throw RuntimeError("ghost refresh: a ghost out of range");
-      for (const SharedField& f : written) std::memcpy(f.data + 8 * g, o += 8, 8);
-      o += 8;
-    }
+    for (std::size_t g = ghost_from_[r]; g < ghost_from_[r + 1]; ++g)
+      if (active(g))
+        for (const SharedField& f : written) {
+          std::memcpy(f.data + 8 * g, o, 8);
+          o += 8;
+        }
   ++counts_.refreshes;
 }
 
@@ -596,14 +590,12 @@ std::vector<std::size_t> DomainDecomposition::return_signals(Particles& p) {
     out[r].resize(8 * n);
     for (std::size_t k = 0; k < n; ++k) std::memcpy(out[r].data() + 8 * k, &p.dt_signal[ghost_from_[r] + k], 8);
   }
-  std::vector<int> from;
-  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  std::vector<int> expect(size_);
+  for (int r = 0; r < size_; ++r) expect[r] = static_cast<int>(8 * exported_[r].size());
+  const std::vector<unsigned char> in = exchange_bytes(out, nullptr, &expect);
   std::vector<std::size_t> arrived;
   const unsigned char* o = in.data();
   for (int r = 0; r < size_; ++r) {
-    if (static_cast<std::size_t>(from[r]) != 8 * exported_[r].size())
-      throw RuntimeError("ghost signals: process " + std::to_string(r) + " returned " + std::to_string(from[r] / 8) +
-                         " where " + std::to_string(exported_[r].size()) + " were sent");
     for (std::size_t i : exported_[r]) {
       double v = 0;
       std::memcpy(&v, o, 8);

@@ -58,10 +58,11 @@ class DomainDecomposition {
   // process's contiguous share; the first exchange moves them to their owners.
   void keep_share(Particles& p) const;
   // Before a force evaluation: each particle to its owner, then the halo
-  // within `depth` (`layers` kernel supports, at least the diagonal of a grid
-  // cell) added, the array sorted by order_key and `grid` built on it with the
-  // run's bounds. With `reorder`, the keys are first renumbered in cell order
-  // and the array sorted by them (the single-process reorder).
+  // within `depth` (`layers` kernel supports; with `reorder`, at least the
+  // diagonal of a grid cell) added, the array sorted by order_key and `grid`
+  // built on it with the run's bounds. With `reorder`, the keys are first
+  // renumbered in cell order and the array sorted by them (the single-process
+  // reorder).
   void exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid);
   // Between exchange() and finish(): the owned particles' indices, and the
   // halo's copies of the `written` fields overwritten with their owners'
@@ -89,8 +90,10 @@ class DomainDecomposition {
   // return_signals() sends the ghosts' dt_signal (lowered by the force pass)
   // back to their owners, which keep the minimum, and returns the particles
   // whose signal arrived; drop_ghosts() ends the substep.
-  void import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports);
-  void refresh_ghosts(const std::vector<SharedField>& written, const ActiveSet& active);
+  // The active particles, here and among the ghosts, are those whose step
+  // ends at `now` (tick_start + tick_length): both ends know which they are.
+  void import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports, std::uint64_t now);
+  void refresh_ghosts(Particles& p, const std::vector<SharedField>& written);
   std::vector<std::size_t> return_signals(Particles& p);
   void drop_ghosts(Particles& p);
   std::size_t ghosts() const { return ghosts_; }
@@ -122,9 +125,10 @@ class DomainDecomposition {
   void rebalance(const Particles& p, const GridBounds& b, double depth);
   int owner(const Particles& p, std::size_t i) const;
   // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order
-  // (from: the bytes from each rank).
+  // (from: the bytes from each rank; `expect`: those counts where the caller
+  // knows them, and none are exchanged).
   std::vector<unsigned char> exchange_bytes(const std::vector<std::vector<unsigned char>>& buffers,
-                                            std::vector<int>* from = nullptr);
+                                            std::vector<int>* from = nullptr, const std::vector<int>* expect = nullptr);
   // The indices of the copies each peer holds and of those it sent (refresh).
   void link_halo(const Particles& p);
 
@@ -141,7 +145,7 @@ class DomainDecomposition {
   std::vector<std::vector<std::size_t>> exported_;
   std::vector<std::size_t> ghost_from_;
   std::size_t own_ = 0, ghosts_ = 0;
-  std::vector<char> mark_;
+  std::uint64_t now_ = 0;
   ActiveSet owned_;                    // the indices of the owned particles, the same
   std::vector<std::vector<std::uint64_t>> send_ids_, recv_ids_;  // per peer: ids of the copies sent, received
   std::vector<std::vector<std::size_t>> send_at_, recv_at_;      // and their indices, in id order

@@ -243,15 +243,16 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
     char line[400];
     if (c->shared)  // every process holds every particle: the results of each cut travel
       std::snprintf(line, sizeof line,
-                    "%d processes sharing the force work: per force evaluation %.1f particles' results received, "
-                    "%.0f bytes in %.1f messages; load imbalance %.1f%% (summed over the evaluations)",
-                    processes::size(), halo, bytes, msgs, 100.0 * worst);
+                    "%d processes sharing the force work: per force evaluation (%llu) %.1f particles' results "
+                    "received, %.0f bytes in %.1f messages; load imbalance %.1f%% (summed over the evaluations)",
+                    processes::size(), static_cast<unsigned long long>(c->exchanges), halo, bytes, msgs,
+                    100.0 * worst);
     else
       std::snprintf(line, sizeof line,
-                    "%d processes: per force evaluation %.1f halo particles, %.1f migrated, %.0f bytes in %.1f "
-                    "messages (with the output gathers); %llu rebalances; load imbalance %.1f%% at the end",
-                    processes::size(), halo, moved, bytes, msgs, static_cast<unsigned long long>(c->rebalances),
-                    100.0 * worst);
+                    "%d processes: per force evaluation (%llu) %.1f halo particles, %.1f migrated, %.0f bytes in "
+                    "%.1f messages (with the output gathers); %llu rebalances; load imbalance %.1f%% at the end",
+                    processes::size(), static_cast<unsigned long long>(c->exchanges), halo, moved, bytes, msgs,
+                    static_cast<unsigned long long>(c->rebalances), 100.0 * worst);
     out.decomposition = line;
   }
   out.wall_s = std::chrono::duration<double>(clock::now() - t0).count();

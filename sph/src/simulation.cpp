@@ -97,8 +97,8 @@ void Simulation::compute_hydro(const ActiveSet* active) {
   if (dd_ && active) {  // a block substep on domains (block_domains.cpp)
     HydroShare s;
     s.mine = *active;
-    s.exchange = [this, active](const std::vector<SharedField>& written, bool last) {
-      if (!last) dd_->refresh_ghosts(written, *active);
+    s.exchange = [this](const std::vector<SharedField>& written, bool last) {
+      if (!last) dd_->refresh_ghosts(p_, written);
     };
     hydro_.compute(p_, ghost_grid_, active, &s);
     if (hydro_.config().limiter) {  // the next substep's wake-up candidates

@@ -14,15 +14,19 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <thread>
 #include <string>
 #include <vector>
 
+#include "common/csv.hpp"
 #include "common/mpi.hpp"
 #include "common/process.hpp"
 #include "common/scratch.hpp"
 #include "robustness/h5_compare.hpp"
+#include "sphdisc/observe/snapshot.hpp"
 
 namespace fs = std::filesystem;
 
@@ -244,6 +248,95 @@ TEST(Decomposition, SplitViscosityOnTwoAndThreeProcessesIsTheSingleProcessRun) {
     }
     expect_same_outputs(out[0], out[1], 2);
     expect_same_outputs(out[0], out[2], 2);
+  }
+}
+
+namespace {
+// The largest difference of positions and of velocities between the same
+// particles (by id) of two snapshots; `same_order`: whether they hold them
+// in the same order.
+struct Apart {
+  double x = 0, v = 0;
+  bool same_order = false;
+};
+Apart apart(const fs::path& a, const fs::path& b) {
+  const auto s = sphdisc::observe::read_snapshot(a.string()), t = sphdisc::observe::read_snapshot(b.string());
+  Apart d;
+  d.same_order = s.id == t.id;
+  auto by_id = [](const std::vector<std::uint64_t>& id) {
+    std::vector<std::size_t> k(id.size());
+    for (std::size_t i = 0; i < k.size(); ++i) k[i] = i;
+    std::sort(k.begin(), k.end(), [&](std::size_t a, std::size_t b) { return id[a] < id[b]; });
+    return k;
+  };
+  const auto ks = by_id(s.id), kt = by_id(t.id);
+  if (ks.size() != kt.size()) return {HUGE_VAL, HUGE_VAL, false};
+  for (std::size_t n = 0; n < ks.size(); ++n) {
+    const std::size_t i = ks[n], j = kt[n];
+    if (s.id[i] != t.id[j]) return {HUGE_VAL, HUGE_VAL, false};
+    d.x = std::max({d.x, std::abs(s.x[i] - t.x[j]), std::abs(s.y[i] - t.y[j]), std::abs(s.z[i] - t.z[j])});
+    d.v = std::max({d.v, std::abs(s.vx[i] - t.vx[j]), std::abs(s.vy[i] - t.vy[j]), std::abs(s.vz[i] - t.vz[j])});
+  }
+  return d;
+}
+}  // namespace
+
+// Block steps on domains ([time] block_domains): each process holds its own
+// particles and imports each substep's ghosts. The default scene as shipped
+// to t = 2 (about 340 particles, 5 limiter wake-ups, injection and ejection)
+// on 2 and 3 processes against 1. Not bit for bit: each process bins its own
+// particles and the ghosts in its own grids, so a density or force sums the
+// same pairs in another order, and the last-bit differences grow through the
+// run. How far they grow is measured on one process by changing nothing but
+// the summation order (the arrays reordered every 7 big steps instead of 25):
+// at t = 2 that moved positions by 1.9e-10 and velocities by 3.8e-9 (the
+// domain runs: 1.4e-10 / 3.8e-9 on 2, 2.6e-12 / 9.5e-11 on 3). The domain runs
+// must stay within 30 times that reference (and the reference within
+// [1e-14, 1e-7]: round-off grown, neither nothing nor dynamics). Every
+// discrete outcome must be the single process's: which particles exist (ids,
+// order), the injected, accreted and ejected counts and the wake-ups at every
+// diagnostics row. A missed ghost, a density not refreshed or a signal not
+// returned moves particles by 1e-5 and more within a few steps, and a lost
+// injection or accretion changes the counts.
+TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
+  SKIP_WITHOUT_MPI();
+  const fs::path logs = scratch("domains_logs");
+  auto args = [&](const fs::path& out, const std::string& extra) {
+    return std::vector<std::string>{kDefault, "--out", out.string(), "--quiet", "--checkpoint-wall", "0",
+                                    "--set", "time.end=2", "--set", "time.snapshot_interval=1", "--set", extra};
+  };
+  const fs::path one = scratch("domains_np1"), order = scratch("domains_order");
+  ASSERT_EQ(simulate_on(1, args(one, "time.block_domains=true"), logs / "1").rc, 0);
+  ASSERT_EQ(simulate_on(1, args(order, "time.reorder_every=7"), logs / "order").rc, 0);
+  const Apart ref = apart(one / "snapshot_001.h5", order / "snapshot_001.h5");
+  std::printf("block domains: one process, summation order changed: positions %.2e, velocities %.2e apart\n", ref.x,
+              ref.v);
+  EXPECT_GT(ref.x, 1e-14);
+  EXPECT_LT(ref.x, 1e-7);
+  const auto rows = test::read_csv_numbers(one / "diagnostics.csv");
+  ASSERT_GT(rows.size(), 10u);
+  for (int np : {2, 3}) {
+    const fs::path out = scratch("domains_np" + std::to_string(np));
+    const auto r = simulate_on(np, args(out, "time.block_domains=true"), logs / std::to_string(np));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes: per force evaluation"),
+              std::string::npos)
+        << r.out;
+    for (const char* snap : {"snapshot_000.h5", "snapshot_001.h5"}) {
+      const Apart d = apart(one / snap, out / snap);
+      std::printf("block domains, %d processes, %s: positions %.2e, velocities %.2e from one process\n", np, snap,
+                  d.x, d.v);
+      EXPECT_TRUE(d.same_order) << np << " processes, " << snap;
+      EXPECT_LE(d.x, 30 * ref.x) << np << " processes, " << snap;
+      EXPECT_LE(d.v, 30 * ref.v) << np << " processes, " << snap;
+    }
+    const auto got = test::read_csv_numbers(out / "diagnostics.csv");
+    ASSERT_EQ(got.size(), rows.size());
+    // time, particles, injected, accreted, ejected; limiter_wakeups last.
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      for (std::size_t c : {0, 1, 2, 3, 4}) EXPECT_EQ(got[k][c], rows[k][c]) << "row " << k << " column " << c;
+      EXPECT_EQ(got[k].back(), rows[k].back()) << "row " << k << ": wake-ups";
+    }
   }
 }
 
