@@ -257,25 +257,36 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
         if (!b.gone[order[s]]) near.push_back(order[s]);
     drift_to(now, tick_dt, &near);
   }
-  std::vector<double> at;  // x, y, z of each near particle
-  for (std::size_t i : near) at.insert(at.end(), {p.x[i], p.y[i], p.z[i]});
-  // On domains every process tests every near particle and so decides alike;
-  // the owner of the injector's place makes the particle.
-  if (dd_) at = dd_->all_gather(at);
+  // On domains every process tests every process's near particles (x, y, z
+  // gathered) and so decides alike; the owner of the injector's place makes
+  // the particle.
+  std::vector<double> at;
+  if (dd_) {
+    for (std::size_t i : near) at.insert(at.end(), {p.x[i], p.y[i], p.z[i]});
+    at = dd_->all_gather(at);
+  }
   const double h2 = scene_.h * scene_.h;
   for (const Injector& inj : injectors_) {
     bool free = true;
+    if (!dd_)
+      for (std::size_t i : near)
+        if ((Vec3(p.x[i], p.y[i], p.z[i]) - inj.position).squaredNorm() < h2) {
+          free = false;
+          break;
+        }
     for (std::size_t k = 0; k < at.size(); k += 3)
       if ((Vec3(at[k], at[k + 1], at[k + 2]) - inj.position).squaredNorm() < h2) {
         free = false;
         break;
       }
     if (!free) continue;
-    at.insert(at.end(), {inj.position.x(), inj.position.y(), inj.position.z()});
     ++counts_.injected;
-    if (dd_ && !dd_->owns(inj.position.x(), inj.position.y(), inj.position.z())) {
-      ++next_id_;
-      continue;
+    if (dd_) {
+      at.insert(at.end(), {inj.position.x(), inj.position.y(), inj.position.z()});
+      if (!dd_->owns(inj.position.x(), inj.position.y(), inj.position.z())) {
+        ++next_id_;
+        continue;
+      }
     }
     const std::size_t k = p.append();
     p.x[k] = inj.position.x();
@@ -302,6 +313,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     b.zb.push_back(p.z[k]);
     b.gone.push_back(0);
     b.level.push_back(-1);
+    if (!dd_) near.push_back(k);
     injected.push_back(k);
   }
 }
