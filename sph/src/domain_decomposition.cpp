@@ -175,9 +175,13 @@ bool DomainDecomposition::any_all(bool v) {
   return r != 0;
 }
 
-std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const {
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   int mine = static_cast<int>(v.size());
+  if (mine > 0) {
+    counts_.messages += size_ - 1;
+    counts_.bytes += v.size() * sizeof(double) * (size_ - 1);
+  }
   std::vector<int> counts(size_), displ(size_, 0);
   MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + counts[r - 1];
@@ -242,7 +246,7 @@ double DomainDecomposition::min_all(double v) { return v; }
 std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) { return v; }
 bool DomainDecomposition::any_all(bool v) { return v; }
 double DomainDecomposition::max_all(double v) { return v; }
-std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const { return v; }
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) { return v; }
 std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
                                                               std::vector<int>* from, const std::vector<int>*) {
   if (from) from->assign(1, static_cast<int>(b[0].size()));

@@ -103,7 +103,7 @@ class DomainDecomposition {
   static std::uint64_t sum_all(std::uint64_t v);
   static double max_all(double v);
   static bool any_all(bool v);
-  std::vector<double> all_gather(const std::vector<double>& v) const;
+  std::vector<double> all_gather(const std::vector<double>& v);  // counted as sent to each other process
   // CPU seconds this process spent in the collectives above (the time-step's
   // minimum is where a process waits for the slowest), over the run.
   static double collective_cpu_s();
