@@ -295,9 +295,9 @@ Apart apart(const fs::path& a, const fs::path& b) {
 // [1e-14, 1e-7]: round-off grown, neither nothing nor dynamics). Every
 // discrete outcome must be the single process's: which particles exist (ids,
 // order), the injected, accreted and ejected counts and the wake-ups at every
-// diagnostics row. A missed ghost, a density not refreshed or a signal not
-// returned moves particles by 1e-5 and more within a few steps, and a lost
-// injection or accretion changes the counts.
+// diagnostics row. Tried: with the limiter's signals not returned to their
+// owners, 3 wake-ups instead of 5 and positions 0.08 apart at t = 2; with the
+// ghosts' densities not refreshed, the run ends on a NaN at t = 0.75.
 TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
   SKIP_WITHOUT_MPI();
   const fs::path logs = scratch("domains_logs");
