@@ -175,9 +175,13 @@ bool DomainDecomposition::any_all(bool v) {
   return r != 0;
 }
 
-std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const {
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   int mine = static_cast<int>(v.size());
+  if (mine > 0) {
+    counts_.messages += size_ - 1;
+    counts_.bytes += v.size() * sizeof(double) * (size_ - 1);
+  }
   std::vector<int> counts(size_), displ(size_, 0);
   MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + counts[r - 1];
@@ -186,7 +190,8 @@ std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v
   return all;
 }
 
-std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b) {
+std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
+                                                              std::vector<int>* from, const std::vector<int>* expect) {
   std::vector<int> send(size_), recv(size_), sdispl(size_, 0), rdispl(size_, 0);
   std::vector<unsigned char> flat;
   for (int r = 0; r < size_; ++r) {
@@ -201,11 +206,13 @@ std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector
     }
   }
   const CpuTimer in_mpi(counts_.mpi_cpu_s);
-  MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  if (expect) recv = *expect;
+  else MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 1; r < size_; ++r) rdispl[r] = rdispl[r - 1] + recv[r - 1];
   std::vector<unsigned char> in(static_cast<std::size_t>(rdispl[size_ - 1] + recv[size_ - 1]));
   MPI_Alltoallv(flat.data(), send.data(), sdispl.data(), MPI_BYTE, in.data(), recv.data(), rdispl.data(), MPI_BYTE,
                 MPI_COMM_WORLD);
+  if (from) *from = recv;
   return in;
 }
 
@@ -239,8 +246,10 @@ double DomainDecomposition::min_all(double v) { return v; }
 std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) { return v; }
 bool DomainDecomposition::any_all(bool v) { return v; }
 double DomainDecomposition::max_all(double v) { return v; }
-std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) const { return v; }
-std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b) {
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) { return v; }
+std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
+                                                              std::vector<int>* from, const std::vector<int>*) {
+  if (from) from->assign(1, static_cast<int>(b[0].size()));
   return b[0];
 }
 void DomainDecomposition::gather_to_root(Particles&) {}
@@ -346,15 +355,16 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   counts_.imbalance = sum > 0 ? most * size_ / sum - 1.0 : 0.0;
 #endif
   total_ = b.n;
-  // Halo depth: every neighbour of every neighbour ... (`layers` passes), and
-  // whole grid cells around each owned particle (the reorder's cell places).
+  // Halo depth: `layers` kernel supports (the neighbours of each owned
+  // particle), and for a reorder whole grid cells around each owned particle
+  // (the reorder's cell places).
   const double diagonal = std::sqrt(static_cast<double>(domain_.dimensions)) * NeighbourGrid::widest_cell(b, radius, domain_);
-  const double depth = std::max(layers * radius, diagonal) * (1.0 + 1e-9);
+  const double depth = std::max(layers * radius, reorder ? diagonal : 0.0) * (1.0 + 1e-9);
   bool narrow = false;
   for (int k = 0; k < domain_.dimensions; ++k) narrow = narrow || coarse_.w[k] < depth;
   ++since_rebalance_;
   if (!balanced_ || narrow || (counts_.imbalance > kRebalanceAbove && since_rebalance_ >= 5))
-    rebalance(p, b, std::max(depth, coarse_.depth));
+    rebalance(p, b, std::max({depth, coarse_.depth, radius}));
 
   // Migration: each particle to its owner.
   std::vector<std::vector<unsigned char>> out(size_);
@@ -374,6 +384,7 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   // Halo: copies of the owned particles within `depth` of a coarse cell of
   // another process (cells are at least `depth` wide: the adjacent ones).
   for (auto& o : out) o.clear();
+  send_ids_.assign(size_, {});
   const int dim = domain_.dimensions;
   const double d2 = depth * depth;
   std::vector<int> to;
@@ -414,11 +425,18 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
           const int o = owner_[coarse_.cell(nc)];
           if (o != rank_ && std::find(to.begin(), to.end(), o) == to.end()) to.push_back(o);
         }
-    for (int o : to) pack(p, i, out[o]);
+    for (int o : to) {
+      pack(p, i, out[o]);
+      send_ids_[o].push_back(p.id[i]);
+    }
   }
-  counts_.halo_particles += unpack(exchange_bytes(out), p);
+  std::vector<int> from;
+  counts_.halo_particles += unpack(exchange_bytes(out, &from), p);
   halo_.assign(p.size(), 1);
   std::fill(halo_.begin(), halo_.begin() + owned, 0);
+  recv_ids_.assign(size_, {});
+  for (std::size_t r = 0, i = owned; r < from.size(); ++r)
+    for (std::size_t k = 0; k < static_cast<std::size_t>(from[r]) / kParticleBytes; ++k) recv_ids_[r].push_back(p.id[i++]);
 
   // Every array in the single-process relative order.
   auto sort_by_key = [&] {
@@ -438,6 +456,167 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     permute_vector(halo_, grid.cell_order());
     grid.build(p, radius, domain_, nullptr, 0.0, &b);
   }
+  link_halo(p);
+}
+
+void DomainDecomposition::link_halo(const Particles& p) {
+  // Both ends list a peer's copies in id order: the values a refresh sends
+  // land on the copies they belong to.
+  std::vector<std::pair<std::uint64_t, std::size_t>> by_id(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) by_id[i] = {p.id[i], i};
+  std::sort(by_id.begin(), by_id.end());
+  auto indices = [&](std::vector<std::uint64_t>& ids) {
+    std::sort(ids.begin(), ids.end());
+    std::vector<std::size_t> at(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      at[k] = std::lower_bound(by_id.begin(), by_id.end(), std::pair{ids[k], std::size_t{0}})->second;
+    return at;
+  };
+  send_at_.assign(size_, {});
+  recv_at_.assign(size_, {});
+  for (int r = 0; r < size_; ++r) {
+    send_at_[r] = indices(send_ids_[r]);
+    recv_at_[r] = indices(recv_ids_[r]);
+  }
+  owned_.clear();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!halo_[i]) owned_.push_back(i);
+}
+
+void DomainDecomposition::refresh(const std::vector<SharedField>& written) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  const std::size_t per = 8 * written.size();
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r) {
+    out[r].resize(send_at_[r].size() * per);
+    unsigned char* o = out[r].data();
+    for (std::size_t i : send_at_[r])
+      for (const SharedField& f : written) {
+        std::memcpy(o, f.data + 8 * i, 8);
+        o += 8;
+      }
+  }
+  std::vector<int> from;
+  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  const unsigned char* o = in.data();
+  for (int r = 0; r < size_; ++r) {
+    if (static_cast<std::size_t>(from[r]) != recv_at_[r].size() * per)
+      throw RuntimeError("halo refresh: process " + std::to_string(r) + " sent " + std::to_string(from[r]) +
+                         " bytes where " + std::to_string(recv_at_[r].size() * per) + " were expected");
+    for (std::size_t i : recv_at_[r])
+      for (const SharedField& f : written) {
+        std::memcpy(f.data + 8 * i, o, 8);
+        o += 8;
+      }
+  }
+  ++counts_.refreshes;
+}
+
+void DomainDecomposition::drop_halo(Particles& p) {
+  std::vector<char> keep(halo_.size());
+  for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = !halo_[i];
+  p.compact(keep);
+  halo_.clear();
+}
+
+bool DomainDecomposition::owns(double x, double y, double z) const {
+  const double r[3] = {x, y, z};
+  int c[3] = {0, 0, 0};
+  for (int k = 0; k < domain_.dimensions; ++k) c[k] = coarse_.coord(k, r[k]);
+  return owner_[coarse_.cell(c)] == rank_;
+}
+
+void DomainDecomposition::measure(const Particles& p, const Hydro& hydro) {
+  cost_order_.clear();
+  cost_.clear();
+  local_cost_ = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double c = 1.0 + static_cast<double>(hydro.neighbour_count(i));
+    cost_order_.push_back(p.order_key[i]);
+    cost_.push_back(static_cast<float>(c));
+    local_cost_ += c;
+  }
+  std::vector<std::size_t> perm(cost_order_.size());
+  std::iota(perm.begin(), perm.end(), std::size_t{0});
+  std::sort(perm.begin(), perm.end(), [&](std::size_t a, std::size_t b) { return cost_order_[a] < cost_order_[b]; });
+  permute_vector(cost_order_, perm);
+  permute_vector(cost_, perm);
+}
+
+void DomainDecomposition::import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports,
+                                        std::uint64_t now) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  ++counts_.exchanges;
+  exported_ = exports;
+  now_ = now;
+  own_ = p.size();
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t i : exports[r]) pack(p, i, out[r]);
+  std::vector<int> from;
+  const std::vector<unsigned char> in = exchange_bytes(out, &from);
+  ghost_from_.assign(size_ + 1, own_);
+  for (int r = 0; r < size_; ++r)
+    ghost_from_[r + 1] = ghost_from_[r] + static_cast<std::size_t>(from[r]) / kParticleBytes;
+  ghosts_ = unpack(in, p);
+  counts_.halo_particles += ghosts_;
+}
+
+void DomainDecomposition::refresh_ghosts(Particles& p, const std::vector<SharedField>& written) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  const std::size_t per = 8 * written.size();
+  auto active = [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now_; };
+  std::vector<std::vector<unsigned char>> out(size_);
+  std::vector<int> expect(size_, 0);
+  for (int r = 0; r < size_; ++r) {
+    for (std::size_t i : exported_[r])
+      if (active(i))
+        for (const SharedField& f : written) out[r].insert(out[r].end(), f.data + 8 * i, f.data + 8 * i + 8);
+    for (std::size_t g = ghost_from_[r]; g < ghost_from_[r + 1]; ++g) expect[r] += active(g) ? static_cast<int>(per) : 0;
+  }
+  const std::vector<unsigned char> in = exchange_bytes(out, nullptr, &expect);
+  const unsigned char* o = in.data();
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t g = ghost_from_[r]; g < ghost_from_[r + 1]; ++g)
+      if (active(g))
+        for (const SharedField& f : written) {
+          std::memcpy(f.data + 8 * g, o, 8);
+          o += 8;
+        }
+  ++counts_.refreshes;
+}
+
+std::vector<std::size_t> DomainDecomposition::return_signals(Particles& p) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  std::vector<std::vector<unsigned char>> out(size_);
+  for (int r = 0; r < size_; ++r) {
+    const std::size_t n = ghost_from_[r + 1] - ghost_from_[r];
+    out[r].resize(8 * n);
+    for (std::size_t k = 0; k < n; ++k) std::memcpy(out[r].data() + 8 * k, &p.dt_signal[ghost_from_[r] + k], 8);
+  }
+  std::vector<int> expect(size_);
+  for (int r = 0; r < size_; ++r) expect[r] = static_cast<int>(8 * exported_[r].size());
+  const std::vector<unsigned char> in = exchange_bytes(out, nullptr, &expect);
+  std::vector<std::size_t> arrived;
+  const unsigned char* o = in.data();
+  for (int r = 0; r < size_; ++r) {
+    for (std::size_t i : exported_[r]) {
+      double v = 0;
+      std::memcpy(&v, o, 8);
+      o += 8;
+      if (v < p.dt_signal[i]) {
+        p.dt_signal[i] = v;
+        arrived.push_back(i);
+      }
+    }
+  }
+  return arrived;
+}
+
+void DomainDecomposition::drop_ghosts(Particles& p) {
+  p.resize(own_);
+  ghosts_ = 0;
+  exported_.clear();
 }
 
 void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
@@ -456,20 +635,10 @@ void DomainDecomposition::finish(Particles& p, const Hydro& hydro) {
   for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = !halo_[i];
   p.compact(keep);
   halo_.clear();
+  owned_.clear();
+  send_at_.clear();
+  recv_at_.clear();
 }
-
-namespace {
-// Overwrites particle i with the one packed at `o`, but for its dt_signal.
-void unpack_into(const unsigned char* o, Particles& p, std::size_t i) {
-  const double signal = p.dt_signal[i];
-#define SPHDISC_UNPACK_AT(type, name, ...)     \
-  std::memcpy(&p.name[i], o, sizeof(type)); \
-  o += sizeof(type);
-  SPHDISC_PARTICLE_FIELDS(SPHDISC_UNPACK_AT)
-#undef SPHDISC_UNPACK_AT
-  p.dt_signal[i] = signal;
-}
-}  // namespace
 
 ForceShare::ForceShare() : rank_(processes::rank()), size_(processes::size()) { counts_.shared = true; }
 
@@ -501,15 +670,21 @@ ActiveSet ForceShare::cut(const Particles& p, const ActiveSet* active, int dimen
 
 #ifdef SPHDISC_HAVE_MPI
 
-void ForceShare::exchange(Particles& p, int pass, double cost) {
-  std::vector<unsigned char> mine;
-  mine.reserve(runs_[rank_].size() * kParticleBytes);
-  for (std::size_t i : runs_[rank_]) pack(p, i, mine);
-  if (runs_[rank_].size() * kParticleBytes > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
+void ForceShare::exchange(const std::vector<SharedField>& written, const Hydro* measured) {
+  const std::size_t per = written.size() * 8;  // bytes per particle
+  const ActiveSet& own_run = runs_[rank_];
+  if (own_run.size() * per > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
     throw RuntimeError("force share: more than 1 GiB for one process");
+  std::vector<unsigned char> mine(own_run.size() * per);
+  for (std::size_t k = 0; k < own_run.size(); ++k)
+    for (std::size_t f = 0; f < written.size(); ++f)
+      std::memcpy(mine.data() + k * per + 8 * f, written[f].data + 8 * own_run[k], 8);
+  double cost = 0;
+  if (measured)
+    for (std::size_t i : own_run) cost += 1.0 + static_cast<double>(measured->neighbour_count(i));
   // Every process cut the same active set alike; each says how long its own
   // run is (a check that the copies of the run have not parted) and its cost.
-  const double own[2] = {static_cast<double>(runs_[rank_].size()), cost};
+  const double own[2] = {static_cast<double>(own_run.size()), cost};
   std::vector<double> said(2 * size_, 0.0);
   MPI_Allgather(own, 2, MPI_DOUBLE, said.data(), 2, MPI_DOUBLE, MPI_COMM_WORLD);
   counts_.messages += size_ - 1;
@@ -520,7 +695,7 @@ void ForceShare::exchange(Particles& p, int pass, double cost) {
                          std::to_string(static_cast<std::size_t>(said[2 * r])) + " particles where process " +
                          std::to_string(rank_) + " expected " + std::to_string(runs_[r].size()) +
                          ": the processes' copies of the run differ");
-  if (pass == 1) {
+  if (measured) {
     double most = 0, sum = 0;
     for (int r = 0; r < size_; ++r) {
       most = std::max(most, said[2 * r + 1]);
@@ -532,7 +707,7 @@ void ForceShare::exchange(Particles& p, int pass, double cost) {
     ++counts_.exchanges;
   }
   std::vector<int> bytes(size_), displ(size_, 0);
-  for (int r = 0; r < size_; ++r) bytes[r] = static_cast<int>(runs_[r].size() * kParticleBytes);
+  for (int r = 0; r < size_; ++r) bytes[r] = static_cast<int>(runs_[r].size() * per);
   for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + bytes[r - 1];
   std::vector<unsigned char> all(static_cast<std::size_t>(displ[size_ - 1]) + bytes[size_ - 1]);
   MPI_Allgatherv(mine.data(), bytes[rank_], MPI_BYTE, all.data(), bytes.data(), displ.data(), MPI_BYTE,
@@ -544,10 +719,8 @@ void ForceShare::exchange(Particles& p, int pass, double cost) {
   for (int r = 0; r < size_; ++r) {
     if (r == rank_) continue;
     const unsigned char* o = all.data() + displ[r];
-    for (std::size_t i : runs_[r]) {
-      unpack_into(o, p, i);
-      o += kParticleBytes;
-    }
+    for (std::size_t i : runs_[r])
+      for (std::size_t f = 0; f < written.size(); ++f, o += 8) std::memcpy(written[f].data + 8 * i, o, 8);
     counts_.halo_particles += runs_[r].size();
   }
 }
@@ -570,7 +743,7 @@ void ForceShare::sum_all(std::uint64_t* v, int count) {
 
 #else
 
-void ForceShare::exchange(Particles&, int, double) {}
+void ForceShare::exchange(const std::vector<SharedField>&, const Hydro*) {}
 void ForceShare::min_signal(Particles&, const std::vector<std::size_t>*) {}
 void ForceShare::sum_all(std::uint64_t*, int) {}
 

@@ -35,6 +35,7 @@ struct DecompositionCounts {
   std::uint64_t bytes = 0;           // bytes sent (migration, halo, gathers)
   std::uint64_t messages = 0;        // point-to-point messages with data sent
   std::uint64_t rebalances = 0;
+  std::uint64_t refreshes = 0;       // halo refreshes between the passes
   double imbalance = 0;              // max / mean - 1 of the measured cost, last exchange
   bool shared = false;               // counted by a ForceShare (halo_particles: results received)
   // CPU seconds of this process's thread in exchange() and finish() (halo
@@ -57,24 +58,52 @@ class DomainDecomposition {
   // process's contiguous share; the first exchange moves them to their owners.
   void keep_share(Particles& p) const;
   // Before a force evaluation: each particle to its owner, then the halo
-  // within `depth` (the kernel support times the passes that read a
-  // neighbour's result, at least the diagonal of a grid cell) added, the
-  // array sorted by order_key and `grid` built on it with the run's bounds. With
-  // `reorder`, the keys are first renumbered in cell order and the array
-  // sorted by them (the single-process reorder).
+  // within `depth` (`layers` kernel supports; with `reorder`, at least the
+  // diagonal of a grid cell) added, the array sorted by order_key and `grid`
+  // built on it with the run's bounds. With `reorder`, the keys are first
+  // renumbered in cell order and the array sorted by them (the single-process
+  // reorder).
   void exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid);
+  // Between exchange() and finish(): the owned particles' indices, and the
+  // halo's copies of the `written` fields overwritten with their owners'
+  // values (after a pass over the owned particles, for the next pass to read).
+  const ActiveSet& owned() const { return owned_; }
+  void refresh(const std::vector<SharedField>& written);
   // After the evaluation: the owned particles' cost (for the next balance),
   // then the halo dropped.
   void finish(Particles& p, const Hydro& hydro);
   // All particles onto rank 0, in the single-process order; none elsewhere.
   void gather_to_root(Particles& p);
 
+  // Block steps on domains ([time] block_domains): between big steps a
+  // process holds its own particles alone. exchange() then drop_halo() hands
+  // them to their owners at a big step's start; measure() after its last
+  // substep (every particle active) records their costs.
+  void drop_halo(Particles& p);
+  void measure(const Particles& p, const Hydro& hydro);
+  bool owns(double x, double y, double z) const;
+  // Within a substep: `exports[r]` (this process's particles, their state
+  // predicted at the substep's time) sent to process r; what the others send
+  // here is appended to p as ghosts, for this process's active particles to
+  // read. After a pass over the active particles, refresh_ghosts() sends the
+  // `written` fields of those of them that are ghosts elsewhere;
+  // return_signals() sends the ghosts' dt_signal (lowered by the force pass)
+  // back to their owners, which keep the minimum, and returns the particles
+  // whose signal arrived; drop_ghosts() ends the substep.
+  // The active particles, here and among the ghosts, are those whose step
+  // ends at `now` (tick_start + tick_length): both ends know which they are.
+  void import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports, std::uint64_t now);
+  void refresh_ghosts(Particles& p, const std::vector<SharedField>& written);
+  std::vector<std::size_t> return_signals(Particles& p);
+  void drop_ghosts(Particles& p);
+  std::size_t ghosts() const { return ghosts_; }
+
   // Collectives over the processes.
   static double min_all(double v);
   static std::uint64_t sum_all(std::uint64_t v);
   static double max_all(double v);
   static bool any_all(bool v);
-  std::vector<double> all_gather(const std::vector<double>& v) const;
+  std::vector<double> all_gather(const std::vector<double>& v);  // counted as sent to each other process
   // CPU seconds this process spent in the collectives above (the time-step's
   // minimum is where a process waits for the slowest), over the run.
   static double collective_cpu_s();
@@ -95,8 +124,13 @@ class DomainDecomposition {
   };
   void rebalance(const Particles& p, const GridBounds& b, double depth);
   int owner(const Particles& p, std::size_t i) const;
-  // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order.
-  std::vector<unsigned char> exchange_bytes(const std::vector<std::vector<unsigned char>>& buffers);
+  // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order
+  // (from: the bytes from each rank; `expect`: those counts where the caller
+  // knows them, and none are exchanged).
+  std::vector<unsigned char> exchange_bytes(const std::vector<std::vector<unsigned char>>& buffers,
+                                            std::vector<int>* from = nullptr, const std::vector<int>* expect = nullptr);
+  // The indices of the copies each peer holds and of those it sent (refresh).
+  void link_halo(const Particles& p);
 
   Domain domain_;
   int rank_ = 0, size_ = 1;
@@ -106,6 +140,15 @@ class DomainDecomposition {
   std::uint64_t since_rebalance_ = 0;
   std::vector<int> owner_;             // per coarse cell
   std::vector<char> halo_;             // per local particle, between exchange() and finish()
+  // The ghosts of a substep: what was sent to each process, where each
+  // process's ghosts start here, and a mark per own particle.
+  std::vector<std::vector<std::size_t>> exported_;
+  std::vector<std::size_t> ghost_from_;
+  std::size_t own_ = 0, ghosts_ = 0;
+  std::uint64_t now_ = 0;
+  ActiveSet owned_;                    // the indices of the owned particles, the same
+  std::vector<std::vector<std::uint64_t>> send_ids_, recv_ids_;  // per peer: ids of the copies sent, received
+  std::vector<std::vector<std::size_t>> send_at_, recv_at_;      // and their indices, in id order
   std::vector<std::uint64_t> cost_order_;  // owned particles' keys at the last finish(), ascending
   std::vector<float> cost_;            // and their costs
   double local_cost_ = 0;
@@ -131,10 +174,12 @@ class ForceShare {
   // process's runs kept for exchange(). Estimated cost of a particle: 1 + the
   // neighbours its density implies, rho_i V(2 h_i) / m_i.
   ActiveSet cut(const Particles& p, const ActiveSet* active, int dimensions);
-  // Every process's run, all fields but dt_signal (a minimum over the
-  // neighbours' signals: min_signal), onto every process. After the force
-  // pass (pass 1), `cost` is this process's measured cost (pairs + particles).
-  void exchange(Particles& p, int pass, double cost);
+  // Of every process's run, the `written` fields (those the pass wrote of its
+  // particles; dt_signal, a minimum over the neighbours' signals, goes by
+  // min_signal) onto every process. With `measured` (the force pass that ends
+  // an evaluation), this process's cost is measured from its neighbour lists
+  // (pairs + particles) for the imbalance figure.
+  void exchange(const std::vector<SharedField>& written, const Hydro* measured);
   // p.dt_signal of the particles in `which` (all when nullptr): the minimum
   // over the processes (each lowered it from the pairs of its own run).
   void min_signal(Particles& p, const std::vector<std::size_t>* which);

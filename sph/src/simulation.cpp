@@ -39,6 +39,7 @@ Simulation::Simulation(const Scene& s, Particles saved, const SimulationState& s
   next_id_ = st.next_id;
   particle_mass_ = st.particle_mass;
   clamps_ = st.clamps;
+  clamps_summed_ = clamps_;
 }
 
 SimulationState Simulation::state() const {
@@ -57,15 +58,17 @@ void Simulation::init_frame() {
 
 void Simulation::spread_over_processes(Spread spread) {
   if (spread != Spread::kAllProcesses || processes::size() < 2) return;
-  const auto refuse = [&](const std::string& what, const std::string& or_else = "") {
-    throw InputError(scene_.source + ": " + what + " is not yet spread over processes: run it on one process" +
-                     or_else);
-  };
-  if (hydro_.config().viscous_split) refuse("[viscosity] integrator = \"rkl2\"");
   // Block substeps keep their neighbour grid (and its in-cell order) across
-  // substeps, and adaptive h lays its grids out from all particles' h: both
-  // run whole on every process, the force work cut (ForceShare).
-  if (scene_.block_steps || scene_.adaptive_h) {
+  // substeps, adaptive h lays its grids out from all particles' h, and the
+  // split viscosity's stages each read the last stage's stress of every
+  // neighbour: these run whole on every process, the force work cut
+  // (ForceShare), bitwise the single process. Or, asked for, block steps on
+  // domains (block_domains.cpp): memory split, the answers to round-off.
+  const bool domains = scene_.block_steps && scene_.block_domains;
+  if (domains && (scene_.adaptive_h || hydro_.config().viscous_split))
+    throw InputError(scene_.source + ": [time] block_domains = true takes fixed h and the explicit viscosity " +
+                     "(not [sph] smoothing = \"adaptive\" nor [viscosity] integrator = \"rkl2\")");
+  if (!domains && (scene_.block_steps || scene_.adaptive_h || hydro_.config().viscous_split)) {
     share_ = std::make_shared<ForceShare>();
     return;
   }
@@ -74,7 +77,14 @@ void Simulation::spread_over_processes(Spread spread) {
 }
 
 void Simulation::gather_particles() {
-  if (dd_) dd_->gather_to_root(p_);
+  if (!dd_) return;
+  dd_->gather_to_root(p_);
+  // Each process counted the clamps of its own particles: summed.
+#define SPHDISC_SUM_CLAMP(name, ...) \
+  clamps_.name = clamps_summed_.name + dd_->sum_all(clamps_.name - clamps_summed_.name);
+  SPHDISC_CLAMPS(SPHDISC_SUM_CLAMP)
+#undef SPHDISC_SUM_CLAMP
+  clamps_summed_ = clamps_;
 }
 
 std::size_t Simulation::total_particles() const { return dd_ ? dd_->total() : p_.size(); }
@@ -84,23 +94,39 @@ const DecompositionCounts* Simulation::decomposition() const {
 }
 
 void Simulation::compute_hydro(const ActiveSet* active) {
+  if (dd_ && active) {  // a block substep on domains (block_domains.cpp)
+    HydroShare s;
+    s.mine = *active;
+    s.exchange = [this](const std::vector<SharedField>& written, bool last) {
+      if (!last) dd_->refresh_ghosts(p_, written);
+    };
+    hydro_.compute(p_, ghost_grid_, active, &s);
+    if (hydro_.config().limiter) {  // the next substep's wake-up candidates
+      const auto arrived = dd_->return_signals(p_);
+      sub_.touched.insert(sub_.touched.end(), arrived.begin(), arrived.end());
+    }
+    dd_->drop_ghosts(p_);
+    return;
+  }
   if (!share_) {
     hydro_.compute(p_, grid_, active);
     return;
   }
-  HydroShare s;
-  s.mine = share_->cut(p_, active, domain_.dimensions);
-  s.exchange = [&](Particles& p, int pass) {
-    double cost = 0;
-    if (pass == 1)
-      for (std::size_t i : s.mine) cost += 1.0 + static_cast<double>(hydro_.neighbour_count(i));
-    share_->exchange(p, pass, cost);
-  };
+  const HydroShare s = share_of(active);
   hydro_.compute(p_, grid_, active, &s);
   // The limiter's signals reach the neighbours of the active particles: those
   // a fixed-h substep touched, or any.
   if (hydro_.config().limiter)
     share_->min_signal(p_, active && !hydro_.adaptive_h() ? &sub_.touched : nullptr);
+}
+
+HydroShare Simulation::share_of(const ActiveSet* active) {
+  HydroShare s;
+  s.mine = share_->cut(p_, active, domain_.dimensions);
+  s.exchange = [this](const std::vector<SharedField>& written, bool last) {
+    share_->exchange(written, last ? &hydro_ : nullptr);
+  };
+  return s;
 }
 
 void Simulation::init(Spread spread) {
@@ -145,11 +171,16 @@ void Simulation::compute_forces() {
   // Cell order keeps neighbours close in memory (cache-friendly loops).
   const bool reorder = scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0;
   if (dd_) {
-    // The passes that read a neighbour's result of an earlier pass set the
-    // halo's depth: density -> forces, or density -> stress -> forces.
-    const HydroConfig& c = hydro_.config();
-    dd_->exchange(p_, support, c.physical_viscosity && !c.viscous_split ? 3 : 2, reorder, grid_);
-    hydro_.compute(p_, grid_);
+    // A halo one support deep: the passes run on the owned particles, and what
+    // a pass wrote of them reaches their halo copies before the next pass
+    // reads it (density -> forces, density -> stress -> forces).
+    dd_->exchange(p_, support, 1, reorder, grid_);
+    HydroShare s;
+    s.mine = dd_->owned();
+    s.exchange = [this](const std::vector<SharedField>& written, bool last) {
+      if (!last) dd_->refresh(written);
+    };
+    hydro_.compute(p_, grid_, nullptr, &s);
     dd_->finish(p_, hydro_);
   } else {
     if (reorder && p_.size() > 1) {
