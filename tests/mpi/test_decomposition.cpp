@@ -62,6 +62,29 @@ void expect_same_outputs(const fs::path& ref, const fs::path& got, std::size_t s
       << got;
 }
 
+// SCENE_AND_ARGS (the scene first; an --out is added) on 1, 2 and 3 processes:
+// each ends cleanly, a shared one says that its processes share the force
+// work, and the 2- and 3-process outputs are the 1-process run's bit for bit.
+void expect_shared_runs_are_the_single_process_run(const std::string& label,
+                                                   const std::vector<std::string>& scene_and_args,
+                                                   std::size_t snapshots) {
+  const fs::path logs = scratch(label + "_logs");
+  std::vector<fs::path> out;
+  for (int np : {1, 2, 3}) {
+    out.push_back(scratch(label + "_np" + std::to_string(np)));
+    std::vector<std::string> args = scene_and_args;
+    args.insert(args.begin() + 1, {"--out", out.back().string()});
+    const auto r = simulate_on(np, args, logs / std::to_string(np));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    if (np > 1)
+      EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes sharing the force work"),
+                std::string::npos)
+          << r.out;
+  }
+  expect_same_outputs(out[0], out[1], snapshots);
+  expect_same_outputs(out[0], out[2], snapshots);
+}
+
 const std::string kSod = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml";
 const std::string kDefault = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
 
@@ -152,21 +175,9 @@ TEST(Decomposition, CheckpointOfTwoProcessesResumesOnThree) {
 // the run (the next cut says so) or changes the bits.
 TEST(Decomposition, DefaultSceneOnBlockStepsOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   SKIP_WITHOUT_MPI();
-  const fs::path logs = scratch("block_logs");
-  std::vector<fs::path> out;
-  for (int np : {1, 2, 3}) {
-    out.push_back(scratch("block_np" + std::to_string(np)));
-    const auto r = simulate_on(np, {kDefault, "--out", out.back().string(), "--quiet", "--checkpoint-wall", "0",
-                                    "--set", "time.end=2", "--set", "time.snapshot_interval=1"},
-                               logs / std::to_string(np));
-    ASSERT_EQ(r.rc, 0) << r.err;
-    if (np > 1)
-      EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes sharing the force work"),
-                std::string::npos)
-          << r.out;
-  }
-  expect_same_outputs(out[0], out[1], 2);
-  expect_same_outputs(out[0], out[2], 2);
+  expect_shared_runs_are_the_single_process_run(
+      "block", {kDefault, "--quiet", "--checkpoint-wall", "0", "--set", "time.end=2", "--set", "time.snapshot_interval=1"},
+      2);
 }
 
 // Shared, the checkpoint rank 0 writes holds the whole run as one process has
@@ -232,22 +243,10 @@ TEST(Decomposition, SplitViscosityOnTwoAndThreeProcessesIsTheSingleProcessRun) {
        {"--set", "initial.spacing=0.03", "--set", "time.stepping=block", "--set", "time.end=1", "--set",
         "time.snapshots=[0.5]"}}};
   for (const auto& [name, extra] : runs) {
-    const fs::path logs = scratch("rkl2_logs_" + name);
-    std::vector<fs::path> out;
-    for (int np : {1, 2, 3}) {
-      out.push_back(scratch("rkl2_" + name + "_np" + std::to_string(np)));
-      std::vector<std::string> args = {dir + name + ".toml", "--out", out.back().string(), "--quiet",
-                                       "--checkpoint-wall", "0", "--set", "viscosity.integrator=\"rkl2\""};
-      args.insert(args.end(), extra.begin(), extra.end());
-      const auto r = simulate_on(np, args, logs / std::to_string(np));
-      ASSERT_EQ(r.rc, 0) << r.err;
-      if (np > 1)
-        EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes sharing the force work"),
-                  std::string::npos)
-            << r.out;
-    }
-    expect_same_outputs(out[0], out[1], 2);
-    expect_same_outputs(out[0], out[2], 2);
+    std::vector<std::string> args = {dir + name + ".toml", "--quiet", "--checkpoint-wall", "0", "--set",
+                                     "viscosity.integrator=\"rkl2\""};
+    args.insert(args.end(), extra.begin(), extra.end());
+    expect_shared_runs_are_the_single_process_run("rkl2_" + name, args, 2);
   }
 }
 
