@@ -266,6 +266,10 @@ class NeighbourGrid {
   template <bool MinImage>
   void compact_cells(const Particles& p, std::size_t first, int m, double xi, double yi, double zi,
                      std::size_t i, double r2max, PairBuffer& out) const;
+  // f over the particles in cell order [b, e) closer than sqrt(r2max) (not `skip`).
+  template <bool MinImage, class F>
+  void within_range(const Particles& p, std::size_t b, std::size_t e, double xi, double yi, double zi,
+                    double r2max, std::size_t skip, F&& f) const;
   // f over the particles of those cells closer than `radius` (not `skip`).
   template <bool MinImage, class F>
   void within_cells(const Particles& p, std::size_t first, int m, double xi, double yi, double zi,
@@ -398,18 +402,23 @@ inline void NeighbourGrid::for_each_run(std::size_t first, int m, Run&& run) con
 }
 
 template <bool MinImage, class F>
+void NeighbourGrid::within_range(const Particles& p, std::size_t b, std::size_t e, double xi, double yi, double zi,
+                                 double r2max, std::size_t skip, F&& f) const {
+  for (std::size_t s = b; s < e; ++s) {
+    const std::size_t j = order_[s];
+    if (j == skip) continue;
+    double dx, dy, dz;
+    separation<MinImage>(p, j, xi, yi, zi, dx, dy, dz);
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 < r2max) f(j, dx, dy, dz, r2);
+  }
+}
+
+template <bool MinImage, class F>
 void NeighbourGrid::within_cells(const Particles& p, std::size_t first, int m, double xi, double yi, double zi,
                                  double r2max, std::size_t skip, F&& f) const {
-  for_each_run(first, m, [&](std::size_t b, std::size_t e) {
-    for (std::size_t s = b; s < e; ++s) {
-      const std::size_t j = order_[s];
-      if (j == skip) continue;
-      double dx, dy, dz;
-      separation<MinImage>(p, j, xi, yi, zi, dx, dy, dz);
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 < r2max) f(j, dx, dy, dz, r2);
-    }
-  });
+  for_each_run(first, m,
+               [&](std::size_t b, std::size_t e) { within_range<MinImage>(p, b, e, xi, yi, zi, r2max, skip, f); });
 }
 
 template <class F>
@@ -518,14 +527,7 @@ void NeighbourGrid::scan(const Particles& p, double xi, double yi, double zi, do
         if (!cell_ok(cell, cmin, cmax)) continue;
         // A branch per candidate: cheaper than compact_cells's stores where
         // few candidates are taken (the scatter searches of adaptive h).
-        for (std::size_t s = cell_start_[cell]; s < cell_end_[cell]; ++s) {
-          const std::size_t j = order_[s];
-          if (j == skip) continue;
-          double dx, dy, dz;
-          separation<true>(p, j, xi, yi, zi, dx, dy, dz);
-          const double r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 < r2max) f(j, dx, dy, dz, r2);
-        }
+        within_range<true>(p, cell_start_[cell], cell_end_[cell], xi, yi, zi, r2max, skip, f);
       }
     }
   }
