@@ -21,6 +21,7 @@ option(SPHDISC_MPI "Run one simulation across processes with MPI when CMake find
 option(SPHDISC_NATIVE "Build for this machine's CPU (-march=native)" OFF)
 if(SPHDISC_NATIVE)
   add_compile_options(-march=native)
+  add_compile_definitions(SPHDISC_NATIVE_BUILD=1)
 endif()
 
 if(SPHDISC_SANITIZE)

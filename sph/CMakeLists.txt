@@ -18,6 +18,12 @@ target_compile_options(sphdisc_sph PRIVATE -Wall -Wextra)
 # selected-away branch may be evaluated (no trap is observed): neither changes
 # any result.
 target_compile_options(sphdisc_sph PRIVATE -fno-math-errno -fno-trapping-math)
+# The pair loops' AVX2 and AVX-512 clones (src/vector_clones.hpp) give the
+# baseline build's bits only if no a*b+c is fused into an FMA (GCC fuses by
+# default where the target has one). The native build keeps its FMAs.
+if(NOT SPHDISC_NATIVE)
+  target_compile_options(sphdisc_sph PRIVATE -ffp-contract=off)
+endif()
 if(MPI_CXX_FOUND)
   target_link_libraries(sphdisc_sph PUBLIC MPI::MPI_CXX)
   target_compile_definitions(sphdisc_sph PUBLIC SPHDISC_HAVE_MPI=1)

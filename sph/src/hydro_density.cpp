@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hydro_passes.hpp"
+#include "vector_clones.hpp"
 
 namespace sphdisc::hydro_detail {
 namespace {
@@ -17,18 +18,13 @@ struct FloorCounts {
   std::uint64_t& omega, & h_max, & h_min;
 };
 
-// Eq. 11 at the one h, over i's neighbours as the scan finds them, recorded
-// for the later passes of this evaluation.
+// The sum over i's list, a block of terms at a time (the masses gathered,
+// then a loop the compiler vectorises with the kernel in locals, at the
+// CPU's vector width), added in the list's order.
 template <class K>
-double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, const HydroConfig&, std::size_t i,
-                     FloorCounts) {
-  g.list.record(g.grid, p, i);
-  double rho = p.mass[i] * s.W.W(0.0);
-  // A block of terms at a time (the masses gathered, then a loop the compiler
-  // vectorises with the kernel in locals), added in the list's order.
-  const Kernel<K> W = s.W;
-  const double* mass = p.mass.data();
-  const NeighbourList::View v = g.list.view(i);
+SPHDISC_VECTOR_CLONES double listed_density(const Kernel<K>& kernel, const double* mass,
+                                            const NeighbourList::View& v, double rho) {
+  const Kernel<K> W = kernel;
   constexpr std::size_t kBlock = 32;
   alignas(64) double m[kBlock], t[kBlock];
   for (std::size_t base = 0; base < v.count; base += kBlock) {
@@ -39,6 +35,15 @@ double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, cons
     for (std::size_t k = 0; k < n; ++k) rho += t[k];
   }
   return rho;
+}
+
+// Eq. 11 at the one h, over i's neighbours as the scan finds them, recorded
+// for the later passes of this evaluation.
+template <class K>
+double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, const HydroConfig&, std::size_t i,
+                     FloorCounts) {
+  g.list.record(g.grid, p, i);
+  return listed_density(s.W, p.mass.data(), g.list.view(i), p.mass[i] * s.W.W(0.0));
 }
 
 // Per-thread scratch of the h iteration: the candidates' r and m_j (SoA, so
@@ -56,10 +61,11 @@ Candidates& candidates_scratch() {
 // (Eq. 11 at h_i), by Newton-Raphson on f(h) = rho(h) - m_i (eta/h)^d kept
 // inside a bisection bracket, and Omega_i = 1 - (dh/drho) sum_j m_j dW_ij/dh.
 // A particle whose root lies beyond [h_min, h_max] keeps the bound (Omega = 1).
-// Stores h_i and Omega_i; returns rho_i.
+// Stores h_i and Omega_i; returns rho_i. At the CPU's vector width (the
+// gather's distance tests and the iteration's blocks of terms).
 template <class K>
-double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g, const HydroConfig& c,
-                     std::size_t i, FloorCounts floors) {
+SPHDISC_VECTOR_CLONES double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g,
+                                           const HydroConfig& c, std::size_t i, FloorCounts floors) {
   const KernelOfH<K>& W = s.W;
   const int d = c.dimensions;
   const double eta_d = s.eta_d;

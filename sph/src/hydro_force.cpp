@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "hydro_passes.hpp"
+#include "vector_clones.hpp"
 
 namespace sphdisc::hydro_detail {
 namespace {
@@ -64,9 +65,11 @@ constexpr std::size_t kBlock = 32;
 // a branch-free pass first keeps those that may reach (r < 2 h_i or
 // r < 2 h_j, a little widened so that no pair the terms count is dropped),
 // so the pair terms are evaluated for neighbours only; the others added 0.
+// At the CPU's vector width (vector_clones.hpp).
 template <class S, class Terms>
-void listed_pairs(Particles& p, const S& policy, const HydroConfig& c, const Own& own, const NeighbourList::View& v,
-                  double r2max, ForceSums& sums, double& vsig_max, LimiterGather& lim) {
+SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const HydroConfig& c, const Own& own,
+                                        const NeighbourList::View& v, double r2max, ForceSums& sums,
+                                        double& vsig_max, LimiterGather& lim) {
   const S s = policy;
   const Own o = own;
   const double alpha = c.alpha, beta = c.beta;
