@@ -61,11 +61,11 @@ constexpr std::size_t kBlock = 32;
 // i's listed pairs (r2 < r2max) a block at a time, into `sums`. The policy
 // and constants are copied into locals so that the compiler sees that the
 // block's stores cannot change them (else it keeps the loop scalar). Under
-// adaptive h a list holds the candidates of a radius beyond both supports:
-// a branch-free pass first keeps those that may reach (r < 2 h_i or
-// r < 2 h_j, a little widened so that no pair the terms count is dropped),
-// so the pair terms are evaluated for neighbours only; the others added 0.
-// At the CPU's vector width (vector_clones.hpp).
+// adaptive h a list holds the candidates of a radius beyond both supports
+// (about 1.33 per neighbour in a uniform box): every one is evaluated, and
+// those outside both supports add 0 (cheaper, at AVX-512 width, than a pass
+// selecting the neighbours first: measured). At the CPU's vector width
+// (vector_clones.hpp).
 template <class S, class Terms>
 SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const HydroConfig& c, const Own& own,
                                         const NeighbourList::View& v, double r2max, ForceSums& sums,
@@ -81,53 +81,12 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       gh[kBlock], gomega[kBlock];
   alignas(64) double tax[kBlock], tay[kBlock], taz[kBlock], tdu[kBlock], theat[kBlock], traise[kBlock],
       tsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
-  // Under adaptive h: the block's pairs, selected from the list.
-  alignas(64) double sdx[kBlock], sdy[kBlock], sdz[kBlock], sr2[kBlock];
-  alignas(64) std::uint32_t sj[kBlock], sk[kBlock];
-  // (2 h)^2 widened by 1e-9: a superset of the pairs inside a support.
-  constexpr double kSupport2 = S::KernelType::kSupport * S::KernelType::kSupport * (1 + 1e-9);
-  const double reach_i2 = kSupport2 * o.ci.h * o.ci.h;
   std::size_t next = 0;  // the first list entry not yet taken into a block
   while (next < v.count) {
-    std::size_t m;
-    const std::uint32_t* jj;
-    const double *dx, *dy, *dz, *r2;
-    if constexpr (kGradH<S>) {
-      // Selected in list order, branch-free (each candidate written, the
-      // count advanced for those kept), until the block is full.
-      m = 0;
-      while (m < kBlock && next < v.count) {
-        const std::size_t take = std::min(kBlock - m, v.count - next);
-        for (std::size_t t = 0; t < take; ++t) {
-          const std::size_t e = next + t;
-          const double q2 = v.r2[e], hj = hs[v.j[e]];
-          sk[m] = static_cast<std::uint32_t>(e);
-          m += static_cast<std::size_t>((q2 < r2max) & ((q2 < reach_i2) | (q2 < kSupport2 * hj * hj)));
-        }
-        next += take;
-      }
-      for (std::size_t k = 0; k < m; ++k) {
-        const std::uint32_t e = sk[k];
-        sj[k] = v.j[e];
-        sdx[k] = v.dx[e];
-        sdy[k] = v.dy[e];
-        sdz[k] = v.dz[e];
-        sr2[k] = v.r2[e];
-      }
-      jj = sj;
-      dx = sdx;
-      dy = sdy;
-      dz = sdz;
-      r2 = sr2;
-    } else {
-      m = std::min(kBlock, v.count - next);
-      jj = v.j + next;
-      dx = v.dx + next;
-      dy = v.dy + next;
-      dz = v.dz + next;
-      r2 = v.r2 + next;
-      next += m;
-    }
+    const std::size_t m = std::min(kBlock, v.count - next);
+    const std::uint32_t* jj = v.j + next;
+    const double *dx = v.dx + next, *dy = v.dy + next, *dz = v.dz + next, *r2 = v.r2 + next;
+    next += m;
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t j = jj[k];
       gm[k] = mass[j];
