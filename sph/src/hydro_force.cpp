@@ -72,7 +72,8 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
                                         double& vsig_max, LimiterGather& lim) {
   const S s = policy;
   const Own o = own;
-  const double alpha = c.alpha, beta = c.beta;
+  const double alpha = c.alpha, beta = c.beta, courant = c.courant;
+  const double h_one = kGradH<S> ? 0.0 : s.h_of(p, 0);  // fixed h: every h_j
   const double *mass = p.mass.data(), *rho = p.density.data(), *pre = p.pressure.data(),
                *cs = p.sound_speed.data(), *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data(),
                *hs = p.smoothing_length.data(), *omega = p.grad_h.data();
@@ -80,7 +81,10 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
   alignas(64) double gm[kBlock], grho[kBlock], gp[kBlock], gc[kBlock], gvx[kBlock], gvy[kBlock], gvz[kBlock],
       gh[kBlock], gomega[kBlock];
   alignas(64) double tax[kBlock], tay[kBlock], taz[kBlock], tdu[kBlock], theat[kBlock], traise[kBlock],
-      tsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
+      tdt[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
+  // The sums in locals (in `sums` the compiler keeps them in memory, a
+  // store and a reload per pair).
+  double ax = sums.ax, ay = sums.ay, az = sums.az, du = sums.du, heat = sums.heat, vmax = vsig_max;
   std::size_t next = 0;  // the first list entry not yet taken into a block
   while (next < v.count) {
     const std::size_t m = std::min(kBlock, v.count - next);
@@ -114,22 +118,28 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       tdu[k] = use ? lp.t.du : 0.0;
       if constexpr (Terms::kDissipation) theat[k] = use ? lp.t.heat : 0.0;
       traise[k] = use ? lp.vsig_raise : 0.0;
-      tsig[k] = lp.v_sig;
+      tdt[k] = courant * (kGradH<S> ? h_j : h_one) / lp.v_sig;  // the limiter's dt (LimiterGather::visit)
       tok[k] = use ? 1.0 : 0.0;
     }
     // In the list's order (adding 0 for a skipped pair leaves a sum as it is).
     for (std::size_t k = 0; k < m; ++k) {
-      sums.ax += tax[k];
-      sums.ay += tay[k];
-      sums.az += taz[k];
-      sums.du += tdu[k];
-      if constexpr (Terms::kDissipation) sums.heat += theat[k];
-      vsig_max = std::max(vsig_max, traise[k]);
+      ax += tax[k];
+      ay += tay[k];
+      az += taz[k];
+      du += tdu[k];
+      if constexpr (Terms::kDissipation) heat += theat[k];
+      vmax = std::max(vmax, traise[k]);
     }
     if (Terms::kPressure && c.limiter)
       for (std::size_t k = 0; k < m; ++k)
-        if (tok[k] != 0.0) lim.visit(p, jj[k], c.courant * s.h_of(p, jj[k]), tsig[k]);
+        if (tok[k] != 0.0) lim.visit_dt(p, jj[k], tdt[k]);
   }
+  sums.ax = ax;
+  sums.ay = ay;
+  sums.az = az;
+  sums.du = du;
+  sums.heat = heat;
+  vsig_max = vmax;
 }
 
 }  // namespace

@@ -42,8 +42,11 @@ struct TermSet {
 struct LimiterGather {
   std::uint64_t shortest = std::numeric_limits<std::uint64_t>::max();
   void visit(Particles& p, std::size_t j, double courant_h_j, double v_sig) {
+    visit_dt(p, j, courant_h_j / v_sig);
+  }
+  // The same with dt = C h_j / v_sig already evaluated (a block of pairs at once).
+  void visit_dt(Particles& p, std::size_t j, double dt) {
     if (p.tick_length[j] > 0) shortest = std::min(shortest, p.tick_length[j]);
-    const double dt = courant_h_j / v_sig;
     std::atomic_ref<double> target(p.dt_signal[j]);
     double cur = target.load(std::memory_order_relaxed);
     while (dt < cur && !target.compare_exchange_weak(cur, dt, std::memory_order_relaxed)) {
