@@ -62,7 +62,7 @@ Candidates& candidates_scratch() {
 // inside a bisection bracket, and Omega_i = 1 - (dh/drho) sum_j m_j dW_ij/dh.
 // A particle whose root lies beyond [h_min, h_max] keeps the bound (Omega = 1).
 // Stores h_i and Omega_i; returns rho_i. At the CPU's vector width (the
-// gather's distance tests and the iteration's blocks of terms).
+// iteration's blocks of terms; the gather's scan is out of line).
 template <class K>
 SPHDISC_VECTOR_CLONES double solve_density(const AdaptiveH<K>& s, Particles& p, const ListedLevels& g,
                                            const HydroConfig& c, std::size_t i, FloorCounts floors) {
