@@ -109,8 +109,9 @@ void Hydro::compute_viscous(Particles& p, const NeighbourGrid& grid, const Hydro
 
 void Hydro::compute_viscous_stress(Particles& p, const NeighbourGrid& grid, const HydroShare* share) {
   // No density pass here to record lists (and the last ones may be of other
-  // positions or another grid): emptied, so both passes search.
-  list_.reset(p.size());
+  // positions or another grid): emptied, so both passes search, unless the
+  // super-step recorded its own.
+  if (!viscous_listed_) list_.reset(p.size());
   const ActiveSet* mine = share ? &share->mine : nullptr;
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);  // from the h of the last density pass: exact
@@ -119,6 +120,22 @@ void Hydro::compute_viscous_stress(Particles& p, const NeighbourGrid& grid, cons
     viscous_gradient_(p, ListedGrid{grid, list_}, visc_, mine);
   }
   if (share) share->exchange(stress_fields(), false);
+}
+
+void Hydro::record_viscous_lists(const Particles& p, const NeighbourGrid& grid, const HydroShare* share) {
+  if (cfg_.adaptive_h) return;
+  list_.reset(p.size());
+  const ActiveSet* mine = share ? &share->mine : nullptr;
+  const std::size_t n = mine ? mine->size() : p.size();
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::size_t k = 0; k < n; ++k) list_.record(grid, p, mine ? (*mine)[k] : k);
+  viscous_listed_ = true;
+}
+
+void Hydro::forget_viscous_lists(const Particles& p) {
+  if (!viscous_listed_) return;
+  list_.reset(p.size());
+  viscous_listed_ = false;
 }
 
 void Hydro::compute_viscous_rates(Particles& p, const NeighbourGrid& grid, const HydroShare* share) {
@@ -130,6 +147,7 @@ void Hydro::compute_viscous_rates(Particles& p, const NeighbourGrid& grid, const
 
 void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
   floors_ = {};
+  viscous_listed_ = false;  // each branch resets list_
   if (cfg_.adaptive_h) {
     levels_.build(p, cfg_.domain);
     list_.reset(p.size());
@@ -142,6 +160,7 @@ void Hydro::compute_density(Particles& p, const NeighbourGrid& grid) {
 
 void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* active, const HydroShare* share) {
   floors_ = {};
+  viscous_listed_ = false;  // each branch resets list_
   // Shared: each pass on this process's cut, then every cut's results to all.
   const ActiveSet* mine = share ? &share->mine : active;
   // The stress pass runs on every particle (below), but on this process's

@@ -38,6 +38,8 @@ void Simulation::viscous_substep(double tau) {
   HydroShare cut;
   if (share_) cut = share_of(nullptr);
   const HydroShare* share = share_ ? &cut : nullptr;
+  // Positions are held through P: every stage's passes read one set of lists.
+  hydro_.record_viscous_lists(p, grid_, share);
   // Y_0 and M(Y_0): the stress, viscous accelerations and heating at the start.
   hydro_.compute_viscous(p, grid_, share);
   // The explicit step of the stiffest particle, C_v h^2 / nu, sets the stages.
@@ -127,6 +129,7 @@ void Simulation::viscous_substep(double tau) {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) p.internal_energy[i] = y0u[i] + tau * vs.du[i];
   }
+  hydro_.forget_viscous_lists(p);
   // The floor of the hydro's energy update (Simulation::step), counted with it.
   std::uint64_t floored = 0;
 #pragma omp parallel for reduction(+ : floored) schedule(static)

@@ -164,6 +164,13 @@ class Hydro {
   // velocities. Positions must not change between the two.
   void compute_viscous_stress(Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
   void compute_viscous_rates(Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
+  // A super-step's evaluations all see the same positions: with fixed h, the
+  // neighbour lists of every particle (of share->mine) are recorded once on
+  // `grid`, and the compute_viscous* calls read them instead of searching
+  // (the same pairs in the same order: bitwise the same sums) until
+  // forget_viscous_lists() or the next compute(). Nothing with adaptive h.
+  void record_viscous_lists(const Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
+  void forget_viscous_lists(const Particles& p);
   const HydroConfig& config() const { return cfg_; }
   const ViscousState& viscous() const { return visc_; }
   // The floors that bound in the last compute() or compute_density().
@@ -196,6 +203,7 @@ class Hydro {
   // The lists the density pass records (both smoothings); fixed h: the
   // passes over the caller's grid.
   NeighbourList list_;
+  bool viscous_listed_ = false;  // list_ holds record_viscous_lists()'s lists
   DensityPassOn<ListedGrid> density_pass_;
   PassOn<ListedGrid> gradient_pass_, force_pass_;
   PassOn<ListedGrid> viscous_gradient_, viscous_force_;  // split viscosity
