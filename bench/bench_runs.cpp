@@ -173,6 +173,6 @@ void BM_Box(benchmark::State& st) {
 
 BENCHMARK(BM_Box)->ArgsProduct({{22, 32, 46}, {0, 1}})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_DefaultSceneOneOrbit)->Args({0, 0})->Args({1, 0})->Args({1, 12})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK(BM_Disc)->ArgsProduct({{10000, 100000}, {0, 1}})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_Disc)->ArgsProduct({{10000, 20000, 100000}, {0, 1}})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_Scene)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK_MAIN();
