@@ -297,6 +297,11 @@ Apart apart(const fs::path& a, const fs::path& b) {
 // diagnostics row. Tried: with the limiter's signals not returned to their
 // owners, 3 wake-ups instead of 5 and positions 0.08 apart at t = 2; with the
 // ghosts' densities not refreshed, the run ends on a NaN at t = 0.75.
+// The 2-process run checkpoints at t = 0.75 and 1.5, and its t = 1.5
+// checkpoint (the particles gathered in the single-process order) resumed on
+// 3 processes is held to the same bounds: the resumed run is the 2-process
+// run to t = 1.5 and a 3-process one after, each another summation order of
+// the same computation, so its differences are of the same round-off.
 TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
   SKIP_WITHOUT_MPI();
   const fs::path logs = scratch("domains_logs");
@@ -314,29 +319,44 @@ TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
   EXPECT_LT(ref.x, 1e-7);
   const auto rows = test::read_csv_numbers(one / "diagnostics.csv");
   ASSERT_GT(rows.size(), 10u);
+  // Every outcome of the run in OUT against one process's.
+  auto expect_round_off = [&](const fs::path& out, const std::string& what) {
+    for (const char* snap : {"snapshot_000.h5", "snapshot_001.h5"}) {
+      const Apart d = apart(one / snap, out / snap);
+      std::printf("block domains, %s, %s: positions %.2e, velocities %.2e from one process\n", what.c_str(), snap, d.x,
+                  d.v);
+      EXPECT_TRUE(d.same_order) << what << ", " << snap;
+      EXPECT_LE(d.x, 30 * ref.x) << what << ", " << snap;
+      EXPECT_LE(d.v, 30 * ref.v) << what << ", " << snap;
+    }
+    const auto got = test::read_csv_numbers(out / "diagnostics.csv");
+    ASSERT_EQ(got.size(), rows.size()) << what;
+    // time, particles, injected, accreted, ejected; limiter_wakeups last.
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      for (std::size_t c : {0, 1, 2, 3, 4}) EXPECT_EQ(got[k][c], rows[k][c]) << what << ": row " << k << " column " << c;
+      EXPECT_EQ(got[k].back(), rows[k].back()) << what << ": row " << k << ": wake-ups";
+    }
+  };
   for (int np : {2, 3}) {
     const fs::path out = scratch("domains_np" + std::to_string(np));
-    const auto r = simulate_on(np, args(out, "time.block_domains=true"), logs / std::to_string(np));
+    auto a = args(out, "time.block_domains=true");
+    if (np == 2) a.insert(a.end(), {"--checkpoint-every", "0.75"});  // at t = 0.75 and 1.5
+    const auto r = simulate_on(np, a, logs / std::to_string(np));
     ASSERT_EQ(r.rc, 0) << r.err;
     EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes: per force evaluation"),
               std::string::npos)
         << r.out;
-    for (const char* snap : {"snapshot_000.h5", "snapshot_001.h5"}) {
-      const Apart d = apart(one / snap, out / snap);
-      std::printf("block domains, %d processes, %s: positions %.2e, velocities %.2e from one process\n", np, snap,
-                  d.x, d.v);
-      EXPECT_TRUE(d.same_order) << np << " processes, " << snap;
-      EXPECT_LE(d.x, 30 * ref.x) << np << " processes, " << snap;
-      EXPECT_LE(d.v, 30 * ref.v) << np << " processes, " << snap;
-    }
-    const auto got = test::read_csv_numbers(out / "diagnostics.csv");
-    ASSERT_EQ(got.size(), rows.size());
-    // time, particles, injected, accreted, ejected; limiter_wakeups last.
-    for (std::size_t k = 0; k < rows.size(); ++k) {
-      for (std::size_t c : {0, 1, 2, 3, 4}) EXPECT_EQ(got[k][c], rows[k][c]) << "row " << k << " column " << c;
-      EXPECT_EQ(got[k].back(), rows[k].back()) << "row " << k << ": wake-ups";
-    }
+    expect_round_off(out, std::to_string(np) + " processes");
   }
+  // Back to the state of the 2-process run stopped after its t = 1.5
+  // checkpoint, then on to t = 2 on 3 processes.
+  const fs::path two = test::scratch_path("domains_np2");
+  fs::remove(two / "snapshot_001.h5");
+  const auto b = simulate_on(3, {"--resume", two.string(), "--quiet", "--checkpoint-wall", "0"}, logs / "resumed");
+  ASSERT_EQ(b.rc, 0) << b.err;
+  EXPECT_NE(b.out.find("at t = 1.5"), std::string::npos) << b.out;
+  EXPECT_NE(b.out.find("decomposition: 3 processes: per force evaluation"), std::string::npos) << b.out;
+  expect_round_off(two, "2 processes resumed on 3 at t = 1.5");
 }
 
 // One process killed (SIGKILL, no chance to clean up): mpirun ends the others
@@ -355,18 +375,26 @@ TEST(Decomposition, KilledProcessEndsTheRunWhichResumesOnAnotherCount) {
   cmd.insert(cmd.end(), args.begin(), args.end());
   const auto child = test::spawn(cmd, 1, (logs / "killed").string());
   std::this_thread::sleep_for(ref_time * 0.6);
-  // A rank: a child of this mpirun (its pid, not a name).
-  const auto ranks = test::shell("pgrep -P " + std::to_string(child.pid));
+  // Rank 1 (not the writer), by its pid among this mpirun's children.
+  const auto ranks = test::ranks_of(child.pid);
   int rc = 0;
-  if (test::exited(child, &rc) || ranks.rc != 0) GTEST_SKIP() << "the run finished before the kill (machine too fast)";
-  const pid_t rank = static_cast<pid_t>(std::stol(ranks.out));
-  kill(rank, SIGKILL);
+  if (test::exited(child, &rc) || ranks.size() != 2) GTEST_SKIP() << "the run finished before the kill (machine too fast)";
+  kill(ranks.at(1), SIGKILL);
   const auto killed_at = std::chrono::steady_clock::now();
   while (!test::exited(child, &rc)) {
-    ASSERT_LT(std::chrono::steady_clock::now() - killed_at, std::chrono::seconds(60)) << "mpirun did not end";
+    if (std::chrono::steady_clock::now() - killed_at > std::chrono::seconds(60)) {
+      kill(child.pid, SIGKILL);
+      kill(ranks.at(0), SIGKILL);
+      test::wait_for(child);
+      FAIL() << "mpirun still ran 60 s after rank 1 was killed";
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   EXPECT_NE(rc, 0);
+  // Ended cleanly: no rank outlives the launcher (and a checkpoint is
+  // renamed into place once written, so the resume below reads a whole one).
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  for (const auto& [r, pid] : ranks) EXPECT_FALSE(test::alive(pid)) << "rank " << r << " outlived mpirun";
   bool checkpointed = false;
   for (const auto& e : fs::directory_iterator(run))
     checkpointed = checkpointed || e.path().filename().string().rfind("checkpoint_", 0) == 0;

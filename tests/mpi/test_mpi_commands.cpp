@@ -5,7 +5,6 @@
 // non-zero code; tradeoff and stability share their runs out over the
 // processes and write the serial table. Skipped when built without MPI or when
 // mpirun is missing (but the Ensemble tests, of the one-process ensemble).
-#include <dirent.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -188,44 +187,6 @@ TEST(MpiCommands, BadInputOnTwoProcessesIsOneLine) {
   EXPECT_TRUE(fs::exists(dir / "taken" / "someone_elses.txt"));
 }
 
-namespace {
-// The processes mpirun started, by rank (their environment names it).
-std::map<int, pid_t> ranks_of(pid_t launcher) {
-  std::map<int, pid_t> found;
-  DIR* d = opendir("/proc");
-  if (!d) return found;
-  while (dirent* e = readdir(d)) {
-    const pid_t pid = static_cast<pid_t>(std::atoi(e->d_name));
-    if (pid <= 0) continue;
-    std::ifstream st("/proc/" + std::to_string(pid) + "/stat");
-    std::string stat;
-    std::getline(st, stat);
-    const auto close = stat.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream rest(stat.substr(close + 2));
-    char state;
-    pid_t ppid = 0;
-    rest >> state >> ppid;
-    if (ppid != launcher) continue;
-    std::string env = test::slurp("/proc/" + std::to_string(pid) + "/environ");
-    const std::string key = std::string("OMPI_COMM_WORLD_RANK=");
-    for (std::size_t at = 0; at < env.size(); at = env.find('\0', at) + 1) {
-      if (env.compare(at, key.size(), key) == 0) found[std::atoi(env.c_str() + at + key.size())] = pid;
-      if (env.find('\0', at) == std::string::npos) break;
-    }
-  }
-  closedir(d);
-  return found;
-}
-
-bool alive(pid_t pid) {
-  std::ifstream st("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat;
-  if (!std::getline(st, stat)) return false;
-  const auto close = stat.rfind(')');
-  return close != std::string::npos && stat.size() > close + 2 && stat[close + 2] != 'Z';
-}
-}  // namespace
 
 // kill -9 of one process of a long command on 2 processes ends the job:
 // mpirun sees the process die and kills the other, whether it was working
@@ -255,7 +216,7 @@ TEST_P(MpiKill, EndsTheWholeJob) {
   const auto t0 = std::chrono::steady_clock::now();
   while (ranks.size() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    ranks = ranks_of(job.pid);
+    ranks = test::ranks_of(job.pid);
   }
   ASSERT_EQ(ranks.size(), 2u) << test::slurp(job.err_file);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
@@ -277,7 +238,7 @@ TEST_P(MpiKill, EndsTheWholeJob) {
   EXPECT_LT(took, 10.0);
   EXPECT_NE(rc, 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  for (const auto& [r, pid] : ranks) EXPECT_FALSE(alive(pid)) << "rank " << r << " outlived the job";
+  for (const auto& [r, pid] : ranks) EXPECT_FALSE(test::alive(pid)) << "rank " << r << " outlived the job";
 }
 
 INSTANTIATE_TEST_SUITE_P(
