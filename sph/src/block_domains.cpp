@@ -37,37 +37,57 @@ void Simulation::begin_big_step_on_domains() {
 }
 
 void Simulation::end_big_step_on_domains(const BoundaryCounts& before) {
-  counts_.accreted = before.accreted + dd_->sum_all(counts_.accreted - before.accreted);
-  counts_.ejected = before.ejected + dd_->sum_all(counts_.ejected - before.ejected);
-  dt_next_ = dd_->min_all(dt_next_);
+  dd_->drop_signals();  // every step starts afresh at the next big step
+  // The counts (exact as doubles below 2^53) and the next time-step, one gather.
+  const std::vector<double> all = dd_->each({static_cast<double>(counts_.accreted - before.accreted),
+                                             static_cast<double>(counts_.ejected - before.ejected), dt_next_});
+  std::uint64_t accreted = 0, ejected = 0;
+  for (std::size_t k = 0; k < all.size(); k += 3) {
+    accreted += static_cast<std::uint64_t>(all[k]);
+    ejected += static_cast<std::uint64_t>(all[k + 1]);
+    dt_next_ = std::min(dt_next_, all[k + 2]);
+  }
+  counts_.accreted = before.accreted + accreted;
+  counts_.ejected = before.ejected + ejected;
 }
 
-void Simulation::import_ghosts(std::uint64_t now, double tick_dt, const ActiveSet& active, int rings) {
+// The positions of the particles near the injectors, as the injectors' test
+// reads them (inject_block, from every process's).
+std::vector<double> Simulation::injector_positions(std::uint64_t now, double tick_dt) {
+  std::vector<double> near;
+  if (!injectors_.empty())
+    for (std::size_t i : injector_neighbours(now, tick_dt)) near.insert(near.end(), {p_.x[i], p_.y[i], p_.z[i]});
+  return near;
+}
+
+// Those and the active particles' positions (here and those woken) to every
+// process in one gather.
+void Simulation::gather_substep(const std::vector<double>& near, const ActiveSet& ending,
+                                const std::vector<std::size_t>& woken) {
+  ActiveSet active = ending;
+  active.insert(active.end(), woken.begin(), woken.end());
+  dd_->gather_substep(near, p_, active);
+}
+
+void Simulation::import_ghosts(std::uint64_t now, double tick_dt, int rings) {
   SubstepState& b = sub_;
   const int me = dd_->rank();
-  std::vector<double> mine;
-  mine.reserve(4 * active.size());
-  for (std::size_t i : active) mine.insert(mine.end(), {p_.x[i], p_.y[i], p_.z[i], static_cast<double>(me)});
-  const std::vector<double> all = dd_->all_gather(mine);
   std::vector<std::vector<std::size_t>> exports(dd_->size());
   const auto& order = grid_.cell_order();
-  int last = -1;
-  for (std::size_t k = 0; k < all.size(); k += 4) {
-    const int r = static_cast<int>(all[k + 3]);
+  for (int r = 0; r < dd_->size(); ++r) {
     if (r == me) continue;
-    if (r != last) {  // a new destination: the cells marked afresh
-      last = r;
-      if (++b.mark == 0) {
-        std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
-        b.mark = 1;
-      }
+    if (++b.mark == 0) {  // a new destination: the cells marked afresh
+      std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
+      b.mark = 1;
     }
-    grid_.for_each_cell_around(all[k], all[k + 1], all[k + 2], rings, [&](std::size_t c) {
-      if (b.cell_mark[c] == b.mark) return;
-      b.cell_mark[c] = b.mark;
-      for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
-        if (!b.gone[order[s]]) exports[r].push_back(order[s]);
-    });
+    const std::vector<double>& at = dd_->active_at(r);
+    for (std::size_t k = 0; k < at.size(); k += 3)
+      grid_.for_each_cell_around(at[k], at[k + 1], at[k + 2], rings, [&](std::size_t c) {
+        if (b.cell_mark[c] == b.mark) return;
+        b.cell_mark[c] = b.mark;
+        for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
+          if (!b.gone[order[s]]) exports[r].push_back(order[s]);
+      });
   }
   const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
   for (const auto& e : exports)

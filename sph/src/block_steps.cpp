@@ -262,11 +262,10 @@ void Simulation::predict_one(std::size_t i, std::uint64_t now, double tick_dt, b
   p.internal_energy[i] = std::max(p.u_half[i] + e * p.du_dt[i], 1e-3 * p.u_half[i]);
 }
 
-// The injectors' test (Sect. 3) at `now`: a particle is made at an injector
-// with no particle within h of it.
-void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected) {
+// The particles that may lie within h of an injector at `now`, there.
+std::vector<std::size_t> Simulation::injector_neighbours(std::uint64_t now, double tick_dt) {
   auto& p = p_;
-  SubstepState& b = sub_;
+  const SubstepState& b = sub_;
   std::vector<std::size_t> near;
   if (hydro_.adaptive_h()) {
     const Vec3 l1(binary_.l1(), 0, 0);
@@ -283,14 +282,21 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
         if (!b.gone[order[s]]) near.push_back(order[s]);
     drift_to(now, tick_dt, &near);
   }
-  // On domains every process tests every process's near particles (x, y, z
-  // gathered) and so decides alike; the owner of the injector's place makes
-  // the particle.
+  return near;
+}
+
+// The injectors' test (Sect. 3) at `now`: a particle is made at an injector
+// with no particle within h of it.
+void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected) {
+  auto& p = p_;
+  SubstepState& b = sub_;
+  // On domains every process tests every process's near particles (x, y, z,
+  // gathered by gather_substep) and so decides alike; the owner of the
+  // injector's place makes the particle.
+  std::vector<std::size_t> near;
   std::vector<double> at;
-  if (dd_) {
-    for (std::size_t i : near) at.insert(at.end(), {p.x[i], p.y[i], p.z[i]});
-    at = dd_->all_gather(at);
-  }
+  if (dd_) at = dd_->near_all();
+  else near = injector_neighbours(now, tick_dt);
   const double h2 = scene_.h * scene_.h;
   for (const Injector& inj : injectors_) {
     bool free = true;
@@ -309,6 +315,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     ++counts_.injected;
     if (dd_) {
       at.insert(at.end(), {inj.position.x(), inj.position.y(), inj.position.z()});
+      dd_->add_injected(inj.position.x(), inj.position.y(), inj.position.z());  // active at its owner
       if (!dd_->owns(inj.position.x(), inj.position.y(), inj.position.z())) {
         ++next_id_;
         continue;
@@ -466,7 +473,7 @@ double Simulation::step_block(double t_stop) {
       for (std::size_t i = 0; i < n0; ++i)
         if (!b.gone[i]) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
     }
-    if (dd_) next = static_cast<std::uint64_t>(dd_->min_all(static_cast<double>(next)));  // exact below 2^53
+    if (dd_) next = dd_->next_substep(next, p, b.touched);  // with the last substep's signals (block_domains.cpp)
     now = std::min(next, kTicks);
     if (!local) drift_to(now, tick_dt, nullptr);
     else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
@@ -513,9 +520,17 @@ double Simulation::step_block(double t_stop) {
       }
     }
     injected.clear();
-    if (!injectors_.empty()) inject_block(now, tick_dt, injected);
-    if (local && !injected.empty()) rebuild_substep_grid(now, tick_dt);
     woken.clear();
+    auto inject = [&] {
+      if (!injectors_.empty()) inject_block(now, tick_dt, injected);
+      if (local && !injected.empty()) rebuild_substep_grid(now, tick_dt);
+    };
+    // On domains the injectors' test reads the particles near them as placed
+    // before the wake-ups (as here), gathered with the active positions after
+    // them: one gather (block_domains.cpp).
+    std::vector<double> near;
+    if (dd_) near = injector_positions(now, tick_dt);
+    else inject();
     if (limiter) {
       if (local) {
         wake_up(now, tick_dt, b.touched, woken);
@@ -533,6 +548,10 @@ double Simulation::step_block(double t_stop) {
         for (std::size_t i : woken) b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
         if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
       }
+    }
+    if (dd_) {
+      gather_substep(near, ending, woken);
+      inject();
     }
     if (!woken.empty() || !injected.empty()) {
       ending.insert(ending.end(), woken.begin(), woken.end());
@@ -579,7 +598,7 @@ double Simulation::step_block(double t_stop) {
     // of the margin for the rounding of the bound and of the positions), not
     // the whole margin: fewer candidates, the same pairs.
     if (local) grid_.set_moved(substep_displacement_bound(now, tick_dt) * (1 + 1e-6) + 1e-6 * margin);
-    if (dd_) import_ghosts(now, tick_dt, ending, rings);
+    if (dd_) import_ghosts(now, tick_dt, rings);
     compute_forces(ending);
     // Close the ending steps with the new forces and open the next ones.
     for (std::size_t i : ending)

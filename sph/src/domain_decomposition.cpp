@@ -141,15 +141,18 @@ void DomainDecomposition::keep_share(Particles& p) const {
 
 namespace {
 double g_collective_cpu_s = 0;  // in the static collectives below
+std::uint64_t g_collectives = 0;  // collective calls, all of this file's
 }  // namespace
 
 double DomainDecomposition::collective_cpu_s() { return g_collective_cpu_s; }
+std::uint64_t DomainDecomposition::collective_calls() { return g_collectives; }
 
 #ifdef SPHDISC_HAVE_MPI
 
 double DomainDecomposition::min_all(double v) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   double r = v;
+  ++g_collectives;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
   return r;
 }
@@ -157,6 +160,7 @@ double DomainDecomposition::min_all(double v) {
 std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   std::uint64_t r = v;
+  ++g_collectives;
   MPI_Allreduce(&v, &r, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
   return r;
 }
@@ -164,6 +168,7 @@ std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) {
 double DomainDecomposition::max_all(double v) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   double r = v;
+  ++g_collectives;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
   return r;
 }
@@ -171,11 +176,12 @@ double DomainDecomposition::max_all(double v) {
 bool DomainDecomposition::any_all(bool v) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   int a = v ? 1 : 0, r = 0;
+  ++g_collectives;
   MPI_Allreduce(&a, &r, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
   return r != 0;
 }
 
-std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) {
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v, std::vector<int>* lengths) {
   const CpuTimer in_mpi(g_collective_cpu_s);
   int mine = static_cast<int>(v.size());
   if (mine > 0) {
@@ -183,10 +189,24 @@ std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v
     counts_.bytes += v.size() * sizeof(double) * (size_ - 1);
   }
   std::vector<int> counts(size_), displ(size_, 0);
+  ++g_collectives;
   MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + counts[r - 1];
   std::vector<double> all(static_cast<std::size_t>(displ[size_ - 1] + counts[size_ - 1]));
+  ++g_collectives;
   MPI_Allgatherv(v.data(), mine, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+  if (lengths) *lengths = counts;
+  return all;
+}
+
+std::vector<double> DomainDecomposition::each(const std::vector<double>& v) {
+  const CpuTimer in_mpi(g_collective_cpu_s);
+  const int n = static_cast<int>(v.size());
+  counts_.messages += size_ - 1;
+  counts_.bytes += v.size() * sizeof(double) * (size_ - 1);
+  std::vector<double> all(v.size() * size_);
+  ++g_collectives;
+  MPI_Allgather(v.data(), n, MPI_DOUBLE, all.data(), n, MPI_DOUBLE, MPI_COMM_WORLD);
   return all;
 }
 
@@ -207,9 +227,13 @@ std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector
   }
   const CpuTimer in_mpi(counts_.mpi_cpu_s);
   if (expect) recv = *expect;
-  else MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  else {
+    ++g_collectives;
+    MPI_Alltoall(send.data(), 1, MPI_INT, recv.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  }
   for (int r = 1; r < size_; ++r) rdispl[r] = rdispl[r - 1] + recv[r - 1];
   std::vector<unsigned char> in(static_cast<std::size_t>(rdispl[size_ - 1] + recv[size_ - 1]));
+  ++g_collectives;
   MPI_Alltoallv(flat.data(), send.data(), sdispl.data(), MPI_BYTE, in.data(), recv.data(), rdispl.data(), MPI_BYTE,
                 MPI_COMM_WORLD);
   if (from) *from = recv;
@@ -222,6 +246,7 @@ void DomainDecomposition::gather_to_root(Particles& p) {
   for (std::size_t i = 0; i < p.size(); ++i) pack(p, i, mine);
   int n = static_cast<int>(mine.size());
   std::vector<int> counts(size_), displ(size_, 0);
+  ++g_collectives;
   MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   if (rank_ != 0 && n > 0) {
     ++counts_.messages;
@@ -232,6 +257,7 @@ void DomainDecomposition::gather_to_root(Particles& p) {
     for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + counts[r - 1];
     all.resize(static_cast<std::size_t>(displ[size_ - 1] + counts[size_ - 1]));
   }
+  ++g_collectives;
   MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
   p.resize(0);
   if (rank_ != 0) return;
@@ -246,7 +272,11 @@ double DomainDecomposition::min_all(double v) { return v; }
 std::uint64_t DomainDecomposition::sum_all(std::uint64_t v) { return v; }
 bool DomainDecomposition::any_all(bool v) { return v; }
 double DomainDecomposition::max_all(double v) { return v; }
-std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v) { return v; }
+std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v, std::vector<int>* lengths) {
+  if (lengths) lengths->assign(1, static_cast<int>(v.size()));
+  return v;
+}
+std::vector<double> DomainDecomposition::each(const std::vector<double>& v) { return v; }
 std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
                                                               std::vector<int>* from, const std::vector<int>*) {
   if (from) from->assign(1, static_cast<int>(b[0].size()));
@@ -297,6 +327,7 @@ void DomainDecomposition::rebalance(const Particles& p, const GridBounds& b, dou
     cost[g.cell(cc)] += c;
   }
 #ifdef SPHDISC_HAVE_MPI
+  ++g_collectives;
   MPI_Allreduce(MPI_IN_PLACE, cost.data(), static_cast<int>(ncell), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
 #endif
   // Cells in Morton order, cut into size_ runs of equal cost.
@@ -339,14 +370,22 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     ext[k] = lo;
     ext[3 + k] = -hi;
   }
+  // The bounds, the count and the last evaluation's cost (for the load
+  // imbalance) of every process in one gather, reduced here: counts and costs
+  // (integers) below 2^53 sum exactly as doubles, in rank order on every
+  // process alike.
   double most = 0, sum = 0;
   {
     const CpuTimer in_mpi(counts_.mpi_cpu_s);
-    MPI_Allreduce(MPI_IN_PLACE, ext, 6, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-    b.n = sum_all(p.size());
-    // Load imbalance of the last evaluation.
-    MPI_Allreduce(&local_cost_, &most, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-    MPI_Allreduce(&local_cost_, &sum, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    const std::vector<double> all =
+        each({ext[0], ext[1], ext[2], ext[3], ext[4], ext[5], static_cast<double>(p.size()), local_cost_});
+    for (int r = 0; r < size_; ++r) {
+      const double* o = all.data() + 8 * r;
+      for (int k = 0; k < 6; ++k) ext[k] = std::min(ext[k], o[k]);
+      b.n += static_cast<std::size_t>(o[6]);
+      most = std::max(most, o[7]);
+      sum += o[7];
+    }
   }
   for (int k = 0; k < 3; ++k) {
     b.lo[k] = b.n ? ext[k] : 0.0;
@@ -519,12 +558,14 @@ void DomainDecomposition::drop_halo(Particles& p) {
   halo_.clear();
 }
 
-bool DomainDecomposition::owns(double x, double y, double z) const {
+int DomainDecomposition::owner_at(double x, double y, double z) const {
   const double r[3] = {x, y, z};
   int c[3] = {0, 0, 0};
   for (int k = 0; k < domain_.dimensions; ++k) c[k] = coarse_.coord(k, r[k]);
-  return owner_[coarse_.cell(c)] == rank_;
+  return owner_[coarse_.cell(c)];
 }
+
+bool DomainDecomposition::owns(double x, double y, double z) const { return owner_at(x, y, z) == rank_; }
 
 void DomainDecomposition::measure(const Particles& p, const Hydro& hydro) {
   cost_order_.clear();
@@ -586,31 +627,80 @@ void DomainDecomposition::refresh_ghosts(Particles& p, const std::vector<SharedF
   ++counts_.refreshes;
 }
 
-std::vector<std::size_t> DomainDecomposition::return_signals(Particles& p) {
-  const CpuTimer in_exchange(counts_.exchange_cpu_s);
-  std::vector<std::vector<unsigned char>> out(size_);
+void DomainDecomposition::keep_signals(const Particles& p) {
+  signals_.assign(size_, {});
   for (int r = 0; r < size_; ++r) {
     const std::size_t n = ghost_from_[r + 1] - ghost_from_[r];
-    out[r].resize(8 * n);
-    for (std::size_t k = 0; k < n; ++k) std::memcpy(out[r].data() + 8 * k, &p.dt_signal[ghost_from_[r] + k], 8);
+    signals_[r].resize(8 * n);
+    for (std::size_t k = 0; k < n; ++k) std::memcpy(signals_[r].data() + 8 * k, &p.dt_signal[ghost_from_[r] + k], 8);
   }
-  std::vector<int> expect(size_);
-  for (int r = 0; r < size_; ++r) expect[r] = static_cast<int>(8 * exported_[r].size());
-  const std::vector<unsigned char> in = exchange_bytes(out, nullptr, &expect);
-  std::vector<std::size_t> arrived;
-  const unsigned char* o = in.data();
+  signalled_ = exported_;
+  signals_at_ = now_;
+}
+
+void DomainDecomposition::drop_signals() {
+  signals_.clear();
+  signalled_.clear();
+}
+
+std::uint64_t DomainDecomposition::next_substep(std::uint64_t next, Particles& p, std::vector<std::size_t>& arrived) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  std::vector<std::vector<unsigned char>> out = std::move(signals_);
+  out.resize(size_);
+  signalled_.resize(size_);
+  std::vector<int> expect(size_, 0);
   for (int r = 0; r < size_; ++r) {
-    for (std::size_t i : exported_[r]) {
+    if (r == rank_) continue;
+    const unsigned char* at = reinterpret_cast<const unsigned char*>(&next);
+    out[r].insert(out[r].end(), at, at + 8);
+    expect[r] = static_cast<int>(8 * signalled_[r].size() + 8);
+  }
+  const std::vector<unsigned char> in = exchange_bytes(out, nullptr, &expect);
+  const unsigned char* o = in.data();
+  std::uint64_t earliest = next;
+  for (int r = 0; r < size_; ++r) {
+    if (r == rank_) continue;
+    for (std::size_t i : signalled_[r]) {
       double v = 0;
       std::memcpy(&v, o, 8);
       o += 8;
-      if (v < p.dt_signal[i]) {
+      if (p.tick_start[i] != signals_at_ && v < p.dt_signal[i]) {
         p.dt_signal[i] = v;
         arrived.push_back(i);
       }
     }
+    std::uint64_t theirs = 0;
+    std::memcpy(&theirs, o, 8);
+    o += 8;
+    earliest = std::min(earliest, theirs);
   }
-  return arrived;
+  drop_signals();
+  return earliest;
+}
+
+void DomainDecomposition::gather_substep(const std::vector<double>& near, const Particles& p,
+                                         const ActiveSet& active) {
+  // How many of the values are near the injectors, then those, then the active.
+  std::vector<double> mine = {static_cast<double>(near.size())};
+  mine.reserve(1 + near.size() + 3 * active.size());
+  mine.insert(mine.end(), near.begin(), near.end());
+  for (std::size_t i : active) mine.insert(mine.end(), {p.x[i], p.y[i], p.z[i]});
+  std::vector<int> lengths;
+  const std::vector<double> all = all_gather(mine, &lengths);
+  near_all_.clear();
+  active_at_.assign(size_, {});
+  const double* o = all.data();
+  for (int r = 0; r < size_; ++r) {
+    const auto n = static_cast<std::size_t>(o[0]), m = static_cast<std::size_t>(lengths[r]);
+    near_all_.insert(near_all_.end(), o + 1, o + 1 + n);
+    if (r != rank_) active_at_[r].assign(o + 1 + n, o + m);
+    o += m;
+  }
+}
+
+void DomainDecomposition::add_injected(double x, double y, double z) {
+  const int r = owner_at(x, y, z);
+  if (r != rank_) active_at_[r].insert(active_at_[r].end(), {x, y, z});
 }
 
 void DomainDecomposition::drop_ghosts(Particles& p) {
@@ -686,6 +776,7 @@ void ForceShare::exchange(const std::vector<SharedField>& written, const Hydro* 
   // run is (a check that the copies of the run have not parted) and its cost.
   const double own[2] = {static_cast<double>(own_run.size()), cost};
   std::vector<double> said(2 * size_, 0.0);
+  ++g_collectives;
   MPI_Allgather(own, 2, MPI_DOUBLE, said.data(), 2, MPI_DOUBLE, MPI_COMM_WORLD);
   counts_.messages += size_ - 1;
   counts_.bytes += sizeof own * (size_ - 1);
@@ -710,6 +801,7 @@ void ForceShare::exchange(const std::vector<SharedField>& written, const Hydro* 
   for (int r = 0; r < size_; ++r) bytes[r] = static_cast<int>(runs_[r].size() * per);
   for (int r = 1; r < size_; ++r) displ[r] = displ[r - 1] + bytes[r - 1];
   std::vector<unsigned char> all(static_cast<std::size_t>(displ[size_ - 1]) + bytes[size_ - 1]);
+  ++g_collectives;
   MPI_Allgatherv(mine.data(), bytes[rank_], MPI_BYTE, all.data(), bytes.data(), displ.data(), MPI_BYTE,
                  MPI_COMM_WORLD);
   if (!mine.empty()) {
@@ -729,6 +821,7 @@ void ForceShare::min_signal(Particles& p, const std::vector<std::size_t>* which)
   const std::size_t n = which ? which->size() : p.size();
   std::vector<double> v(n);
   for (std::size_t k = 0; k < n; ++k) v[k] = p.dt_signal[which ? (*which)[k] : k];
+  ++g_collectives;
   MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(n), MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
   for (std::size_t k = 0; k < n; ++k) p.dt_signal[which ? (*which)[k] : k] = v[k];
   if (n > 0 && size_ > 1) {  // an all-reduce counted as its vector sent once
@@ -738,6 +831,7 @@ void ForceShare::min_signal(Particles& p, const std::vector<std::size_t>* which)
 }
 
 void ForceShare::sum_all(std::uint64_t* v, int count) {
+  ++g_collectives;
   MPI_Allreduce(MPI_IN_PLACE, v, count, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
 }
 

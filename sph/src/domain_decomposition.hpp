@@ -82,19 +82,37 @@ class DomainDecomposition {
   void drop_halo(Particles& p);
   void measure(const Particles& p, const Hydro& hydro);
   bool owns(double x, double y, double z) const;
+  // A substep opens with next_substep(): the earliest step end over the
+  // processes (this process's is `next`) is sent with the ghosts' dt_signal
+  // of the last substep (lowered by its force pass, packed by keep_signals()),
+  // one collective for both; an owner keeps the minimum of the signals, but
+  // for the particles that started a step at that substep (their own forces
+  // cover their neighbours' signals), and appends those whose signal arrived
+  // to `arrived`. Then gather_substep() sends every process, in one gather
+  // (its counts first), the positions (x, y, z) of this process's particles
+  // near the injectors (`near`) and of its active particles: near_all() is
+  // every process's near, active_at(r) process r's active positions, with
+  // those injected there since (add_injected(): every process decides the
+  // injections alike). The signals of a big step's last substep are dropped
+  // (drop_signals()): every step then starts afresh.
+  std::uint64_t next_substep(std::uint64_t next, Particles& p, std::vector<std::size_t>& arrived);
+  void gather_substep(const std::vector<double>& near, const Particles& p, const ActiveSet& active);
+  const std::vector<double>& near_all() const { return near_all_; }
+  const std::vector<double>& active_at(int r) const { return active_at_[r]; }
+  void add_injected(double x, double y, double z);
   // Within a substep: `exports[r]` (this process's particles, their state
   // predicted at the substep's time) sent to process r; what the others send
   // here is appended to p as ghosts, for this process's active particles to
   // read. After a pass over the active particles, refresh_ghosts() sends the
   // `written` fields of those of them that are ghosts elsewhere;
-  // return_signals() sends the ghosts' dt_signal (lowered by the force pass)
-  // back to their owners, which keep the minimum, and returns the particles
-  // whose signal arrived; drop_ghosts() ends the substep.
+  // keep_signals() packs the ghosts' dt_signal for their owners (sent by the
+  // next next_substep()); drop_ghosts() ends the substep.
   // The active particles, here and among the ghosts, are those whose step
   // ends at `now` (tick_start + tick_length): both ends know which they are.
   void import_ghosts(Particles& p, const std::vector<std::vector<std::size_t>>& exports, std::uint64_t now);
   void refresh_ghosts(Particles& p, const std::vector<SharedField>& written);
-  std::vector<std::size_t> return_signals(Particles& p);
+  void keep_signals(const Particles& p);
+  void drop_signals();
   void drop_ghosts(Particles& p);
   std::size_t ghosts() const { return ghosts_; }
 
@@ -103,10 +121,18 @@ class DomainDecomposition {
   static std::uint64_t sum_all(std::uint64_t v);
   static double max_all(double v);
   static bool any_all(bool v);
-  std::vector<double> all_gather(const std::vector<double>& v);  // counted as sent to each other process
+  // Every process's v, in rank order (and each one's length); counted as sent
+  // to each other process.
+  std::vector<double> all_gather(const std::vector<double>& v, std::vector<int>* lengths = nullptr);
+  // Every process's v (of the same length on all), in rank order: one call.
+  std::vector<double> each(const std::vector<double>& v);
   // CPU seconds this process spent in the collectives above (the time-step's
   // minimum is where a process waits for the slowest), over the run.
   static double collective_cpu_s();
+  // The collective calls (all-reduces, gathers, all-to-alls) this process
+  // made in this file's code, this and ForceShare's, over the run: every
+  // process makes the same ones.
+  static std::uint64_t collective_calls();
 
   std::size_t total() const { return total_; }  // particles in the run, at the last exchange
   const DecompositionCounts& counts() const { return counts_; }
@@ -124,6 +150,7 @@ class DomainDecomposition {
   };
   void rebalance(const Particles& p, const GridBounds& b, double depth);
   int owner(const Particles& p, std::size_t i) const;
+  int owner_at(double x, double y, double z) const;
   // Sends buffers[r] to rank r; returns what arrived, all ranks' in rank order
   // (from: the bytes from each rank; `expect`: those counts where the caller
   // knows them, and none are exchanged).
@@ -143,6 +170,13 @@ class DomainDecomposition {
   // The ghosts of a substep: what was sent to each process, where each
   // process's ghosts start here, and a mark per own particle.
   std::vector<std::vector<std::size_t>> exported_;
+  // The last substep's ghosts' signals for each owner, the particles they
+  // are for (what was exported there) and that substep's time.
+  std::vector<std::vector<unsigned char>> signals_;
+  std::vector<std::vector<std::size_t>> signalled_;
+  std::uint64_t signals_at_ = 0;
+  std::vector<double> near_all_;                 // gather_substep()
+  std::vector<std::vector<double>> active_at_;
   std::vector<std::size_t> ghost_from_;
   std::size_t own_ = 0, ghosts_ = 0;
   std::uint64_t now_ = 0;

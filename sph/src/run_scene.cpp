@@ -235,6 +235,7 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
   if (const DecompositionCounts* c = sim.decomposition()) {
     // Summed over the processes, per exchange (one per force evaluation).
     const double per = 1.0 / static_cast<double>(std::max<std::uint64_t>(1, c->exchanges));
+    const double calls = static_cast<double>(DomainDecomposition::collective_calls()) * per;  // before the sums below
     const double halo = static_cast<double>(DomainDecomposition::sum_all(c->halo_particles)) * per;
     const double bytes = static_cast<double>(DomainDecomposition::sum_all(c->bytes)) * per;
     const double msgs = static_cast<double>(DomainDecomposition::sum_all(c->messages)) * per;
@@ -244,15 +245,17 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
     if (c->shared)  // every process holds every particle: the results of each cut travel
       std::snprintf(line, sizeof line,
                     "%d processes sharing the force work: per force evaluation (%llu) %.1f particles' results "
-                    "received, %.0f bytes in %.1f messages; load imbalance %.1f%% (summed over the evaluations)",
-                    processes::size(), static_cast<unsigned long long>(c->exchanges), halo, bytes, msgs,
+                    "received, %.0f bytes in %.1f messages, %.1f collective calls; load imbalance %.1f%% (summed "
+                    "over the evaluations)",
+                    processes::size(), static_cast<unsigned long long>(c->exchanges), halo, bytes, msgs, calls,
                     100.0 * worst);
     else
       std::snprintf(line, sizeof line,
                     "%d processes: per force evaluation (%llu) %.1f halo particles, %.1f migrated, %.0f bytes in "
-                    "%.1f messages (with the output gathers); %llu rebalances; load imbalance %.1f%% at the end",
+                    "%.1f messages, %.1f collective calls (with the output gathers); %llu rebalances; load "
+                    "imbalance %.1f%% at the end",
                     processes::size(), static_cast<unsigned long long>(c->exchanges), halo, moved, bytes, msgs,
-                    static_cast<unsigned long long>(c->rebalances), 100.0 * worst);
+                    calls, static_cast<unsigned long long>(c->rebalances), 100.0 * worst);
     out.decomposition = line;
   }
   out.wall_s = std::chrono::duration<double>(clock::now() - t0).count();

@@ -101,10 +101,7 @@ void Simulation::compute_hydro(const ActiveSet* active) {
       if (!last) dd_->refresh_ghosts(p_, written);
     };
     hydro_.compute(p_, ghost_grid_, active, &s);
-    if (hydro_.config().limiter) {  // the next substep's wake-up candidates
-      const auto arrived = dd_->return_signals(p_);
-      sub_.touched.insert(sub_.touched.end(), arrived.begin(), arrived.end());
-    }
+    if (hydro_.config().limiter) dd_->keep_signals(p_);  // sent with the next substep's time
     dd_->drop_ghosts(p_);
     return;
   }

@@ -222,14 +222,17 @@ class Simulation {
   void rebuild_substep_grid(std::uint64_t now, double tick_dt);
   double substep_displacement_bound(std::uint64_t now, double tick_dt) const;
   void inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected);
+  std::vector<std::size_t> injector_neighbours(std::uint64_t now, double tick_dt);  // drifted to now
   // Velocity and energy of particle i at `now` (its position too where
   // `drift`): closing values where its step ends, else predicted.
   void predict_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic, bool drift);
   // Block steps on domains (block_domains.cpp): the big step's start and end,
-  // and the ghosts a substep reads.
+  // a substep's gather and the ghosts it reads.
   void begin_big_step_on_domains();
   void end_big_step_on_domains(const BoundaryCounts& before);
-  void import_ghosts(std::uint64_t now, double tick_dt, const ActiveSet& active, int rings);
+  std::vector<double> injector_positions(std::uint64_t now, double tick_dt);
+  void gather_substep(const std::vector<double>& near, const ActiveSet& ending, const std::vector<std::size_t>& woken);
+  void import_ghosts(std::uint64_t now, double tick_dt, int rings);
   void add_hydro_clamps();           // the hydro's floor counts of its last compute()
   void drift(double dt);             // all particles with their half-step velocities
   // Split viscosity: velocities and thermal energies advanced over tau by the
