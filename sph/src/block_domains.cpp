@@ -38,17 +38,13 @@ void Simulation::begin_big_step_on_domains() {
 
 void Simulation::end_big_step_on_domains(const BoundaryCounts& before) {
   dd_->drop_signals();  // every step starts afresh at the next big step
-  // The counts (exact as doubles below 2^53) and the next time-step, one gather.
-  const std::vector<double> all = dd_->each({static_cast<double>(counts_.accreted - before.accreted),
-                                             static_cast<double>(counts_.ejected - before.ejected), dt_next_});
-  std::uint64_t accreted = 0, ejected = 0;
-  for (std::size_t k = 0; k < all.size(); k += 3) {
-    accreted += static_cast<std::uint64_t>(all[k]);
-    ejected += static_cast<std::uint64_t>(all[k + 1]);
-    dt_next_ = std::min(dt_next_, all[k + 2]);
-  }
-  counts_.accreted = before.accreted + accreted;
-  counts_.ejected = before.ejected + ejected;
+  // The next time-step and the big step's accretions and ejections, one call.
+  std::vector<double> v = {dt_next_, static_cast<double>(counts_.accreted - before.accreted),
+                           static_cast<double>(counts_.ejected - before.ejected)};
+  dd_->reduce_all(v, 1);
+  dt_next_ = v[0];
+  counts_.accreted = before.accreted + static_cast<std::uint64_t>(v[1]);
+  counts_.ejected = before.ejected + static_cast<std::uint64_t>(v[2]);
 }
 
 // The positions of the particles near the injectors, as the injectors' test

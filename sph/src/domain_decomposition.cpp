@@ -199,15 +199,25 @@ std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v
   return all;
 }
 
-std::vector<double> DomainDecomposition::each(const std::vector<double>& v) {
+namespace {
+int g_mins = 0;  // reduce_all's split, for the operation below (one call at a time)
+void min_then_sum(void* in, void* inout, int* len, MPI_Datatype*) {
+  const double* a = static_cast<const double*>(in);
+  double* b = static_cast<double*>(inout);
+  for (int k = 0; k < *len; ++k) b[k] = k < g_mins ? std::min(a[k], b[k]) : a[k] + b[k];
+}
+}  // namespace
+
+void DomainDecomposition::reduce_all(std::vector<double>& v, int mins) {
   const CpuTimer in_mpi(g_collective_cpu_s);
-  const int n = static_cast<int>(v.size());
-  counts_.messages += size_ - 1;
-  counts_.bytes += v.size() * sizeof(double) * (size_ - 1);
-  std::vector<double> all(v.size() * size_);
+  static MPI_Op op = [] {
+    MPI_Op o;
+    MPI_Op_create(&min_then_sum, 1, &o);
+    return o;
+  }();
+  g_mins = mins;
   ++g_collectives;
-  MPI_Allgather(v.data(), n, MPI_DOUBLE, all.data(), n, MPI_DOUBLE, MPI_COMM_WORLD);
-  return all;
+  MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, op, MPI_COMM_WORLD);
 }
 
 std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
@@ -276,7 +286,7 @@ std::vector<double> DomainDecomposition::all_gather(const std::vector<double>& v
   if (lengths) lengths->assign(1, static_cast<int>(v.size()));
   return v;
 }
-std::vector<double> DomainDecomposition::each(const std::vector<double>& v) { return v; }
+void DomainDecomposition::reduce_all(std::vector<double>&, int) {}
 std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector<std::vector<unsigned char>>& b,
                                                               std::vector<int>* from, const std::vector<int>*) {
   if (from) from->assign(1, static_cast<int>(b[0].size()));
@@ -370,22 +380,19 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     ext[k] = lo;
     ext[3 + k] = -hi;
   }
-  // The bounds, the count and the last evaluation's cost (for the load
-  // imbalance) of every process in one gather, reduced here: counts and costs
-  // (integers) below 2^53 sum exactly as doubles, in rank order on every
-  // process alike.
+  // The bounds, the count and the last evaluation's cost (its maximum and
+  // sum, for the load imbalance) in one all-reduce: the count and costs are
+  // integers, exact as doubles below 2^53 in any order.
   double most = 0, sum = 0;
   {
     const CpuTimer in_mpi(counts_.mpi_cpu_s);
-    const std::vector<double> all =
-        each({ext[0], ext[1], ext[2], ext[3], ext[4], ext[5], static_cast<double>(p.size()), local_cost_});
-    for (int r = 0; r < size_; ++r) {
-      const double* o = all.data() + 8 * r;
-      for (int k = 0; k < 6; ++k) ext[k] = std::min(ext[k], o[k]);
-      b.n += static_cast<std::size_t>(o[6]);
-      most = std::max(most, o[7]);
-      sum += o[7];
-    }
+    std::vector<double> v = {ext[0], ext[1], ext[2], ext[3], ext[4], ext[5], -local_cost_,
+                             static_cast<double>(p.size()), local_cost_};
+    reduce_all(v, 7);
+    for (int k = 0; k < 6; ++k) ext[k] = v[k];
+    most = -v[6];
+    b.n = static_cast<std::size_t>(v[7]);
+    sum = v[8];
   }
   for (int k = 0; k < 3; ++k) {
     b.lo[k] = b.n ? ext[k] : 0.0;

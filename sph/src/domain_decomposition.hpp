@@ -124,8 +124,10 @@ class DomainDecomposition {
   // Every process's v, in rank order (and each one's length); counted as sent
   // to each other process.
   std::vector<double> all_gather(const std::vector<double>& v, std::vector<int>* lengths = nullptr);
-  // Every process's v (of the same length on all), in rank order: one call.
-  std::vector<double> each(const std::vector<double>& v);
+  // In one all-reduce, the first `mins` values of v become their minimum over
+  // the processes and the rest their sum (exact for the integer counts and
+  // costs it sums, below 2^53, in any order).
+  static void reduce_all(std::vector<double>& v, int mins);
   // CPU seconds this process spent in the collectives above (the time-step's
   // minimum is where a process waits for the slowest), over the run.
   static double collective_cpu_s();

@@ -416,8 +416,10 @@ void Simulation::apply_boundaries() {
     }
     if (acc + ej > 0) p_.compact(keep);  // serial, but only when particles leave
     if (dd_) {
-      acc = dd_->sum_all(acc);
-      ej = dd_->sum_all(ej);
+      std::vector<double> v = {static_cast<double>(acc), static_cast<double>(ej)};
+      dd_->reduce_all(v, 0);  // one call
+      acc = static_cast<std::size_t>(v[0]);
+      ej = static_cast<std::size_t>(v[1]);
     }
     counts_.accreted += acc;
     counts_.ejected += ej;
