@@ -1,30 +1,42 @@
 #!/usr/bin/env python3
 """Projected parallel efficiency of a spread run (docs/performance.md,
-"Processes": the projection). A bulk-synchronous step on P processes:
+"Processes": the projection). A bulk-synchronous step on P processes, the
+domains as built (global steps, fixed h):
 
-  T_P = (1 + imbalance) (t_1 + t_x) (n + H) + t_cell C + T_net,   n = N / P,
-  T_net = 7 * 2 log2(P) alpha + 4 (P - 1) alpha + (H + m) * bytes / beta,
+  T_P = (1 + imbalance) (t_1 n + t_x (n + H)) + t_cell C + T_net,   n = N / P,
+  T_net = 3 * 2 log2(P) alpha + 5 (P - 1) alpha + (H (232 + 24) + m 232) / beta,
   E = t_1 N / (P T_P),
 
 with the halo H of a domain of N / P particles of the bench disc
-(bench/disc_fixture.hpp) two kernel supports (4h) deep, m the particles that
-migrate per step, and C the cells of the neighbour grid each process lays out
-over the whole run's box. Every input is named below with where it comes from.
+(bench/disc_fixture.hpp) one kernel support (2h) deep, copied whole (232 bytes)
+and sent its densities (24 bytes) between the passes, its own densities and
+forces not computed; m the particles that migrate per step, and C the cells of
+the neighbour grid each process lays out over the whole run's box. Three small
+all-reduces a step (the bounds, count and costs; the time-step; accretion and
+ejection), two all-to-alls of counts and three all-to-allvs (migration, halo,
+the densities' refresh) with every other process. Every input is named below
+with where it comes from.
 
   /usr/bin/python3 scripts/mpi_projection.py
 """
 import math
 
 # ---- measured on this machine (docs/performance.md, strong scaling) ------------
-T1_SMALL = 1.7e-6    # s per particle-step, one process, N = 1e5 (median of the runs)
-T1_LARGE = 2.3e-6    # s per particle-step, one process, N = 1e6, median (used for N >= 1e6)
+T1_SMALL = 1.46e-6   # s per particle-step, one process, N = 1e5 (median of 3 runs, 07:51-07:53 UTC)
+T1_LARGE = 1.86e-6   # s per particle-step, one process, N = 1e6, median of 3 (used for N >= 1e6)
 # CPU of exchange() + finish() outside MPI (halo selection, packing, sorting,
 # the permutations, the grid build) per local (owned + halo) particle-step, 2 processes.
-TX_SMALL = 0.45e-6   # N = 1e5 (medians of the repeats)
-TX_LARGE = 0.58e-6   # N = 1e6
-MIGRATED = 0.0015    # particles migrating per step / owned (0.12-0.15% measured)
-BYTES = 232          # bytes per particle sent (every field: halo and migration)
-IMBALANCE = 0.05     # rebalanced above 10%; measured 0.3-3.7% (disc), 3-12% (default scene)
+TX_SMALL = 0.36e-6   # N = 1e5
+TX_LARGE = 0.47e-6   # N = 1e6
+MIGRATED = 0.0015    # particles migrating per step / owned (0.13% measured)
+BYTES = 232          # bytes per particle sent whole (every field: halo and migration)
+REFRESH = 24         # bytes per halo particle after the density pass (density, pressure, sound speed)
+IMBALANCE = 0.05     # rebalanced above 10%; measured 0.3-5.5% (disc), 3-12% (default scene)
+# The halos measured (the domains' Morton cut of coarse cells one support wide
+# is ragged) over the shell below: 0.40 and 0.51 at P = 2 (one cut through the
+# disc, its rims not shared), 0.90 and 1.14 at P = 4, 1.07 and 1.26 at P = 8
+# (1e5 and 1e6). The largest, taken for every P.
+HALO_EXCESS = 1.26
 # ---- assumed ---------------------------------------------------------------------
 ALPHA = 1.5e-6       # s, MPI latency of 100 Gb/s InfiniBand (EDR/HDR100 class)
 LINK = 12.5e9        # bytes/s, 100 Gb/s
@@ -39,11 +51,11 @@ THICK = 2 * FLARE * 0.75 * (R_OUT**4 - R_IN**4) / (R_OUT**3 - R_IN**3)
 BOX = (2 * R_OUT, 2 * R_OUT, 2 * FLARE * R_OUT)  # the grid's bounds
 
 
-def halo(n_total, p, supports=2):
-    """Halo particles of one domain: a shell 4h deep around a cube of the
-    domain's volume while it fits in the disc's thickness, else around a
-    square column through the thickness (its lateral faces). An upper bound for
-    domains at the disc's rims and for small P (P = 2: 3.8x the measured)."""
+def halo(n_total, p, supports=1):
+    """Halo particles of one domain: a shell `supports` kernel supports (2h
+    each) deep around a cube of the domain's volume while it fits in the
+    disc's thickness, else around a square column through the thickness (its
+    lateral faces). Every face counts as shared."""
     s = (VOLUME / n_total) ** (1 / 3)  # mean spacing
     h = 1.2 * s
     d = supports * 2 * h
@@ -65,22 +77,18 @@ def cells(n_total, h):
 
 
 def efficiency(n_total, p, improved=False):
-    """As built; or `improved`: a halo one support deep whose densities are
-    sent between the passes (not recomputed: the halo costs only its bytes,
-    twice), messages to the adjacent domains only (26 in 3-D) and grids laid
-    out over each domain alone."""
+    """As built; or `improved`: messages to the adjacent domains only (26 in
+    3-D) and grids laid out over each domain alone."""
     t1 = T1_SMALL if n_total < 1e6 else T1_LARGE
-    ts = t1 + (TX_SMALL if n_total < 1e6 else TX_LARGE)
+    tx = TX_SMALL if n_total < 1e6 else TX_LARGE
     n = n_total / p
-    h_count, h = halo(n_total, p, 1 if improved else 2)
-    if improved:
-        peers = min(p - 1, 26)
-        comm = 7 * 2 * math.log2(p) * ALPHA + 4 * peers * ALPHA + (2 * h_count + MIGRATED * n) * BYTES / BETA
-        tp = (1 + IMBALANCE) * (t1 * n + (ts - t1) * (n + h_count)) + comm
-        return t1 * n_total / (p * tp), h_count / n, comm / tp, 0.0
-    comm = 7 * 2 * math.log2(p) * ALPHA + 4 * (p - 1) * ALPHA + (h_count + MIGRATED * n) * BYTES / BETA
-    grid = T_CELL * cells(n_total, h)
-    tp = (1 + IMBALANCE) * ts * (n + h_count) + grid + comm
+    h_count, h = halo(n_total, p)
+    h_count *= HALO_EXCESS
+    peers = min(p - 1, 26) if improved else p - 1
+    comm = 3 * 2 * math.log2(p) * ALPHA + 5 * peers * ALPHA + (
+        h_count * (BYTES + REFRESH) + MIGRATED * n * BYTES) / BETA
+    grid = 0.0 if improved else T_CELL * cells(n_total, h)
+    tp = (1 + IMBALANCE) * (t1 * n + tx * (n + h_count)) + grid + comm
     return t1 * n_total / (p * tp), h_count / n, comm / tp, grid / tp
 
 
