@@ -101,10 +101,7 @@ void Simulation::compute_hydro(const ActiveSet* active) {
       if (!last) dd_->refresh_ghosts(p_, written);
     };
     hydro_.compute(p_, ghost_grid_, active, &s);
-    if (hydro_.config().limiter) {  // the next substep's wake-up candidates
-      const auto arrived = dd_->return_signals(p_);
-      sub_.touched.insert(sub_.touched.end(), arrived.begin(), arrived.end());
-    }
+    if (hydro_.config().limiter) dd_->keep_signals(p_);  // sent with the next substep's time
     dd_->drop_ghosts(p_);
     return;
   }
@@ -419,8 +416,10 @@ void Simulation::apply_boundaries() {
     }
     if (acc + ej > 0) p_.compact(keep);  // serial, but only when particles leave
     if (dd_) {
-      acc = dd_->sum_all(acc);
-      ej = dd_->sum_all(ej);
+      std::vector<double> v = {static_cast<double>(acc), static_cast<double>(ej)};
+      dd_->reduce_all(v, 0);  // one call
+      acc = static_cast<std::size_t>(v[0]);
+      ej = static_cast<std::size_t>(v[1]);
     }
     counts_.accreted += acc;
     counts_.ejected += ej;
