@@ -249,8 +249,8 @@ void NeighbourList::reset(std::size_t n) {
   const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), recorded_.size());
   if (where_.size() == n && recorded_.size() == threads) {
     for (auto& r : recorded_) {
-      for (std::size_t i : r) where_[i] = Where{};
-      r.clear();
+      for (std::size_t i : r.list) where_[i] = Where{};
+      r.list.clear();
     }
   } else {
     where_.assign(n, Where{});
@@ -267,7 +267,7 @@ void NeighbourList::set(std::size_t i, std::size_t start) { set(i, start, 0.0); 
 void NeighbourList::set(std::size_t i, std::size_t start, double radius) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
   where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start), radius};
-  recorded_[t].push_back(i);
+  recorded_[t].list.push_back(i);
 }
 
 void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::size_t i) {
@@ -276,7 +276,7 @@ void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::s
   const std::size_t start = b.used;
   grid.collect(p, i, b);
   where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b.used - start)};
-  recorded_[t].push_back(i);
+  recorded_[t].list.push_back(i);
 }
 
 std::size_t NeighbourList::pairs() const {

@@ -57,7 +57,9 @@ struct PairStorage {
 // arrays are kept at their grown length and `used` marks the filled part, so
 // that a scan can write every candidate and keep only the neighbours (no
 // branch per candidate).
-struct PairBuffer {
+// Cache-line aligned: each thread bumps its own buffer's `used` per row while
+// the other reads its own buffer's pointers, which must not share a line.
+struct alignas(64) PairBuffer {
   std::vector<std::uint32_t, PairStorage<std::uint32_t>> j;
   std::vector<double, PairStorage<double>> dx, dy, dz, r2;
   std::size_t used = 0;
@@ -623,8 +625,12 @@ class NeighbourList {
   std::vector<Where> where_;
   std::vector<PairBuffer> buffers_;
   // The particles each thread recorded since the last reset: a reset for the
-  // same n forgets only those (a block substep records few of many).
-  std::vector<std::vector<std::size_t>> recorded_;
+  // same n forgets only those (a block substep records few of many). One
+  // cache line per thread's vector, as each thread appends per particle.
+  struct alignas(64) Recorded {
+    std::vector<std::size_t> list;
+  };
+  std::vector<Recorded> recorded_;
 };
 
 // A fixed-h grid with the lists its first pass records (what the fixed-h
