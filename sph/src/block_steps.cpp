@@ -55,6 +55,7 @@
 
 #include "domain_decomposition.hpp"
 #include "parallel_filter.hpp"
+#include "team.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/simulation.hpp"
 
@@ -135,11 +136,16 @@ void Simulation::drift_to(std::uint64_t now, double tick_dt, const std::vector<s
   const std::size_t m = which ? which->size() : p.size();
   const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
   particle_drifts_ += m;
-#pragma omp parallel for schedule(static) if (m >= kTeamFrom)
-  for (std::size_t k = 0; k < m; ++k) {
+  auto one = [&](std::size_t k) {
     const std::size_t i = which ? (*which)[k] : k;
     if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
+  };
+  if (!team_runs(m, kTeamFrom)) {
+    for (std::size_t k = 0; k < m; ++k) one(k);
+    return;
   }
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < m; ++k) one(k);
 }
 
 void Simulation::drift_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic) {
@@ -358,13 +364,12 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<st
   const std::size_t m = candidates.size();
   const double ratio = static_cast<double>(kLimiterRatio);
   std::vector<char> wake(m, 0);
-#pragma omp parallel for schedule(static) if (m >= kTeamFrom)
-  for (std::size_t k = 0; k < m; ++k) {
+  auto one = [&](std::size_t k) {
     const std::size_t i = candidates[k];
-    if (b.gone[i]) continue;
+    if (b.gone[i]) return;
     const std::uint64_t len = p.tick_length[i], start = p.tick_start[i];
-    if (len == 0 || start + len <= now) continue;
-    if (!(static_cast<double>(len) * tick_dt > ratio * p.dt_signal[i])) continue;
+    if (len == 0 || start + len <= now) return;
+    if (!(static_cast<double>(len) * tick_dt > ratio * p.dt_signal[i])) return;
     const std::uint64_t tau = now - start;
     const double half_old = 0.5 * static_cast<double>(len) * tick_dt;
     const double half_new = 0.5 * static_cast<double>(tau) * tick_dt;
@@ -377,6 +382,12 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<st
     p.u_half[i] -= (half_old - half_new) * p.du_dt[i];
     p.tick_length[i] = tau;
     wake[k] = 1;
+  };
+  if (team_runs(m, kTeamFrom)) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < m; ++k) one(k);
+  } else {
+    for (std::size_t k = 0; k < m; ++k) one(k);
   }
   const std::size_t first = woken.size();
   for (std::size_t k = 0; k < m; ++k)
@@ -569,10 +580,15 @@ double Simulation::step_block(double t_stop) {
     // midpoint for the others.
     const std::size_t m = touched ? touched->size() : p.size();
     const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
-#pragma omp parallel for schedule(static) if (m >= kTeamFrom)
-    for (std::size_t k = 0; k < m; ++k) {
+    auto predict = [&](std::size_t k) {
       const std::size_t i = touched ? (*touched)[k] : k;
       if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
+    };
+    if (team_runs(m, kTeamFrom)) {
+#pragma omp parallel for schedule(static)
+      for (std::size_t k = 0; k < m; ++k) predict(k);
+    } else {
+      for (std::size_t k = 0; k < m; ++k) predict(k);
     }
     // The searches reach only as far beyond the support as a particle may
     // have moved since it was binned (widened by a part in 1e6 of itself and
@@ -584,9 +600,8 @@ double Simulation::step_block(double t_stop) {
     // Close the ending steps with the new forces and open the next ones.
     for (std::size_t i : ending)
       if (b.level[i] >= 0) --b.count[b.level[i]];
-    std::uint64_t floored = 0;
-#pragma omp parallel for reduction(+ : floored) schedule(static) if (ending.size() >= kTeamFrom)
-    for (std::size_t k = 0; k < ending.size(); ++k) {
+    // Returns whether the energy was floored.
+    auto close = [&](std::size_t k) -> bool {
       const std::size_t i = ending[k];
       const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
       p.vx[i] = p.vhx[i];
@@ -595,8 +610,15 @@ double Simulation::step_block(double t_stop) {
       half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
       const double u = p.u_half[i] + half * p.du_dt[i], floor = 1e-3 * p.u_half[i];
       p.internal_energy[i] = std::max(u, floor);
-      floored += u < floor;
       if (now < kTicks) start_step(i, now);
+      return u < floor;
+    };
+    std::uint64_t floored = 0;
+    if (team_runs(ending.size(), kTeamFrom)) {
+#pragma omp parallel for reduction(+ : floored) schedule(static)
+      for (std::size_t k = 0; k < ending.size(); ++k) floored += close(k);
+    } else {
+      for (std::size_t k = 0; k < ending.size(); ++k) floored += close(k);
     }
     clamps_.energy_floor += floored;
     team.use_for_all(p.size());

@@ -168,13 +168,18 @@ void density_pass(Particles& p, const typename S::Search& search, const S& s, co
                   const ActiveSet* active, HydroFloors& floors) {
   const std::size_t n = active ? active->size() : p.size();
   std::uint64_t n_omega = 0, n_hmax = 0, n_hmin = 0;
-#pragma omp parallel for schedule(dynamic, S::kChunk) reduction(+ : n_omega, n_hmax, n_hmin)
-  for (std::size_t k = 0; k < n; ++k) {
+  auto one = [&](std::size_t k, FloorCounts counts) {
     const std::size_t i = active ? (*active)[k] : k;
-    const double rho = solve_density(s, p, search, c, i, FloorCounts{n_omega, n_hmax, n_hmin});
+    const double rho = solve_density(s, p, search, c, i, counts);
     p.density[i] = rho;
     p.pressure[i] = (c.gamma - 1.0) * rho * p.internal_energy[i];
     p.sound_speed[i] = std::sqrt(c.gamma * p.pressure[i] / rho);
+  };
+  if (!team_runs(n)) {
+    for (std::size_t k = 0; k < n; ++k) one(k, FloorCounts{n_omega, n_hmax, n_hmin});
+  } else {
+#pragma omp parallel for schedule(dynamic, S::kChunk) reduction(+ : n_omega, n_hmax, n_hmin)
+    for (std::size_t k = 0; k < n; ++k) one(k, FloorCounts{n_omega, n_hmax, n_hmin});
   }
   floors.omega_floor += n_omega;
   floors.h_max += n_hmax;

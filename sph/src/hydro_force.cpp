@@ -178,8 +178,7 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
   const std::size_t n = active ? active->size() : p.size();
   if constexpr (!Terms::kPressure)
     for (auto* v : {&vs.ax, &vs.ay, &vs.az, &vs.du}) v->resize(p.size());
-#pragma omp parallel for schedule(dynamic, S::kChunk)
-  for (std::size_t k = 0; k < n; ++k) {
+  auto one = [&](std::size_t k) {
     const std::size_t i = active ? (*active)[k] : k;
     const Centre ci = s.centre(p, i);
     const double rho_i = p.density[i], p_i = p.pressure[i], c_i = p.sound_speed[i];
@@ -224,7 +223,13 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
     } else {
       store_viscous_rates(vs, i, sums);
     }
+  };
+  if (!team_runs(n)) {
+    for (std::size_t k = 0; k < n; ++k) one(k);
+    return;
   }
+#pragma omp parallel for schedule(dynamic, S::kChunk)
+  for (std::size_t k = 0; k < n; ++k) one(k);
 }
 
 // The term sets Hydro composes (pressure with or without each viscosity,

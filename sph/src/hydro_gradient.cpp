@@ -11,8 +11,7 @@ void gradient_pass(Particles& p, const typename S::Search& search, const S& s, V
                    const HydroConfig& c, const ActiveSet* active) {
   vs.resize(p.size());
   const std::size_t n = active ? active->size() : p.size();
-#pragma omp parallel for schedule(dynamic, S::kChunk)
-  for (std::size_t k = 0; k < n; ++k) {
+  auto one = [&](std::size_t k) {
     const std::size_t i = active ? (*active)[k] : k;
     const Centre ci = s.centre(p, i);
     double V[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
@@ -22,7 +21,13 @@ void gradient_pass(Particles& p, const typename S::Search& search, const S& s, V
                             dz);
     });
     store_stress(p, vs, c, i, V);
+  };
+  if (!team_runs(n)) {
+    for (std::size_t k = 0; k < n; ++k) one(k);
+    return;
   }
+#pragma omp parallel for schedule(dynamic, S::kChunk)
+  for (std::size_t k = 0; k < n; ++k) one(k);
 }
 
 #define SPHDISC_GRADIENT_PASS(S)                                                                               \

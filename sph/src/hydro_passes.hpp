@@ -5,6 +5,7 @@
 // hydro_gradient.cpp and hydro_force.cpp for the policies listed below.
 #include "hydro_smoothing.hpp"
 #include "hydro_terms.hpp"
+#include "team.hpp"
 #include "sphdisc/hydro.hpp"
 
 namespace sphdisc::hydro_detail {

@@ -3,16 +3,24 @@
 // threads: each counts its static share, the shares are offset by a prefix
 // sum, and each writes its own. No serial pass over n (no serial
 // section that grows with N), and the result does not depend on the thread
-// count.
+// count. A run on one thread is one pass (team.hpp).
 #include <omp.h>
 
 #include <cstddef>
 #include <vector>
 
+#include "team.hpp"
+
 namespace sphdisc {
 
 template <class Keep>
 void parallel_filter(std::size_t n, Keep&& keep, std::vector<std::size_t>& out) {
+  if (!team_runs(n)) {
+    out.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if (keep(i)) out.push_back(i);
+    return;
+  }
   std::vector<std::size_t> offset(static_cast<std::size_t>(omp_get_max_threads()) + 1, 0);
 #pragma omp parallel
   {

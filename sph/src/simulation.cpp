@@ -7,6 +7,7 @@
 
 #include "domain_decomposition.hpp"
 #include "parallel_filter.hpp"
+#include "team.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/processes.hpp"
 
@@ -143,26 +144,30 @@ void Simulation::init(Spread spread) {
 
 void Simulation::external_acceleration(const ActiveSet* active) {
   const std::size_t n = active ? active->size() : p_.size();
-  if (scene_.frame == Frame::kBinary) {
+  auto each = [&](auto&& f) {
+    if (!team_runs(n)) {
+      for (std::size_t k = 0; k < n; ++k) f(active ? (*active)[k] : k);
+      return;
+    }
 #pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = active ? (*active)[k] : k;
+    for (std::size_t k = 0; k < n; ++k) f(active ? (*active)[k] : k);
+  };
+  if (scene_.frame == Frame::kBinary) {
+    each([&](std::size_t i) {
       // Eq. 2 without the Coriolis term (applied in the kicks): -grad Phi_eff.
       const Vec3 g = -binary_.effective_potential_gradient(Vec3(p_.x[i], p_.y[i], p_.z[i]));
       p_.ax[i] += g.x();
       p_.ay[i] += g.y();
       p_.az[i] += g.z();
-    }
+    });
   } else if (scene_.frame == Frame::kPointMass) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = active ? (*active)[k] : k;
+    each([&](std::size_t i) {
       const double r2 = p_.x[i] * p_.x[i] + p_.y[i] * p_.y[i] + p_.z[i] * p_.z[i];
       const double f = -1.0 / (r2 * std::sqrt(r2));
       p_.ax[i] += f * p_.x[i];
       p_.ay[i] += f * p_.y[i];
       p_.az[i] += f * p_.z[i];
-    }
+    });
   }
 }
 
@@ -265,9 +270,8 @@ void Simulation::time_step_limits(const ActiveSet* active) {
   // Courant and viscous limits come from the hydro; add the force
   // (C_f sqrt(h / |a|)) and energy-change (C_u eps / |d eps/dt|) limits.
   const std::size_t n = active ? active->size() : p_.size();
-  double dt_min = scene_.max_dt;
-#pragma omp parallel for reduction(min : dt_min) schedule(static)
-  for (std::size_t k = 0; k < n; ++k) {
+  // The particle's limit, from its own fields only.
+  auto limit = [&](std::size_t k) {
     const std::size_t i = active ? (*active)[k] : k;
     double ax = p_.ax[i], ay = p_.ay[i], az = p_.az[i];
     if (coriolis_) {  // -2 Omega x v
@@ -280,7 +284,14 @@ void Simulation::time_step_limits(const ActiveSet* active) {
     if (p_.du_dt[i] != 0)
       dt = std::min(dt, scene_.energy_factor * p_.internal_energy[i] / std::abs(p_.du_dt[i]));
     p_.dt_limit[i] = dt;
-    dt_min = std::min(dt_min, dt);
+    return dt;
+  };
+  double dt_min = scene_.max_dt;
+  if (team_runs(n)) {
+#pragma omp parallel for reduction(min : dt_min) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) dt_min = std::min(dt_min, limit(k));
+  } else {
+    for (std::size_t k = 0; k < n; ++k) dt_min = std::min(dt_min, limit(k));
   }
   dt_next_ = dt_min;
 }
