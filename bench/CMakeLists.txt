@@ -7,6 +7,15 @@ foreach(src ${BENCH_SOURCES})
   target_compile_definitions(${name} PRIVATE SPHDISC_SOURCE_DIR="${SPHDISC_SOURCE_DIR}")
 endforeach()
 
+# The time in and between OpenMP parallel regions of any program, preloaded
+# (bench/omp_regions/omp_regions.c, docs/performance.md "1 to 2 threads"):
+# `--target omp_regions`, then LD_PRELOAD=build/bench/libomp_regions.so.
+add_library(omp_regions MODULE EXCLUDE_FROM_ALL omp_regions/omp_regions.c)
+target_link_libraries(omp_regions PRIVATE ${CMAKE_DL_LIBS})
+# A cache line between two threads and one region's cost: `--target omp_costs`.
+add_executable(omp_costs EXCLUDE_FROM_ALL omp_regions/omp_costs.cpp)
+target_link_libraries(omp_costs PRIVATE OpenMP::OpenMP_CXX)
+
 # The snapshot write under MPI, gathered to rank 0 against parallel HDF5
 # (bench/parallel_write/, docs/performance.md). Not built by default: `cmake
 # --build build --target write_gathered write_parallel_hdf5`. The second links
