@@ -362,14 +362,16 @@ double Simulation::step(double t_stop) {
       p_.internal_energy[i] = std::max(u, floor);
       floored += u < floor;
     }
-    const bool injected = next_id_ > first_injected_id_;
-#pragma omp parallel for schedule(static) if (injected)
-    for (std::size_t i = 0; i < (injected ? n : 0); ++i) {
-      if (p_.id[i] < first_injected_id_) continue;
-      p_.vx[i] = p_.vhx[i];
-      p_.vy[i] = p_.vhy[i];
-      p_.vz[i] = p_.vhz[i];
-      p_.internal_energy[i] = p_.u_half[i];
+    // Only in steps that injected (an `if` clause would still open a region).
+    if (next_id_ > first_injected_id_) {
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (p_.id[i] < first_injected_id_) continue;
+        p_.vx[i] = p_.vhx[i];
+        p_.vy[i] = p_.vhy[i];
+        p_.vz[i] = p_.vhz[i];
+        p_.internal_energy[i] = p_.u_half[i];
+      }
     }
     if (closing) clamps_.energy_floor += floored;
   };
