@@ -54,6 +54,7 @@
 #include <omp.h>
 
 #include "domain_decomposition.hpp"
+#include "half_kick.hpp"
 #include "parallel_filter.hpp"
 #include "team.hpp"
 #include "sphdisc/error.hpp"
@@ -109,21 +110,6 @@ std::uint64_t block_length(double dt_limit, double tick_dt, std::uint64_t now) {
   std::uint64_t len = now == 0 ? kTicks : (now & (~now + 1));  // alignment of `now`
   while (len > 1 && static_cast<double>(len) * tick_dt > dt_limit) len >>= 1;
   return len;
-}
-
-// Half kick with the implicit Coriolis rotation (see Simulation::kick).
-inline void half_kick(double c, bool coriolis, double ax, double ay, double az, double& vx, double& vy,
-                      double& vz) {
-  if (coriolis) {
-    const double bx = vx + c * ax + c * vy, by = vy + c * ay - c * vx;
-    const double inv = 1.0 / (1.0 + c * c);
-    vx = (bx + c * by) * inv;
-    vy = (by - c * bx) * inv;
-  } else {
-    vx += c * ax;
-    vy += c * ay;
-  }
-  vz += c * az;
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "domain_decomposition.hpp"
+#include "half_kick.hpp"
 #include "parallel_filter.hpp"
 #include "team.hpp"
 #include "sphdisc/error.hpp"
@@ -296,33 +297,6 @@ void Simulation::time_step_limits(const ActiveSet* active) {
   dt_next_ = dt_min;
 }
 
-// Half kick v' = v + dt_half (a - 2 Omega x v_mid) with v_mid = (v + v')/2: the
-// Coriolis rotation is applied implicitly (a Cayley map), so it does no work
-// and the scheme stays time-symmetric with the velocity-dependent force.
-void Simulation::kick(double c, const std::vector<double>& ax, const std::vector<double>& ay,
-                      const std::vector<double>& az, std::vector<double>& vx,
-                      std::vector<double>& vy, std::vector<double>& vz) const {
-  const std::size_t n = p_.size();
-  if (coriolis_) {
-    const double inv = 1.0 / (1.0 + c * c);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double bx = vx[i] + c * ax[i] + c * vy[i];
-      const double by = vy[i] + c * ay[i] - c * vx[i];
-      vx[i] = (bx + c * by) * inv;
-      vy[i] = (by - c * bx) * inv;
-      vz[i] += c * az[i];
-    }
-  } else {
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      vx[i] += c * ax[i];
-      vy[i] += c * ay[i];
-      vz[i] += c * az[i];
-    }
-  }
-}
-
 double Simulation::step(double t_stop) {
   if (scene_.block_steps) return step_block(t_stop);
   double dt = std::min(dt_next_, t_stop - time_);
@@ -330,14 +304,16 @@ double Simulation::step(double t_stop) {
   const double half = 0.5 * dt;
   // Split viscosity: Strang's P(dt/2) H(dt) P(dt/2) (super_time_stepping.cpp).
   viscous_substep(half);
-  // Kick (half): v_{n+1/2}, eps_{n+1/2}.
-  p_.vhx = p_.vx;
-  p_.vhy = p_.vy;
-  p_.vhz = p_.vz;
-  kick(half, p_.ax, p_.ay, p_.az, p_.vhx, p_.vhy, p_.vhz);
+  // Kick (half): v_{n+1/2}, eps_{n+1/2}, in one region.
   std::size_t n = p_.size();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.vhx[i] = p_.vx[i];
+    p_.vhy[i] = p_.vy[i];
+    p_.vhz[i] = p_.vz[i];
+    half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vhx[i], p_.vhy[i], p_.vhz[i]);
+    p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
+  }
   drift(dt);
   time_ = (t_stop - time_ - dt) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + dt;
   // Accretion, ejection and injection at the new positions, before the forces,
@@ -351,13 +327,13 @@ double Simulation::step(double t_stop) {
   // opens, as under block steps.
   auto close_step = [&](bool closing) {
     n = p_.size();  // spread: the force evaluation hands particles to other processes
-    p_.vx = p_.vhx;
-    p_.vy = p_.vhy;
-    p_.vz = p_.vhz;
-    kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
     std::uint64_t floored = 0;
 #pragma omp parallel for reduction(+ : floored) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
+      p_.vx[i] = p_.vhx[i];
+      p_.vy[i] = p_.vhy[i];
+      p_.vz[i] = p_.vhz[i];
+      half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
       const double u = p_.u_half[i] + half * p_.du_dt[i], floor = 1e-3 * p_.u_half[i];
       p_.internal_energy[i] = std::max(u, floor);
       floored += u < floor;

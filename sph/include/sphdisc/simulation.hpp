@@ -236,9 +236,6 @@ class Simulation {
   // viscous terms alone, RKL2 (super_time_stepping.cpp); no-op otherwise.
   void viscous_substep(double tau);
   void wrap_periodic();              // positions back into the box along its periodic axes
-  void kick(double dt_half, const std::vector<double>& ax, const std::vector<double>& ay,
-            const std::vector<double>& az, std::vector<double>& vx, std::vector<double>& vy,
-            std::vector<double>& vz) const;
 
   Scene scene_;
   Units units_;
