@@ -6,7 +6,9 @@
 #include <limits>
 
 #include "domain_decomposition.hpp"
+#include "half_kick.hpp"
 #include "parallel_filter.hpp"
+#include "team.hpp"
 #include "sphdisc/error.hpp"
 #include "sphdisc/processes.hpp"
 
@@ -140,26 +142,30 @@ void Simulation::init(Spread spread) {
 
 void Simulation::external_acceleration(const ActiveSet* active) {
   const std::size_t n = active ? active->size() : p_.size();
-  if (scene_.frame == Frame::kBinary) {
+  auto each = [&](auto&& f) {
+    if (!team_runs(n)) {
+      for (std::size_t k = 0; k < n; ++k) f(active ? (*active)[k] : k);
+      return;
+    }
 #pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = active ? (*active)[k] : k;
+    for (std::size_t k = 0; k < n; ++k) f(active ? (*active)[k] : k);
+  };
+  if (scene_.frame == Frame::kBinary) {
+    each([&](std::size_t i) {
       // Eq. 2 without the Coriolis term (applied in the kicks): -grad Phi_eff.
       const Vec3 g = -binary_.effective_potential_gradient(Vec3(p_.x[i], p_.y[i], p_.z[i]));
       p_.ax[i] += g.x();
       p_.ay[i] += g.y();
       p_.az[i] += g.z();
-    }
+    });
   } else if (scene_.frame == Frame::kPointMass) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = active ? (*active)[k] : k;
+    each([&](std::size_t i) {
       const double r2 = p_.x[i] * p_.x[i] + p_.y[i] * p_.y[i] + p_.z[i] * p_.z[i];
       const double f = -1.0 / (r2 * std::sqrt(r2));
       p_.ax[i] += f * p_.x[i];
       p_.ay[i] += f * p_.y[i];
       p_.az[i] += f * p_.z[i];
-    }
+    });
   }
 }
 
@@ -262,9 +268,8 @@ void Simulation::time_step_limits(const ActiveSet* active) {
   // Courant and viscous limits come from the hydro; add the force
   // (C_f sqrt(h / |a|)) and energy-change (C_u eps / |d eps/dt|) limits.
   const std::size_t n = active ? active->size() : p_.size();
-  double dt_min = scene_.max_dt;
-#pragma omp parallel for reduction(min : dt_min) schedule(static)
-  for (std::size_t k = 0; k < n; ++k) {
+  // The particle's limit, from its own fields only.
+  auto limit = [&](std::size_t k) {
     const std::size_t i = active ? (*active)[k] : k;
     double ax = p_.ax[i], ay = p_.ay[i], az = p_.az[i];
     if (coriolis_) {  // -2 Omega x v
@@ -277,36 +282,16 @@ void Simulation::time_step_limits(const ActiveSet* active) {
     if (p_.du_dt[i] != 0)
       dt = std::min(dt, scene_.energy_factor * p_.internal_energy[i] / std::abs(p_.du_dt[i]));
     p_.dt_limit[i] = dt;
-    dt_min = std::min(dt_min, dt);
+    return dt;
+  };
+  double dt_min = scene_.max_dt;
+  if (team_runs(n)) {
+#pragma omp parallel for reduction(min : dt_min) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) dt_min = std::min(dt_min, limit(k));
+  } else {
+    for (std::size_t k = 0; k < n; ++k) dt_min = std::min(dt_min, limit(k));
   }
   dt_next_ = dt_min;
-}
-
-// Half kick v' = v + dt_half (a - 2 Omega x v_mid) with v_mid = (v + v')/2: the
-// Coriolis rotation is applied implicitly (a Cayley map), so it does no work
-// and the scheme stays time-symmetric with the velocity-dependent force.
-void Simulation::kick(double c, const std::vector<double>& ax, const std::vector<double>& ay,
-                      const std::vector<double>& az, std::vector<double>& vx,
-                      std::vector<double>& vy, std::vector<double>& vz) const {
-  const std::size_t n = p_.size();
-  if (coriolis_) {
-    const double inv = 1.0 / (1.0 + c * c);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double bx = vx[i] + c * ax[i] + c * vy[i];
-      const double by = vy[i] + c * ay[i] - c * vx[i];
-      vx[i] = (bx + c * by) * inv;
-      vy[i] = (by - c * bx) * inv;
-      vz[i] += c * az[i];
-    }
-  } else {
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      vx[i] += c * ax[i];
-      vy[i] += c * ay[i];
-      vz[i] += c * az[i];
-    }
-  }
 }
 
 double Simulation::step(double t_stop) {
@@ -316,14 +301,16 @@ double Simulation::step(double t_stop) {
   const double half = 0.5 * dt;
   // Split viscosity: Strang's P(dt/2) H(dt) P(dt/2) (super_time_stepping.cpp).
   viscous_substep(half);
-  // Kick (half): v_{n+1/2}, eps_{n+1/2}.
-  p_.vhx = p_.vx;
-  p_.vhy = p_.vy;
-  p_.vhz = p_.vz;
-  kick(half, p_.ax, p_.ay, p_.az, p_.vhx, p_.vhy, p_.vhz);
+  // Kick (half): v_{n+1/2}, eps_{n+1/2}, in one region.
   std::size_t n = p_.size();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.vhx[i] = p_.vx[i];
+    p_.vhy[i] = p_.vy[i];
+    p_.vhz[i] = p_.vz[i];
+    half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vhx[i], p_.vhy[i], p_.vhz[i]);
+    p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
+  }
   drift(dt);
   time_ = (t_stop - time_ - dt) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + dt;
   // Accretion, ejection and injection at the new positions, before the forces,
@@ -337,25 +324,27 @@ double Simulation::step(double t_stop) {
   // opens, as under block steps.
   auto close_step = [&](bool closing) {
     n = p_.size();  // spread: the force evaluation hands particles to other processes
-    p_.vx = p_.vhx;
-    p_.vy = p_.vhy;
-    p_.vz = p_.vhz;
-    kick(half, p_.ax, p_.ay, p_.az, p_.vx, p_.vy, p_.vz);
     std::uint64_t floored = 0;
 #pragma omp parallel for reduction(+ : floored) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
+      p_.vx[i] = p_.vhx[i];
+      p_.vy[i] = p_.vhy[i];
+      p_.vz[i] = p_.vhz[i];
+      half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
       const double u = p_.u_half[i] + half * p_.du_dt[i], floor = 1e-3 * p_.u_half[i];
       p_.internal_energy[i] = std::max(u, floor);
       floored += u < floor;
     }
-    const bool injected = next_id_ > first_injected_id_;
-#pragma omp parallel for schedule(static) if (injected)
-    for (std::size_t i = 0; i < (injected ? n : 0); ++i) {
-      if (p_.id[i] < first_injected_id_) continue;
-      p_.vx[i] = p_.vhx[i];
-      p_.vy[i] = p_.vhy[i];
-      p_.vz[i] = p_.vhz[i];
-      p_.internal_energy[i] = p_.u_half[i];
+    // Only in steps that injected (an `if` clause would still open a region).
+    if (next_id_ > first_injected_id_) {
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (p_.id[i] < first_injected_id_) continue;
+        p_.vx[i] = p_.vhx[i];
+        p_.vy[i] = p_.vhy[i];
+        p_.vz[i] = p_.vhz[i];
+        p_.internal_energy[i] = p_.u_half[i];
+      }
     }
     if (closing) clamps_.energy_floor += floored;
   };
