@@ -126,12 +126,7 @@ void Simulation::drift_to(std::uint64_t now, double tick_dt, const std::vector<s
     const std::size_t i = which ? (*which)[k] : k;
     if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
   };
-  if (!team_runs(m, kTeamFrom)) {
-    for (std::size_t k = 0; k < m; ++k) one(k);
-    return;
-  }
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < m; ++k) one(k);
+  team_for(m, one, 0, kTeamFrom);
 }
 
 void Simulation::drift_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic) {
@@ -376,12 +371,7 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<st
     p.tick_length[i] = tau;
     wake[k] = 1;
   };
-  if (team_runs(m, kTeamFrom)) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < m; ++k) one(k);
-  } else {
-    for (std::size_t k = 0; k < m; ++k) one(k);
-  }
+  team_for(m, one, 0, kTeamFrom);
   const std::size_t first = woken.size();
   for (std::size_t k = 0; k < m; ++k)
     if (wake[k]) woken.push_back(candidates[k]);
@@ -589,12 +579,7 @@ double Simulation::step_block(double t_stop) {
       const std::size_t i = touched ? (*touched)[k] : k;
       if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
     };
-    if (team_runs(m, kTeamFrom)) {
-#pragma omp parallel for schedule(static)
-      for (std::size_t k = 0; k < m; ++k) predict(k);
-    } else {
-      for (std::size_t k = 0; k < m; ++k) predict(k);
-    }
+    team_for(m, predict, 0, kTeamFrom);
     // The searches reach only as far beyond the support as a particle may
     // have moved since it was binned (widened by a part in 1e6 of itself and
     // of the margin for the rounding of the bound and of the positions), not

@@ -127,8 +127,7 @@ void Hydro::record_viscous_lists(const Particles& p, const NeighbourGrid& grid, 
   list_.reset(p.size());
   const ActiveSet* mine = share ? &share->mine : nullptr;
   const std::size_t n = mine ? mine->size() : p.size();
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t k = 0; k < n; ++k) list_.record(grid, p, mine ? (*mine)[k] : k);
+  team_for(n, [&](std::size_t k) { list_.record(grid, p, mine ? (*mine)[k] : k); }, 256);
   viscous_listed_ = true;
 }
 

@@ -196,12 +196,7 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
       store_viscous_rates(vs, i, sums);
     }
   };
-  if (!team_runs(n)) {
-    for (std::size_t k = 0; k < n; ++k) one(k);
-    return;
-  }
-#pragma omp parallel for schedule(dynamic, S::kChunk)
-  for (std::size_t k = 0; k < n; ++k) one(k);
+  team_for(n, one, S::kChunk);
 }
 
 // The term sets Hydro composes (pressure with or without each viscosity,

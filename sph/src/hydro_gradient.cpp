@@ -22,12 +22,7 @@ void gradient_pass(Particles& p, const typename S::Search& search, const S& s, V
     });
     store_stress(p, vs, c, i, V);
   };
-  if (!team_runs(n)) {
-    for (std::size_t k = 0; k < n; ++k) one(k);
-    return;
-  }
-#pragma omp parallel for schedule(dynamic, S::kChunk)
-  for (std::size_t k = 0; k < n; ++k) one(k);
+  team_for(n, one, S::kChunk);
 }
 
 #define SPHDISC_GRADIENT_PASS(S)                                                                               \

@@ -142,14 +142,7 @@ void Simulation::init(Spread spread) {
 
 void Simulation::external_acceleration(const ActiveSet* active) {
   const std::size_t n = active ? active->size() : p_.size();
-  auto each = [&](auto&& f) {
-    if (!team_runs(n)) {
-      for (std::size_t k = 0; k < n; ++k) f(active ? (*active)[k] : k);
-      return;
-    }
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) f(active ? (*active)[k] : k);
-  };
+  auto each = [&](auto&& f) { team_for(n, [&](std::size_t k) { f(active ? (*active)[k] : k); }); };
   if (scene_.frame == Frame::kBinary) {
     each([&](std::size_t i) {
       // Eq. 2 without the Coriolis term (applied in the kicks): -grad Phi_eff.
