@@ -363,11 +363,20 @@ void DomainDecomposition::rebalance(const Particles& p, const GridBounds& b, dou
   ++counts_.rebalances;
 }
 
-void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid) {
+void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid,
+                                   const Hydro* adaptive) {
   const CpuTimer in_exchange(counts_.exchange_cpu_s);
   ++counts_.exchanges;
   // The run's bounds and count: the single-process grid's layout.
   GridBounds b;
+  double h_lo = std::numeric_limits<double>::max(), h_hi = 0, reach_hi = 0, ids = 0;
+  for (std::uint64_t id : p.id) ids = std::max(ids, static_cast<double>(id) + 1);
+  for (double h : p.smoothing_length) {
+    h_lo = std::min(h_lo, h);
+    h_hi = std::max(h_hi, h);
+  }
+  if (adaptive)
+    for (std::size_t i = 0; i < p.size(); ++i) reach_hi = std::max(reach_hi, reach(*adaptive, p.smoothing_length[i], p.id[i]));
 #ifdef SPHDISC_HAVE_MPI
   double ext[6];
   for (int k = 0; k < 3; ++k) {
@@ -386,13 +395,17 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   double most = 0, sum = 0;
   {
     const CpuTimer in_mpi(counts_.mpi_cpu_s);
-    std::vector<double> v = {ext[0], ext[1], ext[2], ext[3], ext[4], ext[5], -local_cost_,
-                             static_cast<double>(p.size()), local_cost_};
-    reduce_all(v, 7);
+    std::vector<double> v = {ext[0], ext[1], ext[2], ext[3], ext[4], ext[5], -local_cost_, h_lo, -h_hi, -reach_hi,
+                             -ids, static_cast<double>(p.size()), local_cost_};
+    reduce_all(v, 11);
     for (int k = 0; k < 6; ++k) ext[k] = v[k];
     most = -v[6];
-    b.n = static_cast<std::size_t>(v[7]);
-    sum = v[8];
+    h_lo = v[7];
+    h_hi = -v[8];
+    reach_hi = -v[9];
+    ids = -v[10];
+    b.n = static_cast<std::size_t>(v[11]);
+    sum = v[12];
   }
   for (int k = 0; k < 3; ++k) {
     b.lo[k] = b.n ? ext[k] : 0.0;
@@ -405,12 +418,15 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   // particle), and for a reorder whole grid cells around each owned particle
   // (the reorder's cell places).
   const double diagonal = std::sqrt(static_cast<double>(domain_.dimensions)) * NeighbourGrid::widest_cell(b, radius, domain_);
-  const double depth = std::max(layers * radius, reorder ? diagonal : 0.0) * (1.0 + 1e-9);
+  const double uniform = std::max(layers * radius, reorder ? diagonal : 0.0);
+  const double depth = std::max(uniform, reach_hi) * (1.0 + 1e-9);  // adaptive h: the widest reach
   bool narrow = false;
   for (int k = 0; k < domain_.dimensions; ++k) narrow = narrow || coarse_.w[k] < depth;
   ++since_rebalance_;
   if (!balanced_ || narrow || (counts_.imbalance > kRebalanceAbove && since_rebalance_ >= 5))
-    rebalance(p, b, std::max({depth, coarse_.depth, radius}));
+    // (Adaptive h: cells a quarter wider than the widest reach, so that h
+    // growing does not make them narrow again at once.)
+    rebalance(p, b, std::max({adaptive ? 1.25 * depth : depth, coarse_.depth, radius}));
 
   // Migration: each particle to its owner.
   std::vector<std::vector<unsigned char>> out(size_);
@@ -429,15 +445,42 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
 
   // Halo: copies of the owned particles within `depth` of a coarse cell of
   // another process (cells are at least `depth` wide: the adjacent ones).
+  // Adaptive h: within the particle's reach or the cell's (the widest of its
+  // particles', all-reduced; as floats rounded up).
   for (auto& o : out) o.clear();
   send_ids_.assign(size_, {});
   const int dim = domain_.dimensions;
   const double d2 = depth * depth;
+  std::vector<float> cell_reach;
+  auto reach_of = [&](std::size_t i) {
+    return std::max(reach(*adaptive, p.smoothing_length[i], p.id[i]), uniform) * (1.0 + 1e-9);
+  };
+  if (adaptive) {
+    cell_reach.assign(static_cast<std::size_t>(coarse_.n[0]) * coarse_.n[1] * coarse_.n[2], 0.0f);
+    for (std::size_t i = 0; i < owned; ++i) {
+      const double x[3] = {p.x[i], p.y[i], p.z[i]};
+      int c[3] = {0, 0, 0};
+      for (int k = 0; k < dim; ++k) c[k] = coarse_.coord(k, x[k]);
+      float& r = cell_reach[coarse_.cell(c)];
+      r = std::max(r, std::nextafter(static_cast<float>(reach_of(i)), HUGE_VALF));
+    }
+#ifdef SPHDISC_HAVE_MPI
+    const CpuTimer in_mpi(counts_.mpi_cpu_s);
+    ++g_collectives;
+    MPI_Allreduce(MPI_IN_PLACE, cell_reach.data(), static_cast<int>(cell_reach.size()), MPI_FLOAT, MPI_MAX,
+                  MPI_COMM_WORLD);
+    if (size_ > 1) {  // an all-reduce counted as its vector sent once
+      counts_.bytes += cell_reach.size() * sizeof(float);
+      ++counts_.messages;
+    }
+#endif
+  }
   std::vector<int> to;
   for (std::size_t i = 0; i < owned; ++i) {
     const double x[3] = {p.x[i], p.y[i], p.z[i]};
     int c[3] = {0, 0, 0};
     for (int k = 0; k < dim; ++k) c[k] = coarse_.coord(k, x[k]);
+    const double own_reach = adaptive ? reach_of(i) : 0.0;
     to.clear();
     const int span[3] = {dim > 0 ? 1 : 0, dim > 1 ? 1 : 0, dim > 2 ? 1 : 0};
     for (int oz = -span[2]; oz <= span[2]; ++oz)
@@ -467,7 +510,13 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
             }
             r2 += dk * dk;
           }
-          if (!inside || r2 >= d2) continue;
+          if (!inside) continue;
+          if (adaptive) {
+            const double d = std::max(own_reach, static_cast<double>(cell_reach[coarse_.cell(nc)]));
+            if (r2 >= d * d) continue;
+          } else if (r2 >= d2) {
+            continue;
+          }
           const int o = owner_[coarse_.cell(nc)];
           if (o != rank_ && std::find(to.begin(), to.end(), o) == to.end()) to.push_back(o);
         }
@@ -503,6 +552,139 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
     grid.build(p, radius, domain_, nullptr, 0.0, &b);
   }
   link_halo(p);
+  if (adaptive) {
+    counts_.adaptive = true;
+    ids_now_ = static_cast<std::uint64_t>(ids);
+    h_before_.resize(owned_.size());
+    reach_before_.resize(owned_.size());
+    for (std::size_t k = 0; k < owned_.size(); ++k) {
+      const std::size_t i = owned_[k];
+      h_before_[k] = p.smoothing_length[i];
+      reach_before_[k] = reach(*adaptive, p.smoothing_length[i], p.id[i]);
+    }
+    figures_.owned = &owned_;
+    figures_.bounds = b;
+    figures_.h_min = h_lo;
+    figures_.h_max = h_hi;
+    figures_.reduce = [this](std::vector<double>& v, int mins) { reduce_counted(v, mins); };
+    figures_.select = [this](const std::vector<double>& v, std::size_t k, double lo, double hi) {
+      return select(v, k, lo, hi);
+    };
+  }
+}
+
+double DomainDecomposition::reach(const Hydro& hydro, double h, std::uint64_t id) const {
+  double factor = id >= seen_below_ ? fresh_ : 1.0;
+  if (!widen_.empty()) {
+    const auto it = std::lower_bound(widen_.begin(), widen_.end(), std::pair{id, 0.0});
+    if (it != widen_.end() && it->first == id) factor = std::max(factor, it->second);
+  }
+  return hydro.first_gather(h) * factor;
+}
+
+bool DomainDecomposition::halo_held(Particles& p, const Hydro& hydro) {
+  const CpuTimer in_exchange(counts_.exchange_cpu_s);
+  // Of each owned particle that gathered beyond its reach (its halo covered
+  // that, at least: its cell's covered more), the factor to its widest
+  // gather, negated; of each whose h grew by more than 5%, that growth: it
+  // reaches as much farther at the next exchange (a gas expanding). A
+  // particle in its first evaluation (injected since the last) reaches as
+  // far as the widest such first gather yet. Every process's, wherever the particle goes next (a
+  // rebalance may move it), as (id bits, factor) pairs.
+  std::vector<double> mine;
+  for (std::size_t k = 0; k < owned_.size(); ++k) {
+    const std::size_t i = owned_[k];
+    const double need = hydro.gathered_within(i), growth = p.smoothing_length[i] / h_before_[k];
+    double factor = 0;
+    if (need > reach_before_[k]) factor = -need / hydro.first_gather(h_before_[k]) * (1 + 1e-9);
+    else if (growth > 1.05) factor = growth;
+    if (factor == 0) continue;
+    double bits = 0;
+    std::memcpy(&bits, &p.id[i], 8);
+    mine.insert(mine.end(), {bits, factor});
+  }
+  const std::vector<double> all = all_gather(mine);
+  std::vector<std::pair<std::uint64_t, double>> w;
+  bool short_of = false;
+  for (std::size_t k = 0; k + 1 < all.size(); k += 2) {
+    std::uint64_t id = 0;
+    std::memcpy(&id, &all[k], 8);
+    short_of = short_of || all[k + 1] < 0;
+    if (all[k + 1] < 0 && id >= seen_below_) fresh_ = std::max(fresh_, -all[k + 1]);
+    w.emplace_back(id, std::abs(all[k + 1]));
+  }
+  if (short_of)  // the widening of the last exchange stays (the same evaluation again)
+    for (const auto& e : widen_) w.push_back(e);
+  std::sort(w.begin(), w.end());
+  widen_.clear();
+  for (const auto& e : w)  // the widest of each id's
+    if (!widen_.empty() && widen_.back().first == e.first) widen_.back().second = e.second;
+    else widen_.push_back(e);
+  if (!short_of) {
+    seen_below_ = ids_now_;
+    return true;
+  }
+  ++counts_.retries;
+  --counts_.exchanges;  // the evaluation redone counts once (its bytes twice)
+  for (std::size_t k = 0; k < owned_.size(); ++k) p.smoothing_length[owned_[k]] = h_before_[k];
+  drop_halo(p);
+  owned_.clear();
+  return false;
+}
+
+void DomainDecomposition::reduce_counted(std::vector<double>& v, int mins) {
+  const CpuTimer in_mpi(counts_.mpi_cpu_s);
+  reduce_all(v, mins);
+  if (size_ > 1 && !v.empty()) {  // an all-reduce counted as its vector sent once
+    counts_.bytes += v.size() * sizeof(double);
+    ++counts_.messages;
+  }
+}
+
+double DomainDecomposition::select(const std::vector<double>& v, std::size_t k, double lo, double hi) {
+  // Positive doubles order as their bit patterns do. Every value shares the
+  // leading bits of lo and hi; a histogram of the next 8 bits of those
+  // still matching the prefix fixes 8 more, until one value is left (then
+  // the minimum of those matching is it) or all 64 are known.
+  auto bits = [](double x) {
+    std::uint64_t u = 0;
+    std::memcpy(&u, &x, 8);
+    return u;
+  };
+  auto value = [](std::uint64_t u) {
+    double x = 0;
+    std::memcpy(&x, &u, 8);
+    return x;
+  };
+  if (!(lo < hi)) return lo;
+  int known = 0;
+  while (known < 64 && ((bits(lo) ^ bits(hi)) >> (63 - known) & 1) == 0) ++known;
+  std::uint64_t prefix = bits(lo) >> (64 - known);  // known >= 1: the sign bits agree
+  auto matches = [&](std::uint64_t u) { return (u >> (64 - known)) == prefix; };
+  std::vector<double> count;
+  while (known < 64) {
+    const int d = std::min(8, 64 - known), shift = 64 - known - d;
+    count.assign(std::size_t{1} << d, 0.0);
+    for (double x : v) {
+      const std::uint64_t u = bits(x);
+      if (matches(u)) count[(u >> shift) & ((std::uint64_t{1} << d) - 1)] += 1.0;
+    }
+    reduce_counted(count, 0);
+    std::size_t digit = 0;
+    double below = 0;
+    while (below + count[digit] <= static_cast<double>(k)) below += count[digit++];
+    k -= static_cast<std::size_t>(below);
+    prefix = (prefix << d) | digit;
+    known += d;
+    if (count[digit] == 1 && known < 64) {
+      std::vector<double> one = {HUGE_VAL};
+      for (double x : v)
+        if (matches(bits(x))) one[0] = std::min(one[0], x);
+      reduce_counted(one, 1);
+      return one[0];
+    }
+  }
+  return value(prefix);
 }
 
 void DomainDecomposition::link_halo(const Particles& p) {

@@ -11,6 +11,7 @@
 // bitwise those of one process.
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "sphdisc/hydro.hpp"
@@ -36,6 +37,8 @@ struct DecompositionCounts {
   std::uint64_t messages = 0;        // point-to-point messages with data sent
   std::uint64_t rebalances = 0;
   std::uint64_t refreshes = 0;       // halo refreshes between the passes
+  std::uint64_t retries = 0;         // adaptive h: evaluations redone on a deeper halo
+  bool adaptive = false;             // adaptive h: each particle's own halo
   double imbalance = 0;              // max / mean - 1 of the measured cost, last exchange
   bool shared = false;               // counted by a ForceShare (halo_particles: results received)
   // CPU seconds of this process's thread in exchange() and finish() (halo
@@ -63,7 +66,27 @@ class DomainDecomposition {
   // built on it with the run's bounds. With `reorder`, the keys are first
   // renumbered in cell order and the array sorted by them (the single-process
   // reorder).
-  void exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid);
+  // With `adaptive` (adaptive h), the halo is each particle's own: a copy of
+  // particle j goes to each process with a coarse cell c within the larger
+  // of j's and c's reach, a reach being the radius of the density pass's
+  // first gather (Hydro::first_gather: 1.1 times the support, so the scatter
+  // of the h the iteration settles on while h grows less than a tenth), c's
+  // the widest of its particles'. figures() then holds the run's figures for
+  // the levels.
+  void exchange(Particles& p, double radius, int layers, bool reorder, NeighbourGrid& grid,
+                const Hydro* adaptive = nullptr);
+  const SpreadFigures& figures() const { return figures_; }
+  // Adaptive h, after the density pass (a collective): whether every
+  // process's halo held all its owned particles read, each having gathered
+  // within its reach (Hydro::gathered_within). If not, each owned particle's
+  // h is that before the evaluation again, the halo dropped, and the next
+  // exchange() widens the reach of those that gathered beyond it to their
+  // widest gather: the evaluation is to be redone (a particle whose gathers
+  // its halo covered repeats the single-process iteration; one that then
+  // gathers wider still is caught again).
+  bool halo_held(Particles& p, const Hydro& hydro);
+  // Thrown from the density pass's exchange where halo_held() is false.
+  struct HaloOutgrown {};
   // Between exchange() and finish(): the owned particles' indices, and the
   // halo's copies of the `written` fields overwritten with their owners'
   // values (after a pass over the owned particles, for the next pass to read).
@@ -160,6 +183,12 @@ class DomainDecomposition {
                                             std::vector<int>* from = nullptr, const std::vector<int>* expect = nullptr);
   // The indices of the copies each peer holds and of those it sent (refresh).
   void link_halo(const Particles& p);
+  // The k-th smallest of every process's values (positive), from their
+  // minimum lo and maximum hi: a radix selection on the bits, a histogram
+  // of the next 8 bits per all-reduce (SpreadFigures::select).
+  double select(const std::vector<double>& v, std::size_t k, double lo, double hi);
+  // An all-reduce of SpreadFigures::reduce, counted.
+  void reduce_counted(std::vector<double>& v, int mins);
 
   Domain domain_;
   int rank_ = 0, size_ = 1;
@@ -183,6 +212,20 @@ class DomainDecomposition {
   std::size_t own_ = 0, ghosts_ = 0;
   std::uint64_t now_ = 0;
   ActiveSet owned_;                    // the indices of the owned particles, the same
+  // Adaptive h: the run's figures, the owned particles' h at the exchange
+  // (in owned_'s order) and a reach the next exchange's halo covers at least
+  // (after an evaluation whose halo fell short, halo_held()).
+  SpreadFigures figures_;
+  std::vector<double> h_before_, reach_before_;
+  // Adaptive h: particles (ids, ascending) whose reach is widened by a factor
+  // (their h grew at the last evaluation, or their gather outgrew the halo).
+  std::vector<std::pair<std::uint64_t, double>> widen_;
+  // The ids of the particles that had an evaluation are below seen_below_;
+  // the others' reach is widened by fresh_. ids_now_: 1 + the largest id at
+  // the last exchange.
+  std::uint64_t seen_below_ = 0, ids_now_ = 0;
+  double fresh_ = 1.0;
+  double reach(const Hydro& hydro, double h, std::uint64_t id) const;
   std::vector<std::vector<std::uint64_t>> send_ids_, recv_ids_;  // per peer: ids of the copies sent, received
   std::vector<std::vector<std::size_t>> send_at_, recv_at_;      // and their indices, in id order
   std::vector<std::uint64_t> cost_order_;  // owned particles' keys at the last finish(), ascending

@@ -173,12 +173,13 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
     // Levels from the h of the last step (a good guess); after the density
     // pass has moved h, each level's support is refreshed so the pair search
     // stays exact.
-    levels_.build(p, cfg_.domain);
+    const SpreadFigures* run = share ? share->figures : nullptr;
+    levels_.build(p, cfg_.domain, 2.0, run);
     const ListedLevels g{levels_, list_};
     list_.reset(p.size());
     adaptive_density_(p, g, mine, floors_);
     passed(0);
-    levels_.update_support(p);
+    levels_.update_support(p, run);
     if (adaptive_gradient_) {
       adaptive_gradient_(p, g, visc_, whole_stress ? nullptr : mine);
       if (!whole_stress) share->exchange(stress_fields(), false);

@@ -185,49 +185,106 @@ double largest_support(const Particles& p, const std::vector<std::size_t>& membe
 }
 }  // namespace
 
-void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h) {
+void LevelGrid::build(const Particles& p, const Domain& d, double support_per_h, const SpreadFigures* run) {
   support_per_h_ = support_per_h;
   const std::size_t n = p.size();
   double h_min = std::numeric_limits<double>::max();
-  for (std::size_t i = 0; i < n; ++i) h_min = std::min(h_min, p.smoothing_length[i]);
-  const double w0 = support_per_h * (n ? h_min : 1.0);
+  if (run) h_min = run->h_min;
+  else
+    for (std::size_t i = 0; i < n; ++i) h_min = std::min(h_min, p.smoothing_length[i]);
+  const std::size_t total = run ? run->bounds.n : n;
+  const double w0 = support_per_h * (total ? h_min : 1.0);
   // Level L: support in (w0 2^(L-1), w0 2^L].
+  auto level = [&](double s) {
+    int L = 0;
+    while (w0 * std::ldexp(1.0, L) < s && L < 60) ++L;
+    return L;
+  };
   std::vector<int> level_of(n);
   int top = 0;
 #pragma omp parallel for reduction(max : top) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double s = support_per_h * p.smoothing_length[i];
-    int L = 0;
-    while (w0 * std::ldexp(1.0, L) < s && L < 60) ++L;
-    level_of[i] = L;
-    top = std::max(top, L);
+    level_of[i] = level(support_per_h * p.smoothing_length[i]);
+    top = std::max(top, level_of[i]);
   }
-  levels_.assign(n ? top + 1 : 0, Level{});
+  if (run) top = std::max(top, level(support_per_h * run->h_max));
+  levels_.assign(total ? top + 1 : 0, Level{});
   for (std::size_t i = 0; i < n; ++i) levels_[level_of[i]].members.push_back(i);
-  for (Level& l : levels_) l.support = largest_support(p, l.members, support_per_h);
+  std::vector<GridBounds> spread;  // each level's over the run (with `run`)
+  if (run) {
+    // Each level's largest support, bounds and count over the owned particles
+    // of every process: v = -support, lo, -hi per level (minima), then the
+    // counts (sums).
+    const std::size_t nl = levels_.size();
+    std::vector<double> v(8 * nl, 0.0);
+    for (std::size_t L = 0; L < nl; ++L)
+      for (int k = 0; k < 7; ++k) v[7 * L + k] = k == 0 ? 0.0 : std::numeric_limits<double>::max();
+    for (std::size_t i : *run->owned) {
+      const std::size_t L = static_cast<std::size_t>(level_of[i]);
+      double* o = v.data() + 7 * L;
+      const double x[3] = {p.x[i], p.y[i], p.z[i]};
+      o[0] = std::min(o[0], -support_per_h * p.smoothing_length[i]);
+      for (int k = 0; k < 3; ++k) {
+        o[1 + k] = std::min(o[1 + k], x[k]);
+        o[4 + k] = std::min(o[4 + k], -x[k]);
+      }
+      v[7 * nl + L] += 1.0;
+    }
+    run->reduce(v, static_cast<int>(7 * nl));
+    spread.resize(nl);
+    for (std::size_t L = 0; L < nl; ++L) {
+      levels_[L].support = -v[7 * L];
+      spread[L].n = static_cast<std::size_t>(v[7 * nl + L]);
+      for (int k = 0; k < 3; ++k) {
+        spread[L].lo[k] = v[7 * L + 1 + k];
+        spread[L].hi[k] = -v[7 * L + 4 + k];
+      }
+    }
+  } else {
+    for (Level& l : levels_) l.support = largest_support(p, l.members, support_per_h);
+  }
   // Gather grid: cells as wide as the 90th percentile of the supports, or
   // half as wide (NeighbourGrid::divisions()), so that nine in ten particles
   // search 3^d cells or those of a 5^d block that their support reaches.
-  std::vector<double> h(p.smoothing_length);
   double wide = 1.0;
-  if (!h.empty()) {
-    const std::size_t k = std::min(h.size() - 1, (h.size() * 9) / 10);
-    std::nth_element(h.begin(), h.begin() + k, h.end());
-    wide = h[k];
+  if (run) {
+    if (total) {
+      std::vector<double> h;
+      h.reserve(run->owned->size());
+      for (std::size_t i : *run->owned) h.push_back(p.smoothing_length[i]);
+      wide = run->select(h, std::min(total - 1, (total * 9) / 10), run->h_min, run->h_max);
+    }
+    all_.build(p, support_per_h * wide, d, nullptr, 0.0, &run->bounds);
+  } else {
+    std::vector<double> h(p.smoothing_length);
+    if (!h.empty()) {
+      const std::size_t k = std::min(h.size() - 1, (h.size() * 9) / 10);
+      std::nth_element(h.begin(), h.begin() + k, h.end());
+      wide = h[k];
+    }
+    all_.build(p, support_per_h * wide, d);
   }
-  all_.build(p, support_per_h * wide, d);
   // Each level's cells as wide as its largest support (or half): a scatter
   // query visits 3^d (5^d) cells, most skipped by their cell support.
-  for (Level& l : levels_)
-    if (!l.members.empty()) {
-      l.grid.build(p, l.support, d, &l.members);
-      l.grid.set_cell_support(p, support_per_h);
-    }
+  for (std::size_t L = 0; L < levels_.size(); ++L) {
+    Level& l = levels_[L];
+    if (l.members.empty()) continue;
+    l.grid.build(p, l.support, d, &l.members, 0.0, run ? &spread[L] : nullptr);
+    l.grid.set_cell_support(p, support_per_h);
+  }
 }
 
-void LevelGrid::update_support(const Particles& p) {
+void LevelGrid::update_support(const Particles& p, const SpreadFigures* run) {
+  if (run) {
+    // The largest over every process's particles of the level (the halo's h
+    // were refreshed from their owners: a maximum, exact in any order).
+    std::vector<double> v(levels_.size());
+    for (std::size_t L = 0; L < levels_.size(); ++L) v[L] = -largest_support(p, levels_[L].members, support_per_h_);
+    run->reduce(v, static_cast<int>(v.size()));
+    for (std::size_t L = 0; L < levels_.size(); ++L) levels_[L].support = -v[L];
+  }
   for (Level& l : levels_) {
-    l.support = largest_support(p, l.members, support_per_h_);
+    if (!run) l.support = largest_support(p, l.members, support_per_h_);
     if (!l.members.empty()) l.grid.set_cell_support(p, support_per_h_);
   }
 }

@@ -241,7 +241,11 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
     const double msgs = static_cast<double>(DomainDecomposition::sum_all(c->messages)) * per;
     const double moved = static_cast<double>(DomainDecomposition::sum_all(c->migrated)) * per;
     const double worst = DomainDecomposition::max_all(c->imbalance);
-    char line[400];
+    char line[512];
+    char adaptive[120] = "";
+    if (c->adaptive)
+      std::snprintf(adaptive, sizeof adaptive, "adaptive h, each particle's own halo: %llu evaluations redone deeper; ",
+                    static_cast<unsigned long long>(c->retries));
     if (c->shared)  // every process holds every particle: the results of each cut travel
       std::snprintf(line, sizeof line,
                     "%d processes sharing the force work: per force evaluation (%llu) %.1f particles' results "
@@ -252,10 +256,10 @@ RunSummary run_scene(const Scene& scene, const std::string& out_dir, const RunOp
     else
       std::snprintf(line, sizeof line,
                     "%d processes: per force evaluation (%llu) %.1f halo particles, %.1f migrated, %.0f bytes in "
-                    "%.1f messages, %.1f collective calls (with the output gathers); %llu rebalances; load "
+                    "%.1f messages, %.1f collective calls (with the output gathers); %llu rebalances; %sload "
                     "imbalance %.1f%% at the end",
                     processes::size(), static_cast<unsigned long long>(c->exchanges), halo, moved, bytes, msgs,
-                    calls, static_cast<unsigned long long>(c->rebalances), 100.0 * worst);
+                    calls, static_cast<unsigned long long>(c->rebalances), adaptive, 100.0 * worst);
     out.decomposition = line;
   }
   out.wall_s = std::chrono::duration<double>(clock::now() - t0).count();

@@ -61,16 +61,16 @@ void Simulation::init_frame() {
 void Simulation::spread_over_processes(Spread spread) {
   if (spread != Spread::kAllProcesses || processes::size() < 2) return;
   // Block substeps keep their neighbour grid (and its in-cell order) across
-  // substeps, adaptive h lays its grids out from all particles' h, and the
-  // split viscosity's stages each read the last stage's stress of every
-  // neighbour: these run whole on every process, the force work cut
-  // (ForceShare), bitwise the single process. Or, asked for, block steps on
-  // domains (block_domains.cpp): memory split, the answers to round-off.
+  // substeps, and the split viscosity's stages each read the last stage's
+  // stress of every neighbour: these run whole on every process, the force
+  // work cut (ForceShare), bitwise the single process. Or, asked for, block
+  // steps on domains (block_domains.cpp): memory split, the answers to
+  // round-off. Global steps, fixed or adaptive h, run on domains, bitwise.
   const bool domains = scene_.block_steps && scene_.block_domains;
   if (domains && (scene_.adaptive_h || hydro_.config().viscous_split))
     throw InputError(scene_.source + ": [time] block_domains = true takes fixed h and the explicit viscosity " +
                      "(not [sph] smoothing = \"adaptive\" nor [viscosity] integrator = \"rkl2\")");
-  if (!domains && (scene_.block_steps || scene_.adaptive_h || hydro_.config().viscous_split)) {
+  if (!domains && (scene_.block_steps || hydro_.config().viscous_split)) {
     share_ = std::make_shared<ForceShare>();
     return;
   }
@@ -167,16 +167,29 @@ void Simulation::compute_forces() {
   // Cell order keeps neighbours close in memory (cache-friendly loops).
   const bool reorder = scene_.reorder_every > 0 && steps_ % scene_.reorder_every == 0;
   if (dd_) {
-    // A halo one support deep: the passes run on the owned particles, and what
-    // a pass wrote of them reaches their halo copies before the next pass
-    // reads it (density -> forces, density -> stress -> forces).
-    dd_->exchange(p_, support, 1, reorder, grid_);
-    HydroShare s;
-    s.mine = dd_->owned();
-    s.exchange = [this](const std::vector<SharedField>& written, bool last) {
-      if (!last) dd_->refresh(written);
-    };
-    hydro_.compute(p_, grid_, nullptr, &s);
+    // A halo one support deep (adaptive h: each particle's own): the passes
+    // run on the owned particles, and what a pass wrote of them reaches their
+    // halo copies before the next pass reads it (density -> forces, density
+    // -> stress -> forces). Adaptive h: the density pass redone on a deeper
+    // halo where an h iteration gathered beyond it (h grew by a tenth).
+    const Hydro* adaptive = hydro_.adaptive_h() ? &hydro_ : nullptr;
+    for (bool again = reorder;; again = false) {
+      dd_->exchange(p_, support, adaptive ? 0 : 1, again, grid_, adaptive);
+      HydroShare s;
+      s.mine = dd_->owned();
+      bool density = adaptive != nullptr;
+      s.exchange = [this, &density](const std::vector<SharedField>& written, bool last) {
+        if (density && !dd_->halo_held(p_, hydro_)) throw DomainDecomposition::HaloOutgrown{};
+        density = false;
+        if (!last) dd_->refresh(written);
+      };
+      if (adaptive) s.figures = &dd_->figures();
+      try {
+        hydro_.compute(p_, grid_, nullptr, &s);
+        break;
+      } catch (const DomainDecomposition::HaloOutgrown&) {
+      }
+    }
     dd_->finish(p_, hydro_);
   } else {
     if (reorder && p_.size() > 1) {

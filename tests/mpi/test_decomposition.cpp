@@ -205,24 +205,70 @@ TEST(Decomposition, BlockStepCheckpointOfTwoProcessesResumesOnThree) {
   expect_same_outputs(ref, run, 2);
 }
 
+// Adaptive h on domains, global steps: each process iterates h for its own
+// particles over a halo of each particle's own reach, the new h reaching the
+// halo copies before the stress and forces; the levels' grids are laid out
+// from the whole run's figures (smallest h, 90th percentile, each level's
+// bounds, count and support). SCENE_AND_ARGS on 1, 2 and 3 processes: the
+// decomposition line names that path, and the outputs are the single
+// process's bit for bit. Returns how many evaluations the 2-process run
+// redid on a deeper halo (an h iteration that gathered beyond its reach).
+namespace {
+long expect_adaptive_domains_are_the_single_process_run(const std::string& label,
+                                                        const std::vector<std::string>& scene_and_args,
+                                                        std::size_t snapshots) {
+  const fs::path logs = scratch(label + "_logs");
+  std::vector<fs::path> out;
+  long redone = -1;
+  for (int np : {1, 2, 3}) {
+    out.push_back(scratch(label + "_np" + std::to_string(np)));
+    std::vector<std::string> args = scene_and_args;
+    args.insert(args.begin() + 1, {"--out", out.back().string(), "--quiet", "--checkpoint-wall", "0"});
+    const auto r = simulate_on(np, args, logs / std::to_string(np));
+    EXPECT_EQ(r.rc, 0) << r.err;
+    if (np == 1) continue;
+    const std::string tag = "adaptive h, each particle's own halo: ";
+    const auto at = r.out.find(tag);
+    EXPECT_NE(r.out.find("decomposition: " + std::to_string(np) + " processes: per force evaluation"),
+              std::string::npos)
+        << r.out;
+    EXPECT_NE(at, std::string::npos) << r.out;
+    if (np == 2 && at != std::string::npos) redone = std::atol(r.out.c_str() + at + tag.size());
+  }
+  expect_same_outputs(out[0], out[1], snapshots);
+  expect_same_outputs(out[0], out[2], snapshots);
+  return redone;
+}
+}  // namespace
+
 // The viscous ring (adaptive h, the physical viscosity in the step; 2-D,
-// spacing 0.03: 1595 particles) to t = 2: the h-iteration of each cut on its
-// process, the new h reaching every process before the stress and forces.
+// spacing 0.03: 1595 particles) to t = 2: three passes deep (density,
+// stress, forces), the ring turning through the domain boundaries. Its first evaluation grows h from the scene's 0.018 in
+// the flanks: redone at least once.
 TEST(Decomposition, ViscousRingOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   SKIP_WITHOUT_MPI();
   const std::string scene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/viscous-ring.toml";
-  const fs::path logs = scratch("ring_logs");
-  std::vector<fs::path> out;
-  for (int np : {1, 2, 3}) {
-    out.push_back(scratch("ring_np" + std::to_string(np)));
-    const auto r = simulate_on(np, {scene, "--out", out.back().string(), "--quiet", "--checkpoint-wall", "0",
-                                    "--set", "initial.spacing=0.03", "--set", "time.end=2", "--set",
-                                    "time.snapshots=[1.0]"},
-                               logs / std::to_string(np));
-    ASSERT_EQ(r.rc, 0) << r.err;
-  }
-  expect_same_outputs(out[0], out[1], 2);
-  expect_same_outputs(out[0], out[2], 2);
+  EXPECT_GE(expect_adaptive_domains_are_the_single_process_run(
+                "ring", {scene, "--set", "initial.spacing=0.03", "--set", "time.end=2", "--set", "time.snapshots=[1.0]"},
+                2),
+            1);
+}
+
+// Sod's tube with adaptive h (1-D, 400 particles to t = 0.2: h from 0.015
+// down to 0.006 on the right and growing through the rarefaction) and the
+// default scene's stream with adaptive h as in default_args (3-D, global
+// steps, injection near L1 and accretion at the primary): every injection
+// puts particles of the scene's h = 0.01 where theirs is about twice that,
+// each a first gather beyond its reach until the first injection's figure
+// widens the later ones', so the 2-process run redoes evaluations.
+TEST(Decomposition, AdaptiveSodAndStreamOnTwoAndThreeProcessesAreTheSingleProcessRun) {
+  SKIP_WITHOUT_MPI();
+  const std::string adaptive = "sph.smoothing=\"adaptive\"";
+  expect_adaptive_domains_are_the_single_process_run("adaptive_sod", {kSod, "--set", adaptive}, 1);
+  std::vector<std::string> stream = default_args("");
+  stream.erase(stream.begin() + 1, stream.begin() + 6);  // the --out, --quiet and --checkpoint-wall added again
+  stream.insert(stream.end(), {"--set", adaptive});
+  EXPECT_GE(expect_adaptive_domains_are_the_single_process_run("adaptive_stream", stream, 2), 1);
 }
 
 // The split viscosity ([viscosity] integrator = "rkl2"): each stage of the

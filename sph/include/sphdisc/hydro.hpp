@@ -130,6 +130,8 @@ struct HydroShare {
   // other processes' copies of them; `last` after the force pass that ends an
   // evaluation.
   std::function<void(const std::vector<SharedField>& written, bool last)> exchange;
+  // Adaptive h on a domain: the whole run's figures the levels are laid out from.
+  const SpreadFigures* figures = nullptr;
 };
 
 class Hydro {
@@ -177,6 +179,17 @@ class Hydro {
   const HydroFloors& floors() const { return floors_; }
   // Particle i's neighbours in the last density pass (a measure of its cost).
   std::size_t neighbour_count(std::size_t i) const { return list_.count(i); }
+  // Adaptive h: the radius particle i's last density pass gathered within
+  // (the h iteration's widest), or where it kept no list (a grid wrapping at
+  // that radius, or the iteration's cap) the widest any gather reaches,
+  // 2 h_max. A halo that holds every particle within it holds all i read.
+  double gathered_within(std::size_t i) const {
+    return list_.has(i) ? list_.radius(i) : 2.0 * cfg_.h_max * (1 + 1e-12);
+  }
+  // The radius of the density pass's first gather for a particle of this h
+  // (1.1 times the support at h clamped to h_min, hydro_density.cpp): while
+  // h grows less than a tenth, the only one.
+  double first_gather(double h) const { return 1.1 * 2.0 * std::max(h, cfg_.h_min); }
   // Fixed h: the kernel support 2h, the width of the caller's grid. With
   // adaptive h the caller's grid is not used (Hydro bins by h itself).
   double support_radius() const { return 2.0 * cfg_.h; }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <new>
 #include <type_traits>
 #include <utility>
@@ -640,6 +641,21 @@ struct ListedGrid {
   NeighbourList& list;
 };
 
+// A process holding part of a run, its domain and a halo: the figures of the
+// whole run that a LevelGrid lays its grids out from, so that they are the
+// single-process ones (DomainDecomposition). Over the owned particles of each
+// process (each particle once): the run's bounds and count, smallest and
+// largest h; reduce() makes v's first `mins` entries their minimum over the
+// processes and the rest their sum; select(v, k) is the k-th smallest
+// (0-based) of every process's v together, given their minimum and maximum.
+struct SpreadFigures {
+  const std::vector<std::size_t>* owned = nullptr;
+  GridBounds bounds;
+  double h_min = 0, h_max = 0;
+  std::function<void(std::vector<double>& v, int mins)> reduce;
+  std::function<double(const std::vector<double>& v, std::size_t k, double lo, double hi)> select;
+};
+
 class LevelGrid;
 // The levels of an adaptive-h evaluation with the gather lists its density
 // pass records (what the adaptive passes search).
@@ -660,10 +676,13 @@ struct ListedLevels {
 class LevelGrid {
  public:
   // Grids from the current p.smoothing_length (support = support_per_h h).
-  void build(const Particles& p, const Domain& domain, double support_per_h = 2.0);
+  // With `run`, laid out from the whole run's figures (the smallest h, the
+  // 90th percentile, each level's bounds, count and largest support).
+  void build(const Particles& p, const Domain& domain, double support_per_h = 2.0,
+             const SpreadFigures* run = nullptr);
   // After h changed (density pass): each level's largest support, so that
   // the scatter search stays exact whatever level a particle was put in.
-  void update_support(const Particles& p);
+  void update_support(const Particles& p, const SpreadFigures* run = nullptr);
 
   // f(j, dx, dy, dz, r2) for every j != skip with r_ij < radius.
   template <class F>
