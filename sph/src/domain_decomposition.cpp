@@ -53,7 +53,7 @@ class CpuTimer {
   double start_;
 };
 
-// Every field travels: a halo particle is a whole copy, a migrated one moves.
+// Every field travels with a migrated particle and a block substep's ghost.
 constexpr std::size_t kParticleBytes = 0
 #define SPHDISC_SIZE(type, name, ...) +sizeof(type)
     SPHDISC_PARTICLE_FIELDS(SPHDISC_SIZE)
@@ -82,6 +82,43 @@ std::size_t unpack(const std::vector<unsigned char>& in, Particles& p) {
   o += sizeof(type);
     SPHDISC_PARTICLE_FIELDS(SPHDISC_UNPACK)
 #undef SPHDISC_UNPACK
+  }
+  return count;
+}
+
+// A halo copy carries what the passes read of a neighbour before the
+// refreshes bring its density-pass results (and stress): position, velocity,
+// mass, h (the levels bin by it), and the id and key that place it.
+#define SPHDISC_HALO_FIELDS(X) \
+  X(x) X(y) X(z) X(vx) X(vy) X(vz) X(mass) X(smoothing_length) X(id) X(order_key)
+constexpr std::size_t kHaloBytes = 0
+#define SPHDISC_HALO_SIZE(name) +sizeof(Particles{}.name[0])
+    SPHDISC_HALO_FIELDS(SPHDISC_HALO_SIZE)
+#undef SPHDISC_HALO_SIZE
+    ;
+
+void pack_halo(const Particles& p, std::size_t i, std::vector<unsigned char>& out) {
+  const std::size_t at = out.size();
+  out.resize(at + kHaloBytes);
+  unsigned char* o = out.data() + at;
+#define SPHDISC_HALO_PACK(name)                   \
+  std::memcpy(o, &p.name[i], sizeof(p.name[i])); \
+  o += sizeof(p.name[i]);
+  SPHDISC_HALO_FIELDS(SPHDISC_HALO_PACK)
+#undef SPHDISC_HALO_PACK
+}
+
+// Appends the halo copies packed in `in` (their other fields zero); returns how many.
+std::size_t unpack_halo(const std::vector<unsigned char>& in, Particles& p) {
+  const std::size_t count = in.size() / kHaloBytes, base = p.size();
+  p.resize(base + count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const unsigned char* o = in.data() + k * kHaloBytes;
+#define SPHDISC_HALO_UNPACK(name)                                \
+  std::memcpy(&p.name[base + k], o, sizeof(p.name[base + k])); \
+  o += sizeof(p.name[base + k]);
+    SPHDISC_HALO_FIELDS(SPHDISC_HALO_UNPACK)
+#undef SPHDISC_HALO_UNPACK
   }
   return count;
 }
@@ -521,17 +558,17 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
           if (o != rank_ && std::find(to.begin(), to.end(), o) == to.end()) to.push_back(o);
         }
     for (int o : to) {
-      pack(p, i, out[o]);
+      pack_halo(p, i, out[o]);
       send_ids_[o].push_back(p.id[i]);
     }
   }
   std::vector<int> from;
-  counts_.halo_particles += unpack(exchange_bytes(out, &from), p);
+  counts_.halo_particles += unpack_halo(exchange_bytes(out, &from), p);
   halo_.assign(p.size(), 1);
   std::fill(halo_.begin(), halo_.begin() + owned, 0);
   recv_ids_.assign(size_, {});
   for (std::size_t r = 0, i = owned; r < from.size(); ++r)
-    for (std::size_t k = 0; k < static_cast<std::size_t>(from[r]) / kParticleBytes; ++k) recv_ids_[r].push_back(p.id[i++]);
+    for (std::size_t k = 0; k < static_cast<std::size_t>(from[r]) / kHaloBytes; ++k) recv_ids_[r].push_back(p.id[i++]);
 
   // Every array in the single-process relative order.
   auto sort_by_key = [&] {
@@ -642,49 +679,45 @@ void DomainDecomposition::reduce_counted(std::vector<double>& v, int mins) {
 }
 
 double DomainDecomposition::select(const std::vector<double>& v, std::size_t k, double lo, double hi) {
-  // Positive doubles order as their bit patterns do. Every value shares the
-  // leading bits of lo and hi; a histogram of the next 8 bits of those
-  // still matching the prefix fixes 8 more, until one value is left (then
-  // the minimum of those matching is it) or all 64 are known.
+  // Positive doubles order as their bit patterns do. Every value left lies in
+  // [lo, hi] and shares their leading bits; the next 6 bits cut that range
+  // into 64 bins, and one all-reduce gives each bin's count, least and
+  // greatest value. The bin holding the k-th becomes [lo, hi]: at least 6
+  // more bits known a round, and where the values cluster (many h alike)
+  // the bin's extremes fix many more. Done when lo = hi.
   auto bits = [](double x) {
     std::uint64_t u = 0;
     std::memcpy(&u, &x, 8);
     return u;
   };
-  auto value = [](std::uint64_t u) {
-    double x = 0;
-    std::memcpy(&x, &u, 8);
-    return x;
-  };
-  if (!(lo < hi)) return lo;
-  int known = 0;
-  while (known < 64 && ((bits(lo) ^ bits(hi)) >> (63 - known) & 1) == 0) ++known;
-  std::uint64_t prefix = bits(lo) >> (64 - known);  // known >= 1: the sign bits agree
-  auto matches = [&](std::uint64_t u) { return (u >> (64 - known)) == prefix; };
-  std::vector<double> count;
-  while (known < 64) {
-    const int d = std::min(8, 64 - known), shift = 64 - known - d;
-    count.assign(std::size_t{1} << d, 0.0);
+  constexpr int kBits = 6, kBins = 1 << kBits;
+  std::vector<double> r(3 * kBins);
+  while (lo < hi) {
+    const std::uint64_t a = bits(lo), b = bits(hi);
+    int known = 0;  // leading bits alike (the sign bits: at least 1)
+    while (known < 64 && ((a ^ b) >> (63 - known) & 1) == 0) ++known;
+    const int d = std::min(kBits, 64 - known), shift = 64 - known - d;
+    for (int j = 0; j < kBins; ++j) {
+      r[j] = HUGE_VAL;           // least (a minimum)
+      r[kBins + j] = HUGE_VAL;   // -greatest (a minimum)
+      r[2 * kBins + j] = 0;      // count (a sum)
+    }
     for (double x : v) {
-      const std::uint64_t u = bits(x);
-      if (matches(u)) count[(u >> shift) & ((std::uint64_t{1} << d) - 1)] += 1.0;
+      if (x < lo || x > hi) continue;
+      const std::size_t j = (bits(x) >> shift) & ((std::uint64_t{1} << d) - 1);
+      r[j] = std::min(r[j], x);
+      r[kBins + j] = std::min(r[kBins + j], -x);
+      r[2 * kBins + j] += 1.0;
     }
-    reduce_counted(count, 0);
-    std::size_t digit = 0;
+    reduce_counted(r, 2 * kBins);
+    std::size_t j = 0;
     double below = 0;
-    while (below + count[digit] <= static_cast<double>(k)) below += count[digit++];
+    while (below + r[2 * kBins + j] <= static_cast<double>(k)) below += r[2 * kBins + j++];
     k -= static_cast<std::size_t>(below);
-    prefix = (prefix << d) | digit;
-    known += d;
-    if (count[digit] == 1 && known < 64) {
-      std::vector<double> one = {HUGE_VAL};
-      for (double x : v)
-        if (matches(bits(x))) one[0] = std::min(one[0], x);
-      reduce_counted(one, 1);
-      return one[0];
-    }
+    lo = r[j];
+    hi = -r[kBins + j];
   }
-  return value(prefix);
+  return lo;
 }
 
 void DomainDecomposition::link_halo(const Particles& p) {

@@ -184,8 +184,8 @@ class DomainDecomposition {
   // The indices of the copies each peer holds and of those it sent (refresh).
   void link_halo(const Particles& p);
   // The k-th smallest of every process's values (positive), from their
-  // minimum lo and maximum hi: a radix selection on the bits, a histogram
-  // of the next 8 bits per all-reduce (SpreadFigures::select).
+  // minimum lo and maximum hi: a radix selection on the bits, 64 bins of
+  // the next 6 per all-reduce (SpreadFigures::select).
   double select(const std::vector<double>& v, std::size_t k, double lo, double hi);
   // An all-reduce of SpreadFigures::reduce, counted.
   void reduce_counted(std::vector<double>& v, int mins);
