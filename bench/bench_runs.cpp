@@ -10,6 +10,7 @@
 //                             a deep step hierarchy (orbital periods 0.05 to 1.5) at any N
 //   BM_Box                    bench/box.toml (the uniform periodic box, 58 neighbours) with n^3
 //                             particles to t = 0.45: fixed h (0) or adaptive h (1)
+// SPHDISC_BENCH_LIST_SKIN=x sets [sph] list_skin (fixed h, global steps) in each.
 // Each runs once (a run is its own repetition); scripts/bench.sh calls it.
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -61,7 +62,11 @@ double state_hash(const Particles& p) {
 }
 
 // `initial`: the particles to start from (empty: the scene's own setup).
-void run_scene(benchmark::State& st, const Scene& s, const Particles* initial = nullptr) {
+// SPHDISC_BENCH_LIST_SKIN=x: [sph] list_skin = x (units of h) where it applies.
+void run_scene(benchmark::State& st, const Scene& scene, const Particles* initial = nullptr) {
+  Scene s = scene;
+  if (const char* skin = std::getenv("SPHDISC_BENCH_LIST_SKIN"); skin && !s.block_steps && !s.adaptive_h)
+    s.list_skin = std::strtod(skin, nullptr);
   for (auto _ : st) {
     Simulation sim = initial ? Simulation(s, *initial) : Simulation(s);
     // The stepping alone: the constructor's first forces are neither counted
@@ -83,6 +88,13 @@ void run_scene(benchmark::State& st, const Scene& s, const Particles* initial = 
     st.counters["updates"] = updates;
     st.counters["drifts"] = static_cast<double>(sim.particle_drifts() - d0);
     st.counters["grid_builds"] = static_cast<double>(sim.substep_grid_builds());
+    // Kept pair lists (fixed h, global steps): their builds, and the
+    // candidates of the last build per pair the last evaluation took.
+    const Hydro& hy = sim.hydro();
+    std::size_t pairs = 0;
+    for (std::size_t i = 0; i < sim.particles().size(); ++i) pairs += hy.neighbour_count(i);
+    st.counters["list_builds"] = static_cast<double>(hy.list_builds());
+    st.counters["candidates_per_pair"] = pairs ? static_cast<double>(hy.list_candidates()) / pairs : 0.0;
     st.counters["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     st.counters["updates_per_s"] = benchmark::Counter(updates, benchmark::Counter::kIsRate);
     st.counters["ns_per_update"] = benchmark::Counter(updates * 1e-9,

@@ -189,7 +189,15 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
   }
   // The density pass records the neighbour lists the other two read (the
   // inactive particles of a block substep, which it skips, are scanned).
-  const ListedGrid g{grid, list_};
+  // With kept lists (global steps) it takes them from the candidates, built
+  // here when they no longer hold (on a process of many: at every
+  // evaluation, for its own particles, within the support alone, as its
+  // halo is one support deep; the same pairs in the same order).
+  const bool kept = cfg_.list_skin > 0 && !active;
+  if (kept && !(kept_hold_ && !share))
+    kept_.build(grid, p, cfg_.domain, support_radius(), share ? 0.0 : cfg_.list_skin, share ? &share->mine : nullptr);
+  kept_hold_ = false;
+  const ListedGrid g{grid, list_, kept ? &kept_ : nullptr};
   list_.reset(p.size());
   density_pass_(p, g, mine, floors_);
   passed(0);
@@ -202,6 +210,11 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
   }
   force_pass_(p, g, visc_, mine);
   passed(1);
+}
+
+bool Hydro::lists_hold(const Particles& p) {
+  kept_hold_ = cfg_.list_skin > 0 && !cfg_.adaptive_h && kept_.hold(p);
+  return kept_hold_;
 }
 
 double Hydro::kernel_w(double r) const {

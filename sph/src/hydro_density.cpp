@@ -42,7 +42,8 @@ SPHDISC_VECTOR_CLONES double listed_density(const Kernel<K>& kernel, const doubl
 template <class K>
 double solve_density(const FixedH<K>& s, Particles& p, const ListedGrid& g, const HydroConfig&, std::size_t i,
                      FloorCounts) {
-  g.list.record(g.grid, p, i);
+  if (g.kept) g.kept->take(p, i, g.list);
+  else g.list.record(g.grid, p, i);
   return listed_density(s.W, p.mass.data(), g.list.view(i), p.mass[i] * s.W.W(0.0));
 }
 

@@ -3,12 +3,17 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <limits>
+#include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <numeric>
 #include <new>
 #include <stdexcept>
 
 #include <sys/mman.h>
+
+#include "team.hpp"
+#include "vector_clones.hpp"
 
 namespace sphdisc {
 
@@ -282,6 +287,142 @@ void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::s
 std::size_t NeighbourList::pairs() const {
   std::size_t n = 0;
   for (const PairBuffer& b : buffers_) n += b.used;
+  return n;
+}
+
+namespace {
+// One particle's candidates as the grid scan found them.
+PairBuffer& candidate_scratch() {
+  thread_local PairBuffer s;
+  return s;
+}
+
+// out[n..] = the pairs of i's candidates c[0..m) closer than sqrt(r2max) at
+// p's positions: (dx, dy, dz) = r_i - r_j, each the minimum image (half =
+// infinity along an axis that is not periodic, where it leaves dx as it is).
+// A block of candidates at a time: their separations (a loop the compiler
+// vectorises with gathers), then the neighbours kept (no branch per pair).
+SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, const double* z, std::size_t i,
+                                             const std::uint32_t* c, std::size_t m, const double length[3],
+                                             const double half[3], double r2max, PairBuffer& out,
+                                             std::size_t n) {
+  const double xi = x[i], yi = y[i], zi = z[i];
+  const double lx = length[0], ly = length[1], lz = length[2], hx = half[0], hy = half[1], hz = half[2];
+  constexpr std::size_t kBlock = 64;
+  alignas(64) double bx[kBlock], by[kBlock], bz[kBlock], b2[kBlock];
+  std::uint32_t* oj = out.j.data();
+  double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
+  for (std::size_t base = 0; base < m; base += kBlock) {
+    const std::size_t len = std::min(kBlock, m - base);
+    const std::uint32_t* cj = c + base;
+    for (std::size_t k = 0; k < len; ++k) {
+      double dx = xi - x[cj[k]], dy = yi - y[cj[k]], dz = zi - z[cj[k]];
+      dx = dx > hx ? dx - lx : (dx < -hx ? dx + lx : dx);
+      dy = dy > hy ? dy - ly : (dy < -hy ? dy + ly : dy);
+      dz = dz > hz ? dz - lz : (dz < -hz ? dz + lz : dz);
+      bx[k] = dx;
+      by[k] = dy;
+      bz[k] = dz;
+      b2[k] = dx * dx + dy * dy + dz * dz;
+    }
+    for (std::size_t k = 0; k < len; ++k) {
+      oj[n] = cj[k];
+      ox[n] = bx[k];
+      oy[n] = by[k];
+      oz[n] = bz[k];
+      o2[n] = b2[k];
+      n += static_cast<std::size_t>(b2[k] < r2max);
+    }
+  }
+  return n;
+}
+}  // namespace
+
+void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Domain& domain, double support,
+                        double skin, const std::vector<std::size_t>* subset) {
+  const std::size_t n = p.size();
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("VerletLists: more than 2^32 - 1 particles");
+  for (int k = 0; k < 3; ++k) {
+    periodic_[k] = k < domain.dimensions && domain.periodic[k];
+    length_[k] = periodic_[k] ? domain.box_max[k] - domain.box_min[k] : 0.0;
+    half_[k] = periodic_[k] ? 0.5 * length_[k] : HUGE_VAL;
+  }
+  support_sq_ = support * support;
+  skin_ = skin;
+  const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
+  buffers_.resize(threads);
+  for (Buffer& b : buffers_) b.used = 0;
+  where_.assign(n, Where{});
+  const double reach = support + skin;
+  const bool by_index = std::is_sorted(p.order_key.begin(), p.order_key.end());
+  const std::size_t count = subset ? subset->size() : n;
+  team_for(count, [&](std::size_t k) {
+    const std::size_t i = subset ? (*subset)[k] : k;
+    PairBuffer& s = candidate_scratch();
+    s.used = 0;
+    grid.collect_within(p, i, reach, s);
+    const std::size_t m = s.used;
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    Buffer& b = buffers_[t];
+    if (b.used + m > b.j.size()) b.j.resize(std::max(2 * b.j.size(), b.used + m + 1024));
+    std::uint32_t* out = b.j.data() + b.used;
+    // In order_key order, which is the index order wherever the array is
+    // in key order: a process's array is kept in the one-process relative
+    // order (DomainDecomposition::exchange), one process's is (a reorder
+    // renumbers the keys in the new order; removals keep it; an injected
+    // particle's key is the last).
+    std::copy(s.j.data(), s.j.data() + m, out);
+    if (by_index) std::sort(out, out + m);
+    else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });
+    where_[i] = Where{b.used, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(m)};
+    b.used += m;
+  }, 256);
+  whole_ = !subset;
+  ++builds_;
+  if (!whole_) return;
+  x0_.assign(p.x.begin(), p.x.end());
+  y0_.assign(p.y.begin(), p.y.end());
+  z0_.assign(p.z.begin(), p.z.end());
+  id0_.assign(p.id.begin(), p.id.end());
+}
+
+bool VerletLists::hold(const Particles& p) const {
+  const std::size_t n = p.size();
+  if (!whole_ || n != id0_.size() || !(skin_ > 0)) return false;
+  double d2 = 0;
+  std::size_t moved_id = 0;
+  auto one = [&](std::size_t i, double& m, std::size_t& other) {
+    double dx = p.x[i] - x0_[i], dy = p.y[i] - y0_[i], dz = p.z[i] - z0_[i];
+    dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
+    dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
+    dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+    m = std::max(m, dx * dx + dy * dy + dz * dz);
+    other += p.id[i] != id0_[i];
+  };
+  if (!team_runs(n, 4096)) {
+    for (std::size_t i = 0; i < n; ++i) one(i, d2, moved_id);
+  } else {
+#pragma omp parallel for schedule(static) reduction(max : d2) reduction(+ : moved_id)
+    for (std::size_t i = 0; i < n; ++i) one(i, d2, moved_id);
+  }
+  // 2 |d|max < skin, with room for the rounding of the distances compared.
+  return moved_id == 0 && 4.0 * d2 < skin_ * skin_ * (1.0 - 1e-9);
+}
+
+void VerletLists::take(const Particles& p, std::size_t i, NeighbourList& list) const {
+  const Where w = where_[i];
+  PairBuffer& out = list.buffer();
+  out.ensure(w.count);
+  const std::size_t start = out.used;
+  out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, buffers_[w.thread].j.data() + w.start, w.count,
+                        length_, half_, support_sq_, out, start);
+  list.set(i, start);
+}
+
+std::size_t VerletLists::candidates() const {
+  std::size_t n = 0;
+  for (const Buffer& b : buffers_) n += b.used;
   return n;
 }
 

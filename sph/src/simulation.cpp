@@ -184,7 +184,9 @@ void Simulation::compute_forces() {
       assign_cell_order(grid_, p_);
       p_.permute(grid_.cell_order());
     }
-    if (!hydro_.adaptive_h()) grid_.build(p_, support, domain_);
+    // Kept pair lists that still hold need no grid (one process only: a
+    // share's cut of the work moves between evaluations).
+    if (!hydro_.adaptive_h() && !(!share_ && hydro_.lists_hold(p_))) grid_.build(p_, support, domain_);
     compute_hydro(nullptr);
   }
   add_hydro_clamps();

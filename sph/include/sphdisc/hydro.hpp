@@ -79,6 +79,11 @@ struct HydroConfig {
   double h_min = 0, h_max = 1; // absolute bounds on h_i
   double h_tolerance = 1e-4;   // relative change of h that ends the iteration
   Domain domain;               // for the adaptive neighbour levels
+  // Fixed h on global steps ([sph] list_skin): the skin of the pair lists
+  // kept across evaluations (VerletLists, absolute length), or 0: none, the
+  // density pass records each evaluation's lists from the grid scan (and
+  // always with block steps or adaptive h).
+  double list_skin = 0;
 
   static HydroConfig from_scene(const Scene& s);
 };
@@ -171,6 +176,15 @@ class Hydro {
   // forget_viscous_lists() or the next compute(). Nothing with adaptive h.
   void record_viscous_lists(const Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
   void forget_viscous_lists(const Particles& p);
+  // Fixed h with kept pair lists (config().list_skin > 0) on one process:
+  // whether those kept from an earlier compute() still hold every pair of
+  // p's positions. If true, the next compute() without `active` or `share`
+  // takes its lists from them and does not read its grid (which need not be
+  // rebuilt); else it builds them from its grid.
+  bool lists_hold(const Particles& p);
+  // The kept lists' builds so far and candidates of the last (benchmarks).
+  std::size_t list_builds() const { return kept_.builds(); }
+  std::size_t list_candidates() const { return kept_.candidates(); }
   const HydroConfig& config() const { return cfg_; }
   const ViscousState& viscous() const { return visc_; }
   // The floors that bound in the last compute() or compute_density().
@@ -204,6 +218,8 @@ class Hydro {
   // passes over the caller's grid.
   NeighbourList list_;
   bool viscous_listed_ = false;  // list_ holds record_viscous_lists()'s lists
+  VerletLists kept_;             // config().list_skin > 0
+  bool kept_hold_ = false;       // lists_hold() said so for the next compute()
   DensityPassOn<ListedGrid> density_pass_;
   PassOn<ListedGrid> gradient_pass_, force_pass_;
   PassOn<ListedGrid> viscous_gradient_, viscous_force_;  // split viscosity

@@ -633,11 +633,63 @@ class NeighbourList {
   std::vector<Recorded> recorded_;
 };
 
+// Pair lists kept across evaluations (Verlet lists with a skin; Verlet 1967,
+// Phys. Rev. 159, 98): each particle's candidates, every j within support +
+// skin of it when they were built. While twice the largest displacement of
+// any particle since then is below the skin, every pair within the support is
+// among them (|r_ij| grew or shrank by at most that), so an evaluation takes
+// its pairs from them without a grid scan. A particle's candidates are kept
+// in the order of their Particles::order_key (the place in the one-process
+// array, the same on every process), and take() computes r_i - r_j from the
+// current positions (the minimum image along periodic axes): the pairs, their
+// order and their separations are those of the positions alone, not of when
+// the candidates were built, of the skin or of the process count.
+class VerletLists {
+ public:
+  // Candidates within support + skin of each particle of `subset` (all if
+  // null), from `grid` (built over p at its current positions, any radius).
+  // hold() is false after a build for a subset.
+  void build(const NeighbourGrid& grid, const Particles& p, const Domain& domain, double support, double skin,
+             const std::vector<std::size_t>* subset = nullptr);
+  // Whether the candidates still hold every pair within the support: built
+  // for all of the same particles (ids, in the same places) and no particle
+  // moved (minimum image) half the skin since.
+  bool hold(const Particles& p) const;
+  // i's pairs within the support at p's positions, in candidate order, as
+  // i's list in `list` (the calling thread's buffer).
+  void take(const Particles& p, std::size_t i, NeighbourList& list) const;
+  void forget() { whole_ = false; }
+  // How many candidates were kept, and how many builds so far.
+  std::size_t candidates() const;
+  std::size_t builds() const { return builds_; }
+
+ private:
+  struct Where {
+    std::size_t start = 0;
+    std::uint32_t thread = 0, count = 0;
+  };
+  struct alignas(64) Buffer {
+    std::vector<std::uint32_t, PairStorage<std::uint32_t>> j;
+    std::size_t used = 0;
+  };
+  std::vector<Where> where_;
+  std::vector<Buffer> buffers_;
+  std::vector<double> x0_, y0_, z0_;  // positions at the build
+  std::vector<std::uint64_t> id0_;
+  bool whole_ = false;  // built for every particle (hold() may be true)
+  bool periodic_[3] = {false, false, false};
+  double length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
+  double support_sq_ = 0, skin_ = 0;
+  std::size_t builds_ = 0;
+};
+
 // A fixed-h grid with the lists its first pass records (what the fixed-h
-// passes search).
+// passes search); with `kept`, the first pass takes each list from those
+// candidates instead of scanning the grid.
 struct ListedGrid {
   const NeighbourGrid& grid;
   NeighbourList& list;
+  const VerletLists* kept = nullptr;
 };
 
 class LevelGrid;
