@@ -94,3 +94,28 @@ TEST(Reproducible, OneAndTwoThreadsAgreeWithAdaptiveH) {
   run_with_threads(b, 2, adaptive);
   expect_same_snapshots(a, b);
 }
+
+// Fixed h on global steps keeps its pair lists across evaluations ([sph]
+// list_skin, on by default without gravity): the Sod tube (1-D) and the
+// periodic viscous shear wave (2-D), on 1 and 2 threads.
+TEST(Reproducible, OneAndTwoThreadsAgreeWithKeptPairLists) {
+  for (const char* scene : {"sod.toml", "shear-decay.toml"}) {
+    std::vector<fs::path> out;
+    for (int threads : {1, 2}) {
+      out.push_back(scratch(std::string("kept_") + scene + std::to_string(threads)));
+      const auto r = test::run({SPHDISC_BINARY, "simulate", std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/" + scene,
+                                "--out", out.back().string(), "--quiet", "--checkpoint-wall", "0", "--set",
+                                "time.end=0.2", "--set", "time.snapshot_interval=0.05"},
+                               out.back().string() + ".log", threads);
+      ASSERT_EQ(r.rc, 0) << r.err;
+    }
+    int compared = 0;
+    for (const auto& f : fs::directory_iterator(out[0])) {
+      const std::string name = f.path().filename().string();
+      if (name.rfind("snapshot_", 0) != 0) continue;
+      EXPECT_EQ(test::h5_difference(f.path().string(), (out[1] / name).string()), "") << scene << " " << name;
+      ++compared;
+    }
+    EXPECT_GE(compared, 3) << scene;
+  }
+}
