@@ -12,6 +12,10 @@
 
 #include <sys/mman.h>
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "team.hpp"
 #include "vector_clones.hpp"
 
@@ -297,6 +301,39 @@ PairBuffer& candidate_scratch() {
   return s;
 }
 
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(SPHDISC_NATIVE_BUILD)
+#define SPHDISC_COMPRESS_512 1
+// The neighbours (b2 < r2max) of len <= 64 candidates kept at out[n..], as
+// the scalar loop in take_pairs keeps them, 8 at a time with AVX-512's
+// compressing stores (moves only: the same bits). Returns the new n.
+__attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t* cj, const double* bx,
+                                                             const double* by, const double* bz, const double* b2,
+                                                             std::size_t len, double r2max, PairBuffer& out,
+                                                             std::size_t n) {
+  std::uint32_t* oj = out.j.data();
+  double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
+  const __m512d limit = _mm512_set1_pd(r2max);
+  for (std::size_t k = 0; k < len; k += 8) {
+    const __mmask8 lanes = static_cast<__mmask8>(len - k >= 8 ? 0xff : (1u << (len - k)) - 1);
+    const __m512d r2 = _mm512_load_pd(b2 + k);
+    const __mmask8 in = _mm512_mask_cmp_pd_mask(lanes, r2, limit, _CMP_LT_OQ);
+    const __m512i j = _mm512_maskz_loadu_epi32(static_cast<__mmask16>(lanes), cj + k);
+    _mm512_mask_compressstoreu_epi32(oj + n, static_cast<__mmask16>(in), j);
+    _mm512_mask_compressstoreu_pd(ox + n, in, _mm512_load_pd(bx + k));
+    _mm512_mask_compressstoreu_pd(oy + n, in, _mm512_load_pd(by + k));
+    _mm512_mask_compressstoreu_pd(oz + n, in, _mm512_load_pd(bz + k));
+    _mm512_mask_compressstoreu_pd(o2 + n, in, r2);
+    n += static_cast<std::size_t>(__builtin_popcount(in));
+  }
+  return n;
+}
+// (At static initialisation: the CPU model is read first.)
+const bool kCompress512 = [] {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") != 0;
+}();
+#endif
+
 // out[n..] = the pairs of i's candidates c[0..m) closer than sqrt(r2max) at
 // p's positions: (dx, dy, dz) = r_i - r_j, each the minimum image (half =
 // infinity along an axis that is not periodic, where it leaves dx as it is).
@@ -325,6 +362,12 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
       bz[k] = dz;
       b2[k] = dx * dx + dy * dy + dz * dz;
     }
+#ifdef SPHDISC_COMPRESS_512
+    if (kCompress512) {
+      n = compress_512(cj, bx, by, bz, b2, len, r2max, out, n);
+      continue;
+    }
+#endif
     for (std::size_t k = 0; k < len; ++k) {
       oj[n] = cj[k];
       ox[n] = bx[k];
@@ -335,6 +378,27 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
     }
   }
   return n;
+}
+}  // namespace
+
+namespace {
+// Sorts a[0..m) ascending. Where the array was put in cell order a few steps
+// before, a list comes nearly sorted (the scan visits cells in index order):
+// an insertion sort then moves few elements; else std::sort.
+void sort_indices(std::uint32_t* a, std::size_t m) {
+  std::size_t descents = 0;
+  for (std::size_t k = 1; k < m; ++k) descents += a[k] < a[k - 1];
+  if (descents == 0) return;
+  if (descents > 8) {
+    std::sort(a, a + m);
+    return;
+  }
+  for (std::size_t k = 1; k < m; ++k) {
+    const std::uint32_t v = a[k];
+    std::size_t q = k;
+    for (; q > 0 && a[q - 1] > v; --q) a[q] = a[q - 1];
+    a[q] = v;
+  }
 }
 }  // namespace
 
@@ -373,7 +437,7 @@ void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Dom
     // renumbers the keys in the new order; removals keep it; an injected
     // particle's key is the last).
     std::copy(s.j.data(), s.j.data() + m, out);
-    if (by_index) std::sort(out, out + m);
+    if (by_index) sort_indices(out, m);
     else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });
     where_[i] = Where{b.used, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(m)};
     b.used += m;
