@@ -3,8 +3,10 @@
 // with. It names the neighbour search, the kernel at a particle's h and the
 // kernel gradient of a pair:
 //   FixedH<K>     the paper's one h: a grid of cells 2h wide, scanned once
-//                 per evaluation into neighbour lists, and one symmetric
-//                 gradient grad_i W(r_ij, h) per pair;
+//                 per evaluation into neighbour lists (or, on global steps,
+//                 the lists taken from candidates kept across evaluations,
+//                 VerletLists), and one symmetric gradient grad_i W(r_ij, h)
+//                 per pair;
 //   AdaptiveH<K>  h_i per particle ("grad-h" SPH, docs/physics.md): the
 //                 levels of h, the density pass's gathers kept as lists for
 //                 the later passes, and the gradients at h_i and at h_j.

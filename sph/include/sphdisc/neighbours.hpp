@@ -568,7 +568,8 @@ void NeighbourGrid::for_each_cell_around(double x, double y, double z, int rings
 // once per evaluation. Every sum over a list adds the same terms in the same
 // order as over the scan, so results are bitwise those of scanning again.
 // Each thread appends to its own buffer; a list does not depend on which
-// thread recorded it (1 and 2 threads give the same sums).
+// thread recorded it (1 and 2 threads give the same sums). A list may also be
+// filled from kept candidates (VerletLists::take), in their order.
 class NeighbourList {
  public:
   // Forgets every list (keeping the buffers' memory) for n particles.
