@@ -659,7 +659,6 @@ class VerletLists {
   // i's pairs within the support at p's positions, in candidate order, as
   // i's list in `list` (the calling thread's buffer).
   void take(const Particles& p, std::size_t i, NeighbourList& list) const;
-  void forget() { whole_ = false; }
   // How many candidates were kept, and how many builds so far.
   std::size_t candidates() const;
   std::size_t builds() const { return builds_; }
