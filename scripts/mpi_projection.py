@@ -4,12 +4,13 @@
 domains as built (global steps, fixed h):
 
   T_P = (1 + imbalance) (t_1 n + t_x (n + H)) + t_cell C + T_net,   n = N / P,
-  T_net = 3 * 2 log2(P) alpha + 5 (P - 1) alpha + (H (232 + 24) + m 232) / beta,
+  T_net = 3 * 2 log2(P) alpha + 5 (P - 1) alpha + (H (80 + 24) + m 232) / beta,
   E = t_1 N / (P T_P),
 
 with the halo H of a domain of N / P particles of the bench disc
-(bench/disc_fixture.hpp) one kernel support (2h) deep, copied whole (232 bytes)
-and sent its densities (24 bytes) between the passes, its own densities and
+(bench/disc_fixture.hpp) one kernel support (2h) deep, copied with the fields the
+passes read (80 bytes: position, velocity, mass, h, id, key) and sent its
+densities (24 bytes) between the passes, its own densities and
 forces not computed; m the particles that migrate per step, and C the cells of
 the neighbour grid each process lays out over the whole run's box. Three small
 all-reduces a step (the bounds, count and costs; the time-step; accretion and
@@ -29,7 +30,8 @@ T1_LARGE = 1.86e-6   # s per particle-step, one process, N = 1e6, median of 3 (u
 TX_SMALL = 0.36e-6   # N = 1e5
 TX_LARGE = 0.47e-6   # N = 1e6
 MIGRATED = 0.0015    # particles migrating per step / owned (0.13% measured)
-BYTES = 232          # bytes per particle sent whole (every field: halo and migration)
+BYTES = 232          # bytes per migrating particle (every field)
+HALO_BYTES = 80      # bytes per halo copy (position, velocity, mass, h, id, order_key)
 REFRESH = 24         # bytes per halo particle after the density pass (density, pressure, sound speed)
 IMBALANCE = 0.05     # rebalanced above 10%; measured 0.3-5.5% (disc), 3-12% (default scene)
 # The halos measured (the domains' Morton cut of coarse cells one support wide
@@ -86,7 +88,7 @@ def efficiency(n_total, p, improved=False):
     h_count *= HALO_EXCESS
     peers = min(p - 1, 26) if improved else p - 1
     comm = 3 * 2 * math.log2(p) * ALPHA + 5 * peers * ALPHA + (
-        h_count * (BYTES + REFRESH) + MIGRATED * n * BYTES) / BETA
+        h_count * (HALO_BYTES + REFRESH) + MIGRATED * n * BYTES) / BETA
     grid = 0.0 if improved else T_CELL * cells(n_total, h)
     tp = (1 + IMBALANCE) * (t1 * n + tx * (n + h_count)) + grid + comm
     return t1 * n_total / (p * tp), h_count / n, comm / tp, grid / tp
