@@ -255,16 +255,23 @@ TEST(Decomposition, ViscousRingOnTwoAndThreeProcessesIsTheSingleProcessRun) {
 }
 
 // Sod's tube with adaptive h (1-D, 400 particles to t = 0.2: h from 0.015
-// down to 0.006 on the right and growing through the rarefaction) and the
+// down to 0.006 on the right and growing through the rarefaction), the
+// periodic viscous shear box with adaptive h (2-D: halos and levels across
+// the periodic faces) and the
 // default scene's stream with adaptive h as in default_args (3-D, global
 // steps, injection near L1 and accretion at the primary): every injection
 // puts particles of the scene's h = 0.01 where theirs is about twice that,
 // each a first gather beyond its reach until the first injection's figure
 // widens the later ones', so the 2-process run redoes evaluations.
-TEST(Decomposition, AdaptiveSodAndStreamOnTwoAndThreeProcessesAreTheSingleProcessRun) {
+TEST(Decomposition, AdaptiveSodShearAndStreamOnTwoAndThreeProcessesAreTheSingleProcessRun) {
   SKIP_WITHOUT_MPI();
   const std::string adaptive = "sph.smoothing=\"adaptive\"";
   expect_adaptive_domains_are_the_single_process_run("adaptive_sod", {kSod, "--set", adaptive}, 1);
+  expect_adaptive_domains_are_the_single_process_run(
+      "adaptive_shear",
+      {std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/shear-decay.toml", "--set", adaptive, "--set",
+       "time.end=0.05", "--set", "time.snapshot_interval=0.05"},
+      1);
   std::vector<std::string> stream = default_args("");
   stream.erase(stream.begin() + 1, stream.begin() + 6);  // the --out, --quiet and --checkpoint-wall added again
   stream.insert(stream.end(), {"--set", adaptive});
