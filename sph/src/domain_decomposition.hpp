@@ -212,9 +212,8 @@ class DomainDecomposition {
   std::size_t own_ = 0, ghosts_ = 0;
   std::uint64_t now_ = 0;
   ActiveSet owned_;                    // the indices of the owned particles, the same
-  // Adaptive h: the run's figures, the owned particles' h at the exchange
-  // (in owned_'s order) and a reach the next exchange's halo covers at least
-  // (after an evaluation whose halo fell short, halo_held()).
+  // Adaptive h: the run's figures, and the owned particles' h and reach at
+  // the exchange (in owned_'s order).
   SpreadFigures figures_;
   std::vector<double> h_before_, reach_before_;
   // Adaptive h: particles (ids, ascending) whose reach is widened by a factor

@@ -173,8 +173,9 @@ void Simulation::compute_forces() {
     // -> stress -> forces). Adaptive h: the density pass redone on a deeper
     // halo where an h iteration gathered beyond it (h grew by a tenth).
     const Hydro* adaptive = hydro_.adaptive_h() ? &hydro_ : nullptr;
-    for (bool again = reorder;; again = false) {
-      dd_->exchange(p_, support, adaptive ? 0 : 1, again, grid_, adaptive);
+    // (A redone exchange does not reorder again: the first one renumbered the keys.)
+    for (bool reorder_now = reorder;; reorder_now = false) {
+      dd_->exchange(p_, support, adaptive ? 0 : 1, reorder_now, grid_, adaptive);
       HydroShare s;
       s.mine = dd_->owned();
       bool density = adaptive != nullptr;
