@@ -16,7 +16,9 @@
 //   of its work and half its work plus a cost c for the region itself, for
 //   c = 0, 1, 2, 5 and 10 us (c = 0: Amdahl's law with the serial fraction);
 // - the regions by how long their work took, and per outlined function
-//   (offsets into the program: `addr2line -f -C -e PROGRAM OFFSET` names them).
+//   (offsets into the program: `addr2line -f -C -e PROGRAM OFFSET` names them)
+//   the calling thread's work, all threads' work and the slowest thread's
+//   (against one thread's work there: what the team added, and its imbalance).
 // Each region costs four reads of a thread's CPU clock (system calls, about
 // 1.5 us each here): the figures are for fractions and comparisons between
 // runs under it, not absolute times. Nested regions are counted in their outer one.
@@ -39,7 +41,7 @@ static long regions, bin_count[kBins];
 static double bin_work[kBins];
 static void* site[kSites];
 static long site_count[kSites];
-static double site_work[kSites];
+static double site_work[kSites], site_all[kSites], site_slowest[kSites];
 static int inside;
 
 static double cpu(void) {
@@ -75,9 +77,11 @@ void GOMP_parallel(outlined fn, void* data, unsigned threads, unsigned flags) {
   const double t0 = cpu();
   real_parallel(timed, &c, threads, flags);
   in_calls += cpu() - t0;
-  double most = 0;
-  for (int t = 0; t < kThreads; ++t)
+  double most = 0, all = 0;
+  for (int t = 0; t < kThreads; ++t) {
+    all += region_work[t];
     if (region_work[t] > most) most = region_work[t];
+  }
   slowest += most;
   const double w = region_work[0];
   in_work += w;
@@ -91,6 +95,8 @@ void GOMP_parallel(outlined fn, void* data, unsigned threads, unsigned flags) {
   site[h] = (void*)fn;
   ++site_count[h];
   site_work[h] += w;
+  site_all[h] += all;
+  site_slowest[h] += most;
   ++regions;
   inside = 0;
 }
@@ -120,8 +126,9 @@ __attribute__((destructor)) static void end(void) {
     if (site[h]) {
       Dl_info d;
       if (!dladdr(site[h], &d)) continue;
-      fprintf(f, "omp_regions: site %s 0x%lx: %ld regions, %.3f s\n", d.dli_fname,
-              (unsigned long)((char*)site[h] - (char*)d.dli_fbase), site_count[h], site_work[h]);
+      fprintf(f, "omp_regions: site %s 0x%lx: %ld regions, %.3f s (all threads %.3f, slowest %.3f)\n",
+              d.dli_fname, (unsigned long)((char*)site[h] - (char*)d.dli_fbase), site_count[h], site_work[h],
+              site_all[h], site_slowest[h]);
     }
   if (path) fclose(f);
 }
