@@ -1,5 +1,7 @@
 #include "sphdisc/neighbours.hpp"
 
+#include "team.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -125,27 +127,27 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     }
   }
   const std::size_t ncell = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
-  std::vector<std::size_t> cell_of(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = index(k);
-    const int cx = cell_coord(0, p.x[i]), cy = cell_coord(1, p.y[i]), cz = cell_coord(2, p.z[i]);
-    cell_of[k] = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0] + cx;
-  }
-  // Counting sort: stable, deterministic, O(N + cells). With a margin, each
-  // cell gets spare room for particles rebinned into it (rebin).
-  cell_start_.assign(ncell + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of[i] + 1];
   const bool spare = margin > 0;
   spare_ = spare;
+  slot_.clear();
+  cell_of_.clear();
+  // Counting sort: stable, deterministic, O(N + cells). With a margin, each
+  // cell gets spare room for particles rebinned into it (rebin).
+  const std::size_t threads = team_runs(n, kSortTeamFrom) ? static_cast<std::size_t>(omp_get_max_threads()) : 1;
+  if (threads > 1 && ncell * threads <= 4 * n) {
+    sort_on_team(p, subset, ncell, threads);
+    return;
+  }
+  std::vector<std::size_t> cell_of(n);
+  team_for(n, [&](std::size_t k) { cell_of[k] = cell_index(p, index(k)); });
+  cell_start_.assign(ncell + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of[i] + 1];
   if (spare)
     for (std::size_t c = 1; c <= ncell; ++c) cell_start_[c] += 2 + cell_start_[c] / 2;
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   order_.assign(cell_start_[ncell], 0);
   cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cell_of[k]]++] = index(k);
-  slot_.clear();
-  cell_of_.clear();
   if (spare) {
     std::size_t top = 0;
     for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
@@ -157,6 +159,86 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
         cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
       }
   }
+}
+
+// The counting sort of build() by a team, in the order of the serial one:
+// thread t counts its static share of the particles per cell; the cells are
+// then split between the threads, each of which sizes its cells, and after
+// the prefix sum of those blocks places its cells and, in each, every
+// thread's first slot (thread 0's particles first, as they come first in
+// the serial pass); each thread then writes its share's particles. No pass
+// over N or over the cells is serial.
+void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size_t>* subset, std::size_t ncell,
+                                 std::size_t threads) {
+  const std::size_t n = subset ? subset->size() : p.size();
+  auto index = [&](std::size_t k) { return subset ? (*subset)[k] : k; };
+  const bool spare = spare_;
+  thread_local std::vector<std::size_t> cell_of, count, block;
+  cell_of.resize(n);
+  count.resize(threads * ncell);
+  block.assign(threads + 1, 0);
+  cell_start_.resize(ncell + 1);
+  cell_end_.resize(ncell);
+  std::size_t top = 0;
+  std::vector<std::size_t>& order = order_;
+  // (thread_local: the team's threads name the calling thread's vectors.)
+  std::size_t* const cof = cell_of.data();
+  std::size_t* const cnt = count.data();
+  std::size_t* const blk = block.data();
+#pragma omp parallel num_threads(static_cast<int>(threads)) reduction(max : top)
+  {
+    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
+    const std::size_t c_lo = ncell * t / T, c_hi = ncell * (t + 1) / T;
+    std::size_t* const mine = cnt + t * ncell;
+    std::fill(mine, mine + ncell, std::size_t{0});
+    for (std::size_t k = lo; k < hi; ++k) {
+      const std::size_t i = index(k);
+      cof[k] = cell_index(p, i);
+      ++mine[cof[k]];
+      top = std::max(top, i + 1);
+    }
+#pragma omp barrier
+    // The room of each of my cells (its count, and the spare room), summed.
+    std::size_t room = 0;
+    for (std::size_t c = c_lo; c < c_hi; ++c) {
+      std::size_t total = 0;
+      for (std::size_t u = 0; u < T; ++u) total += cnt[u * ncell + c];
+      cell_end_[c] = total;
+      room += spare ? total + 2 + total / 2 : total;
+    }
+    blk[t + 1] = room;
+#pragma omp barrier
+    std::size_t at = 0;
+    for (std::size_t u = 0; u < t; ++u) at += blk[u + 1];
+    for (std::size_t c = c_lo; c < c_hi; ++c) {
+      const std::size_t total = cell_end_[c];
+      cell_start_[c] = at;
+      std::size_t slot = at;
+      for (std::size_t u = 0; u < T; ++u) {
+        const std::size_t m = cnt[u * ncell + c];
+        cnt[u * ncell + c] = slot;
+        slot += m;
+      }
+      cell_end_[c] = at + total;
+      at += spare ? total + 2 + total / 2 : total;
+    }
+    if (t + 1 == T) cell_start_[ncell] = at;
+#pragma omp barrier
+#pragma omp single
+    order.assign(cell_start_[ncell], 0);
+    for (std::size_t k = lo; k < hi; ++k) order[mine[cof[k]]++] = index(k);
+  }
+  if (!spare) return;
+  slot_.assign(top, 0);
+  cell_of_.assign(top, 0);
+#pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
+  for (std::size_t c = 0; c < ncell; ++c)
+    for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
+      slot_[order_[s]] = s;
+      cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
+    }
 }
 
 bool NeighbourGrid::rebin(std::size_t j, double x, double y, double z) {

@@ -364,13 +364,15 @@ void Simulation::drift(double dt) {
 }
 
 void Simulation::wrap_periodic() {
-  const std::size_t n = p_.size();
-  for (int k = 0; k < 3; ++k) {
-    if (!domain_.periodic[k]) continue;
-    auto& c = k == 0 ? p_.x : k == 1 ? p_.y : p_.z;
-    const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
-    for (std::size_t i = 0; i < n; ++i) c[i] -= len * std::floor((c[i] - lo) / len);
-  }
+  if (!domain_.periodic[0] && !domain_.periodic[1] && !domain_.periodic[2]) return;
+  double* c[3] = {p_.x.data(), p_.y.data(), p_.z.data()};
+  team_for(p_.size(), [&](std::size_t i) {
+    for (int k = 0; k < 3; ++k)
+      if (domain_.periodic[k]) {
+        const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
+        c[k][i] -= len * std::floor((c[k][i] - lo) / len);
+      }
+  });
 }
 
 void Simulation::advance_to(double t) {

@@ -9,6 +9,8 @@
 #include <set>
 #include <vector>
 
+#include <omp.h>
+
 #include "sphdisc/kernel.hpp"
 #include "sphdisc/neighbours.hpp"
 
@@ -189,4 +191,69 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
       for (std::size_t j : brute_force(p, d, i, radius)) ASSERT_TRUE(around.count(j)) << i << " " << j;
     }
   }
+}
+
+// The counting sort on a team (grids of thousands of particles) against the definition of
+// the serial one: every particle in the cell that holds it, the cells in index order with
+// each cell's particles in ascending index (a stable sort), each cell's room (its count, and
+// with a margin its spare room 2 + count / 2); and bit for bit the grid of one thread, with
+// 2 and 3 threads, for all particles, a subset and a margin (then also after the same moves
+// into other cells).
+TEST(NeighbourGrid, SortOnATeamIsTheStableSerialSort) {
+  const int before = omp_get_max_threads();
+  for (const bool periodic : {false, true})
+    for (const int variant : {0, 1, 2}) {  // all particles; every third; with a margin
+      Domain d;
+      for (int k = 0; k < 3; ++k) d.periodic[k] = periodic;
+      std::mt19937 rng(periodic ? 21 : 22);
+      Particles p = random_particles(d, 20000, rng);
+      std::vector<std::size_t> subset;
+      for (std::size_t i = 0; i < p.size(); i += 3) subset.push_back(i);
+      const std::vector<std::size_t>* which = variant == 1 ? &subset : nullptr;
+      const double radius = 0.1, margin = variant == 2 ? 0.02 : 0.0;
+      std::vector<NeighbourGrid> grids;
+      for (const int threads : {1, 2, 3}) {
+        omp_set_num_threads(threads);
+        grids.emplace_back();
+        grids.back().build(p, radius, d, which, margin);
+      }
+      omp_set_num_threads(before);
+      const NeighbourGrid& g = grids[0];
+      // The definition, from the one-thread grid.
+      std::vector<std::size_t> binned = which ? subset : std::vector<std::size_t>(p.size());
+      if (!which)
+        for (std::size_t i = 0; i < p.size(); ++i) binned[i] = i;
+      std::vector<char> seen(p.size(), 0);
+      std::size_t at = 0;
+      for (std::size_t c = 0; c < g.cell_count(); ++c) {
+        ASSERT_EQ(g.cell_begin(c), at);
+        const std::size_t count = g.cell_end(c) - g.cell_begin(c);
+        for (std::size_t s = g.cell_begin(c); s < g.cell_end(c); ++s) {
+          const std::size_t i = g.cell_order()[s];
+          ASSERT_FALSE(seen[i]);
+          seen[i] = 1;
+          if (s > g.cell_begin(c)) ASSERT_LT(g.cell_order()[s - 1], i);
+          std::size_t own = g.cell_count();
+          g.for_each_cell_around(p.x[i], p.y[i], p.z[i], 0, [&](std::size_t cell) { own = cell; });
+          ASSERT_EQ(own, c) << "particle " << i;
+        }
+        at += margin > 0 ? count + 2 + count / 2 : count;
+      }
+      for (std::size_t i : binned) ASSERT_TRUE(seen[i]);
+      ASSERT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(binned.size()));
+      // The same moves rebinned in each grid (the slots the sort wrote) leave them equal.
+      if (margin > 0)
+        for (std::size_t i = 0; i < p.size(); i += 5) {
+          const double x = p.x[i] + 0.015, y = p.y[i] - 0.01;
+          bool moved[3];
+          for (int t = 0; t < 3; ++t) moved[t] = grids[t].rebin(i, x, y, p.z[i]);
+          ASSERT_TRUE(moved[1] == moved[0] && moved[2] == moved[0]);
+        }
+      for (int t = 1; t < 3; ++t) {
+        ASSERT_EQ(grids[t].cell_count(), g.cell_count());
+        ASSERT_EQ(grids[t].cell_order(), g.cell_order()) << t + 1 << " threads";
+        for (std::size_t c = 0; c < g.cell_count(); ++c)
+          ASSERT_TRUE(grids[t].cell_begin(c) == g.cell_begin(c) && grids[t].cell_end(c) == g.cell_end(c));
+      }
+    }
 }

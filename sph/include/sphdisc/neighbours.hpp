@@ -183,6 +183,16 @@ class NeighbourGrid {
     }
     return c;
   }
+  std::size_t cell_index(const Particles& p, std::size_t i) const {
+    return (static_cast<std::size_t>(cell_coord(2, p.z[i])) * n_[1] + cell_coord(1, p.y[i])) * n_[0] +
+           cell_coord(0, p.x[i]);
+  }
+  // build()'s counting sort on a team of `threads` (the serial one's order).
+  void sort_on_team(const Particles& p, const std::vector<std::size_t>* subset, std::size_t ncell,
+                    std::size_t threads);
+  // Grids of fewer particles are sorted on one thread (a region costs
+  // microseconds, the sort a few nanoseconds per particle).
+  static constexpr std::size_t kSortTeamFrom = 4096;
 
   double radius_ = 0, radius_sq_ = 0, margin_ = 0;
   double slack_ = 0;  // how far beyond its radius a search reaches (margin_ or less, set_moved)
