@@ -173,23 +173,27 @@ template <class S>
 void density_pass(Particles& p, const typename S::Search& search, const S& s, const HydroConfig& c,
                   const ActiveSet* active, HydroFloors& floors) {
   const std::size_t n = active ? active->size() : p.size();
-  std::uint64_t n_omega = 0, n_hmax = 0, n_hmin = 0;
-  auto one = [&](std::size_t k, FloorCounts counts) {
-    const std::size_t i = active ? (*active)[k] : k;
-    const double rho = solve_density(s, p, search, c, i, counts);
-    p.density[i] = rho;
-    p.pressure[i] = (c.gamma - 1.0) * rho * p.internal_energy[i];
-    p.sound_speed[i] = std::sqrt(c.gamma * p.pressure[i] / rho);
+  // Each thread's counts on its own cache line, summed after the loop (exact in any order).
+  struct alignas(64) Counts {
+    std::uint64_t omega = 0, h_max = 0, h_min = 0;
   };
-  if (!team_runs(n)) {
-    for (std::size_t k = 0; k < n; ++k) one(k, FloorCounts{n_omega, n_hmax, n_hmin});
-  } else {
-#pragma omp parallel for schedule(dynamic, S::kChunk) reduction(+ : n_omega, n_hmax, n_hmin)
-    for (std::size_t k = 0; k < n; ++k) one(k, FloorCounts{n_omega, n_hmax, n_hmin});
+  std::vector<Counts> counts(static_cast<std::size_t>(omp_get_max_threads()));
+  team_for(
+      n,
+      [&](std::size_t k) {
+        Counts& t = counts[static_cast<std::size_t>(omp_get_thread_num())];
+        const std::size_t i = active ? (*active)[k] : k;
+        const double rho = solve_density(s, p, search, c, i, FloorCounts{t.omega, t.h_max, t.h_min});
+        p.density[i] = rho;
+        p.pressure[i] = (c.gamma - 1.0) * rho * p.internal_energy[i];
+        p.sound_speed[i] = std::sqrt(c.gamma * p.pressure[i] / rho);
+      },
+      S::kChunk);
+  for (const Counts& t : counts) {
+    floors.omega_floor += t.omega;
+    floors.h_max += t.h_max;
+    floors.h_min += t.h_min;
   }
-  floors.omega_floor += n_omega;
-  floors.h_max += n_hmax;
-  floors.h_min += n_hmin;
 }
 
 #define SPHDISC_DENSITY_PASS(S)                                                                          \

@@ -52,7 +52,9 @@ struct FixedH {
   using KernelType = K;
   using Search = ListedGrid;
   using Pair = SymmetricPair;
-  static constexpr int kChunk = 256;  // OpenMP dynamic chunk of the particle loops
+  // The particle loops' chunk (team_for): what a thread that finished its own
+  // share takes from another's at a time, and the loops' end imbalance.
+  static constexpr int kChunk = 64;
 
   Kernel<K> W;
   double xi;
@@ -131,7 +133,7 @@ struct AdaptiveH {
   using KernelType = K;
   using Search = ListedLevels;
   using Pair = GradHPair;
-  static constexpr int kChunk = 64;
+  static constexpr int kChunk = 16;
 
   KernelOfH<K> W;
   double xi_factor;

@@ -8,15 +8,52 @@
 // iterations and their order are those of one thread either way.
 #include <omp.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 namespace sphdisc {
 
 inline bool team_runs(std::size_t n, std::size_t from = 2) { return n >= from && omp_get_max_threads() > 1; }
 
+namespace team_detail {
+// One thread's share of an owned loop: its chunks [front, back), claimed from
+// the front by the owner and from the back by a thread that ran out of its
+// own, packed in one word so that one compare-and-swap claims a chunk.
+struct alignas(64) Share {
+  std::atomic<std::uint64_t> ends{0};
+};
+inline std::uint64_t pack(std::uint32_t front, std::uint32_t back) {
+  return static_cast<std::uint64_t>(front) << 32 | back;
+}
+// The next chunk of `s` from its front (owner) or back (thief); false when none is left.
+inline bool claim(Share& s, bool owner, std::uint32_t& chunk) {
+  std::uint64_t e = s.ends.load(std::memory_order_relaxed);
+  for (;;) {
+    const std::uint32_t front = static_cast<std::uint32_t>(e >> 32), back = static_cast<std::uint32_t>(e);
+    if (front >= back) return false;
+    const std::uint64_t next = owner ? pack(front + 1, back) : pack(front, back - 1);
+    if (s.ends.compare_exchange_weak(e, next, std::memory_order_relaxed)) {
+      chunk = owner ? front : back - 1;
+      return true;
+    }
+  }
+}
+}  // namespace team_detail
+
 // f(k) for k in [0, n): inline where team_runs says so, else one parallel
-// loop, split statically (chunk == 0) or handed out in chunks of `chunk`
-// (passes whose per-item cost varies, as a particle's neighbour count does).
+// loop, split statically (chunk == 0) or into owned shares (chunk > 0, for
+// passes whose per-item cost varies, as a particle's neighbour count does).
+// An owned loop gives thread t the t-th of T equal contiguous parts (about the part
+// a static split gives it: the drift's, the kicks'), so that a particle's
+// fields and lists stay in the cache of the core that wrote them pass after
+// pass; a thread done with its part takes chunks of `chunk` items from the
+// far end of another's (the balance of a dynamic schedule where costs differ
+// or a core is taken by another process). A dynamic schedule hands chunks out
+// in turn, and each pass then reads about half of what the previous one wrote
+// from the other core's cache, a cache line at a time.
 // No result may depend on which thread runs k.
 template <class F>
 void team_for(std::size_t n, F&& f, std::size_t chunk = 0, std::size_t from = 2) {
@@ -26,8 +63,29 @@ void team_for(std::size_t n, F&& f, std::size_t chunk = 0, std::size_t from = 2)
 #pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < n; ++k) f(k);
   } else {
-#pragma omp parallel for schedule(dynamic, chunk)
-    for (std::size_t k = 0; k < n; ++k) f(k);
+    const std::size_t threads = static_cast<std::size_t>(omp_get_max_threads());
+    std::vector<team_detail::Share> shares(threads);
+    std::vector<std::size_t> begin(threads + 1);
+    // Chunk c of share t covers [begin[t] + c chunk, min(begin[t + 1], ...)).
+    for (std::size_t t = 0; t <= threads; ++t) begin[t] = n * t / threads;
+    for (std::size_t t = 0; t < threads; ++t)
+      shares[t].ends.store(team_detail::pack(0, static_cast<std::uint32_t>((begin[t + 1] - begin[t] + chunk - 1) / chunk)),
+                           std::memory_order_relaxed);
+#pragma omp parallel num_threads(static_cast<int>(threads))
+    {
+      const std::size_t me = static_cast<std::size_t>(omp_get_thread_num());
+      // A smaller team than asked for (nested, or the runtime's limits): the
+      // shares of the missing threads are taken as others'.
+      for (std::size_t o = 0; o < threads; ++o) {
+        const std::size_t t = (me + o) % threads;
+        const bool owner = o == 0 && me < threads;
+        std::uint32_t c;
+        while (team_detail::claim(shares[t], owner, c)) {
+          const std::size_t b = begin[t] + c * chunk, e = std::min(begin[t + 1], b + chunk);
+          for (std::size_t k = b; k < e; ++k) f(k);
+        }
+      }
+    }
   }
 }
 
