@@ -177,15 +177,20 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   b.zb.resize(n);
   std::uint64_t count[kLevels] = {};
   double fastest[kLevels] = {};
-#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
-  for (std::size_t i = 0; i < n; ++i) {
+  auto bin = [&](std::size_t i, std::uint64_t* c, double* v) {
     b.xb[i] = p.x[i];
     b.yb[i] = p.y[i];
     b.zb[i] = p.z[i];
     const int L = b.level[i];
-    if (b.gone[i] || L < 0) continue;
-    ++count[L];
-    fastest[L] = std::max(fastest[L], speed(p, i));
+    if (b.gone[i] || L < 0) return;
+    ++c[L];
+    v[L] = std::max(v[L], speed(p, i));
+  };
+  if (team_runs(n)) {  // a region costs its futex call even for a team of one (team.hpp)
+#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
+    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
   }
   std::copy(count, count + kLevels, b.count);
   std::copy(fastest, fastest + kLevels, b.speed);

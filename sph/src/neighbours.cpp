@@ -86,27 +86,38 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   dim_ = d.dimensions;
   const std::size_t n = subset ? subset->size() : p.size();
   auto index = [&](std::size_t k) { return subset ? (*subset)[k] : k; };
-  const std::vector<double>* pos[3] = {&p.x, &p.y, &p.z};
   double lo[3], hi[3];
+  bool measure[3];
   for (int k = 0; k < 3; ++k) {
     periodic_[k] = d.periodic[k] && k < dim_;
-    if (periodic_[k]) {
-      lo[k] = d.box_min[k];
-      hi[k] = d.box_max[k];
-    } else if (bounds) {
-      lo[k] = bounds->lo[k];
-      hi[k] = bounds->hi[k];
+    measure[k] = !periodic_[k] && !bounds;
+    lo[k] = periodic_[k] ? d.box_min[k] : bounds ? bounds->lo[k] : std::numeric_limits<double>::max();
+    hi[k] = periodic_[k] ? d.box_max[k] : bounds ? bounds->hi[k] : -std::numeric_limits<double>::max();
+  }
+  if (measure[0] || measure[1] || measure[2]) {
+    // The particles' bounds along the open axes, all in one pass (a min and
+    // a max: exact in any order), on the team only for many particles.
+    double a[3] = {lo[0], lo[1], lo[2]}, b[3] = {hi[0], hi[1], hi[2]};
+    auto bound = [&](std::size_t k, double* mins, double* maxs) {
+      const std::size_t i = index(k);
+      const double r[3] = {p.x[i], p.y[i], p.z[i]};
+      for (int c = 0; c < 3; ++c)
+        if (measure[c]) {
+          mins[c] = std::min(mins[c], r[c]);
+          maxs[c] = std::max(maxs[c], r[c]);
+        }
+    };
+    if (team_runs(n, kSortTeamFrom)) {
+#pragma omp parallel for schedule(static) reduction(min : a[:3]) reduction(max : b[:3])
+      for (std::size_t k = 0; k < n; ++k) bound(k, a, b);
     } else {
-      double a = std::numeric_limits<double>::max(), b = -a;
-#pragma omp parallel for reduction(min : a) reduction(max : b)
-      for (std::size_t i = 0; i < n; ++i) {
-        a = std::min(a, (*pos[k])[index(i)]);
-        b = std::max(b, (*pos[k])[index(i)]);
-      }
-      if (n == 0) a = b = 0;
-      lo[k] = a;
-      hi[k] = b;
+      for (std::size_t k = 0; k < n; ++k) bound(k, a, b);
     }
+    for (int k = 0; k < 3; ++k)
+      if (measure[k]) {
+        lo[k] = n ? a[k] : 0.0;
+        hi[k] = n ? b[k] : 0.0;
+      }
   }
   const std::size_t count = bounds ? bounds->n : n;
   divisions_ = margin > 0 ? 1 : cell_divisions(lo, hi, count, radius + margin, d);
