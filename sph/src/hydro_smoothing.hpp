@@ -133,7 +133,7 @@ struct AdaptiveH {
   using KernelType = K;
   using Search = ListedLevels;
   using Pair = GradHPair;
-  static constexpr int kChunk = 16;
+  static constexpr int kChunk = 64;  // (team_for, as FixedH's)
 
   KernelOfH<K> W;
   double xi_factor;
