@@ -396,6 +396,8 @@ double Simulation::step_block(double t_stop) {
     p.permute(grid_.cell_order());
   }
   const bool limiter = scene_.step_limiter;
+  // The force passes push only the signals that wake (wake_up's test).
+  if (limiter) hydro_.set_limiter_clock(tick_dt, static_cast<double>(kLimiterRatio));
   // Fixed h: substeps touch only the particles they move (top of this file).
   const bool local = !hydro_.adaptive_h();
   // The particles whose velocities and positions an active particle's forces

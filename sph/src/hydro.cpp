@@ -72,11 +72,21 @@ void compose_kernel(const HydroConfig& c, Hydro::DensityPassOn<Search>& density,
 
 }  // namespace
 
-Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
+Hydro::Hydro(const HydroConfig& c) : cfg_(c) { compose_passes(); }
+
+void Hydro::compose_passes() {
+  const HydroConfig& c = cfg_;
   if (c.adaptive_h)
     compose_kernel<AdaptiveH>(c, adaptive_density_, adaptive_gradient_, adaptive_force_, adaptive_viscous_gradient_,
                               adaptive_viscous_force_);
   else compose_kernel<FixedH>(c, density_pass_, gradient_pass_, force_pass_, viscous_gradient_, viscous_force_);
+}
+
+void Hydro::set_limiter_clock(double tick, double ratio) {
+  if (tick == cfg_.limiter_tick && ratio == cfg_.limiter_ratio) return;
+  cfg_.limiter_tick = tick;
+  cfg_.limiter_ratio = ratio;
+  compose_passes();  // they hold the configuration by value
 }
 
 std::vector<SharedField> Hydro::density_fields(Particles& p) const {

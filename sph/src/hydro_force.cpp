@@ -82,6 +82,8 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       gh[kBlock], gomega[kBlock];
   alignas(64) double tax[kBlock], tay[kBlock], taz[kBlock], tdu[kBlock], theat[kBlock], traise[kBlock],
       tdt[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
+  alignas(64) double glen[kBlock], twake[kBlock];  // the limiter's: neighbour step lengths, pushes
+  const std::uint64_t* tlen = p.tick_length.data();
   // The sums in locals (in `sums` the compiler keeps them in memory, a
   // store and a reload per pair).
   double ax = sums.ax, ay = sums.ay, az = sums.az, du = sums.du, heat = sums.heat, vmax = vsig_max;
@@ -130,9 +132,22 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       if constexpr (Terms::kDissipation) heat += theat[k];
       vmax = std::max(vmax, traise[k]);
     }
-    if (Terms::kPressure && c.limiter)
+    if (Terms::kPressure && c.limiter) {
+      // LimiterGather::visit_dt a block at a time: the neighbours' step
+      // lengths gathered (exact in a double: at most 2^30 ticks), the
+      // shortest and the wake test without branches, then the few pushes.
+      const double tick = lim.tick, ratio = lim.ratio;
+      double shortest = HUGE_VAL;
+      for (std::size_t k = 0; k < m; ++k) glen[k] = static_cast<double>(tlen[jj[k]]);
+      for (std::size_t k = 0; k < m; ++k) {
+        const bool ok = tok[k] != 0.0;
+        shortest = std::min(shortest, ok && glen[k] > 0 ? glen[k] : HUGE_VAL);
+        twake[k] = ok && glen[k] * tick > ratio * tdt[k] ? 1.0 : 0.0;
+      }
+      if (shortest < HUGE_VAL) lim.shortest = std::min(lim.shortest, static_cast<std::uint64_t>(shortest));
       for (std::size_t k = 0; k < m; ++k)
-        if (tok[k] != 0.0) lim.visit_dt(p, jj[k], tdt[k]);
+        if (twake[k] != 0.0) LimiterGather::push(p, jj[k], tdt[k]);
+    }
   }
   sums.ax = ax;
   sums.ay = ay;
@@ -163,7 +178,7 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
       Si[0] = vs.sxx[i]; Si[1] = vs.syy[i]; Si[2] = vs.szz[i];
       Si[3] = vs.sxy[i]; Si[4] = vs.sxz[i]; Si[5] = vs.syz[i];
     }
-    LimiterGather lim;
+    LimiterGather lim{c.limiter_tick, c.limiter_ratio};
     // One pair at a time: the pairs not listed, and every pair with the stress term.
     auto one_pair = [&](std::size_t j, double dx, double dy, double dz, double r2) {
       typename S::Pair g;

@@ -39,14 +39,25 @@ struct TermSet {
 // j, the Courant step C h_j / v_sig,ij of the pair (v_sig symmetric in i and j,
 // so it is the step j would choose itself were it active). The push is an
 // atomic minimum: order-independent, hence the same with any thread count.
+// Only a step that wakes j is pushed (its step longer than the limiter's ratio
+// times it, the wake-up's own test, HydroConfig::limiter_tick): the minimum of
+// the pushes then wakes j exactly when the minimum of all would, and the pairs
+// that cannot wake j (nearly all) leave j's dt_signal unread.
 struct LimiterGather {
+  double tick = HUGE_VAL, ratio = 4;  // HydroConfig::limiter_tick, limiter_ratio
   std::uint64_t shortest = std::numeric_limits<std::uint64_t>::max();
   void visit(Particles& p, std::size_t j, double courant_h_j, double v_sig) {
     visit_dt(p, j, courant_h_j / v_sig);
   }
-  // The same with dt = C h_j / v_sig already evaluated (a block of pairs at once).
+  // The same with dt = C h_j / v_sig already evaluated.
   void visit_dt(Particles& p, std::size_t j, double dt) {
-    if (p.tick_length[j] > 0) shortest = std::min(shortest, p.tick_length[j]);
+    const std::uint64_t len = p.tick_length[j];
+    if (len > 0) shortest = std::min(shortest, len);
+    if (wakes(static_cast<double>(len), dt)) push(p, j, dt);
+  }
+  // Whether a pair step dt wakes a neighbour on a step of `len` ticks.
+  bool wakes(double len, double dt) const { return len * tick > ratio * dt; }
+  static void push(Particles& p, std::size_t j, double dt) {
     std::atomic_ref<double> target(p.dt_signal[j]);
     double cur = target.load(std::memory_order_relaxed);
     while (dt < cur && !target.compare_exchange_weak(cur, dt, std::memory_order_relaxed)) {

@@ -67,6 +67,11 @@ struct HydroConfig {
   // every neighbour the Courant step its pair signal speed asks for
   // (p.dt_signal, a minimum), for Simulation::step_block.
   bool limiter = false;
+  // The block hierarchy's tick (time units) and the limiter's wake ratio, set
+  // by Hydro::set_limiter_clock for each big step: a pair pushes its Courant
+  // step dt into neighbour j only where tick_length_j limiter_tick >
+  // limiter_ratio dt, the wake-up's test. Infinite: every pair pushes.
+  double limiter_tick = HUGE_VAL, limiter_ratio = 4;
   // The per-particle dissipation rate (p.heating, snapshot DissipationRate):
   // summed by the force passes only where the scene asks for it.
   bool dissipation_rate = false;
@@ -172,6 +177,9 @@ class Hydro {
   void record_viscous_lists(const Particles& p, const NeighbourGrid& grid, const HydroShare* share = nullptr);
   void forget_viscous_lists(const Particles& p);
   const HydroConfig& config() const { return cfg_; }
+  // HydroConfig::limiter_tick and limiter_ratio from now on (the passes
+  // composed again where they change: once per run at a fixed big step).
+  void set_limiter_clock(double tick, double ratio);
   const ViscousState& viscous() const { return visc_; }
   // The floors that bound in the last compute() or compute_density().
   const HydroFloors& floors() const { return floors_; }
@@ -190,6 +198,7 @@ class Hydro {
   using PassOn = std::function<void(Particles&, const Search&, ViscousState&, const ActiveSet*)>;
 
  private:
+  void compose_passes();  // the passes of cfg_
   // The fields each pass writes of the particles it runs on (density_pass,
   // store_forces, store_stress, store_viscous_rates): what a share sends.
   std::vector<SharedField> density_fields(Particles& p) const;
