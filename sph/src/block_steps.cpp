@@ -194,6 +194,8 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   ++b.rebuilds;
   b.cell_mark.assign(grid_.cell_count(), 0);
   b.mark = 0;
+  b.centre_mark.assign(grid_.cell_count(), 0);
+  b.centre = 0;
   // The cells whose particles an injector's test can see: those around it
   // (the test radius h is within the support).
   b.injector_cells.clear();
@@ -556,14 +558,24 @@ double Simulation::step_block(double t_stop) {
         std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
         b.mark = 1;
       }
+      if (++b.centre == 0) {
+        std::fill(b.centre_mark.begin(), b.centre_mark.end(), 0u);
+        b.centre = 1;
+      }
       b.cells.clear();
-      for (std::size_t i : ending)
+      for (std::size_t i : ending) {
+        // The ending particles in one cell have the same cells around: the
+        // first adds them (the same cells in the same order as each would).
+        const std::size_t at = grid_.cell_at(p.x[i], p.y[i], p.z[i]);
+        if (b.centre_mark[at] == b.centre) continue;
+        b.centre_mark[at] = b.centre;
         grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
           if (b.cell_mark[c] != b.mark) {
             b.cell_mark[c] = b.mark;
             b.cells.push_back(c);
           }
         });
+      }
       b.touched.clear();
       const auto& order = grid_.cell_order();
       for (std::size_t c : b.cells)

@@ -160,7 +160,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
 }
 
 bool NeighbourGrid::rebin(std::size_t j, double x, double y, double z) {
-  const std::size_t to = (static_cast<std::size_t>(cell_coord(2, z)) * n_[1] + cell_coord(1, y)) * n_[0] + cell_coord(0, x);
+  const std::size_t to = cell_at(x, y, z);
   const std::size_t from = cell_of_[j];
   if (to == from) return true;
   if (cell_end_[to] == cell_start_[to + 1]) return false;

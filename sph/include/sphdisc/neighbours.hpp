@@ -104,6 +104,11 @@ class NeighbourGrid {
   // test: the cheaper loop where the cells are a reach wide).
   template <class F>
   void for_each_cell_around(double x, double y, double z, int rings, F&& f) const;
+  // The cell holding (x, y, z) (clamped to the grid along non-periodic axes):
+  // points in one cell have the same for_each_cell_around.
+  std::size_t cell_at(double x, double y, double z) const {
+    return (static_cast<std::size_t>(cell_coord(2, z)) * n_[1] + cell_coord(1, y)) * n_[0] + cell_coord(0, x);
+  }
   // The particles binned in a cell: cell_order()[cell_begin(c) .. cell_end(c)).
   std::size_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
   std::size_t cell_end(std::size_t cell) const { return cell_end_[cell]; }

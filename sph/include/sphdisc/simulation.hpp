@@ -124,6 +124,10 @@ struct SubstepState {
   bool any_gone = false;
   std::vector<std::uint32_t> cell_mark;
   std::uint32_t mark = 0;
+  // The cells whose surroundings a substep's touched set already holds
+  // (stamped with `centre`).
+  std::vector<std::uint32_t> centre_mark;
+  std::uint32_t centre = 0;
   std::vector<std::size_t> cells, touched, injector_cells;
   std::uint64_t rebuilds = 0;      // grid builds within big steps, since the Simulation was made
 };
