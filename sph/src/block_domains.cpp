@@ -72,10 +72,7 @@ void Simulation::import_ghosts(std::uint64_t now, double tick_dt, int rings) {
   const auto& order = grid_.cell_order();
   for (int r = 0; r < dd_->size(); ++r) {
     if (r == me) continue;
-    if (++b.mark == 0) {  // a new destination: the cells marked afresh
-      std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
-      b.mark = 1;
-    }
+    next_stamp(b.cell_mark, b.mark);  // a new destination: the cells marked afresh
     const std::vector<double>& at = dd_->active_at(r);
     for (std::size_t k = 0; k < at.size(); k += 3)
       grid_.for_each_cell_around(at[k], at[k + 1], at[k + 2], rings, [&](std::size_t c) {

@@ -192,15 +192,14 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   b.shifted = 0;
   b.built = now;
   ++b.rebuilds;
-  b.cell_mark.assign(grid_.cell_count(), 0);
-  b.mark = 0;
-  b.centre_mark.assign(grid_.cell_count(), 0);
-  b.centre = 0;
+  // The new grid's cells need no clearing of their marks (next_stamp).
+  b.cell_mark.resize(grid_.cell_count(), 0);
+  b.centre_mark.resize(grid_.cell_count(), 0);
   // The cells whose particles an injector's test can see: those around it
   // (the test radius h is within the support).
   b.injector_cells.clear();
   if (!injectors_.empty()) {
-    ++b.mark;
+    next_stamp(b.cell_mark, b.mark);
     for (const Injector& inj : injectors_)
       grid_.for_each_cell_around(inj.position.x(), inj.position.y(), inj.position.z(), 1, [&](std::size_t c) {
         if (b.cell_mark[c] != b.mark) {
@@ -554,14 +553,8 @@ double Simulation::step_block(double t_stop) {
     // ending ones.
     const std::vector<std::size_t>* touched = nullptr;
     if (local) {
-      if (++b.mark == 0) {
-        std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
-        b.mark = 1;
-      }
-      if (++b.centre == 0) {
-        std::fill(b.centre_mark.begin(), b.centre_mark.end(), 0u);
-        b.centre = 1;
-      }
+      next_stamp(b.cell_mark, b.mark);
+      next_stamp(b.centre_mark, b.centre);
       b.cells.clear();
       for (std::size_t i : ending) {
         // The ending particles in one cell have the same cells around: the

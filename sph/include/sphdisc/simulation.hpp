@@ -1,6 +1,7 @@
 #pragma once
 // A run: particles, the hydro composed for the scene, the external frame, the
 // boundaries and a second-order kick-drift-kick leapfrog.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -110,6 +111,16 @@ enum class Spread { kThisProcess, kAllProcesses };
 // Block steps: what the substeps of one big step keep between them
 // (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
 // taken between big steps, need none of it.
+// A fresh stamp for a set of marks (one per grid cell): stamps only grow, so
+// no mark holds it yet, and the marks are cleared only when the counter wraps.
+inline std::uint32_t next_stamp(std::vector<std::uint32_t>& marks, std::uint32_t& stamp) {
+  if (++stamp == 0) {
+    std::fill(marks.begin(), marks.end(), 0u);
+    stamp = 1;
+  }
+  return stamp;
+}
+
 struct SubstepState {
   // Each particle's position at the start of its step: its position at any
   // tick of the step is x0 + (tick - start) dt_tick vh, whenever it is asked.
