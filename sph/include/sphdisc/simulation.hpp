@@ -108,9 +108,6 @@ struct DecompositionCounts;
 // process alone (everything else, also under mpirun: ensembles of runs).
 enum class Spread { kThisProcess, kAllProcesses };
 
-// Block steps: what the substeps of one big step keep between them
-// (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
-// taken between big steps, need none of it.
 // A fresh stamp for a set of marks (one per grid cell): stamps only grow, so
 // no mark holds it yet, and the marks are cleared only when the counter wraps.
 inline std::uint32_t next_stamp(std::vector<std::uint32_t>& marks, std::uint32_t& stamp) {
@@ -121,6 +118,9 @@ inline std::uint32_t next_stamp(std::vector<std::uint32_t>& marks, std::uint32_t
   return stamp;
 }
 
+// Block steps: what the substeps of one big step keep between them
+// (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
+// taken between big steps, need none of it.
 struct SubstepState {
   // Each particle's position at the start of its step: its position at any
   // tick of the step is x0 + (tick - start) dt_tick vh, whenever it is asked.
