@@ -177,28 +177,34 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   b.zb.resize(n);
   std::uint64_t count[kLevels] = {};
   double fastest[kLevels] = {};
-#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
-  for (std::size_t i = 0; i < n; ++i) {
+  auto bin = [&](std::size_t i, std::uint64_t* c, double* v) {
     b.xb[i] = p.x[i];
     b.yb[i] = p.y[i];
     b.zb[i] = p.z[i];
     const int L = b.level[i];
-    if (b.gone[i] || L < 0) continue;
-    ++count[L];
-    fastest[L] = std::max(fastest[L], speed(p, i));
+    if (b.gone[i] || L < 0) return;
+    ++c[L];
+    v[L] = std::max(v[L], speed(p, i));
+  };
+  if (team_runs(n)) {  // a region costs its futex call even for a team of one (team.hpp)
+#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
+    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
   }
   std::copy(count, count + kLevels, b.count);
   std::copy(fastest, fastest + kLevels, b.speed);
   b.shifted = 0;
   b.built = now;
   ++b.rebuilds;
-  b.cell_mark.assign(grid_.cell_count(), 0);
-  b.mark = 0;
+  // The new grid's cells need no clearing of their marks (next_stamp).
+  b.cell_mark.resize(grid_.cell_count(), 0);
+  b.centre_mark.resize(grid_.cell_count(), 0);
   // The cells whose particles an injector's test can see: those around it
   // (the test radius h is within the support).
   b.injector_cells.clear();
   if (!injectors_.empty()) {
-    ++b.mark;
+    next_stamp(b.cell_mark, b.mark);
     for (const Injector& inj : injectors_)
       grid_.for_each_cell_around(inj.position.x(), inj.position.y(), inj.position.z(), 1, [&](std::size_t c) {
         if (b.cell_mark[c] != b.mark) {
@@ -396,6 +402,8 @@ double Simulation::step_block(double t_stop) {
     p.permute(grid_.cell_order());
   }
   const bool limiter = scene_.step_limiter;
+  // The force passes push only the signals that wake (wake_up's test).
+  if (limiter) hydro_.set_limiter_clock(tick_dt, static_cast<double>(kLimiterRatio));
   // Fixed h: substeps touch only the particles they move (top of this file).
   const bool local = !hydro_.adaptive_h();
   // The particles whose velocities and positions an active particle's forces
@@ -550,18 +558,22 @@ double Simulation::step_block(double t_stop) {
     // ending ones.
     const std::vector<std::size_t>* touched = nullptr;
     if (local) {
-      if (++b.mark == 0) {
-        std::fill(b.cell_mark.begin(), b.cell_mark.end(), 0u);
-        b.mark = 1;
-      }
+      next_stamp(b.cell_mark, b.mark);
+      next_stamp(b.centre_mark, b.centre);
       b.cells.clear();
-      for (std::size_t i : ending)
+      for (std::size_t i : ending) {
+        // The ending particles in one cell have the same cells around: the
+        // first adds them (the same cells in the same order as each would).
+        const std::size_t at = grid_.cell_at(p.x[i], p.y[i], p.z[i]);
+        if (b.centre_mark[at] == b.centre) continue;
+        b.centre_mark[at] = b.centre;
         grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
           if (b.cell_mark[c] != b.mark) {
             b.cell_mark[c] = b.mark;
             b.cells.push_back(c);
           }
         });
+      }
       b.touched.clear();
       const auto& order = grid_.cell_order();
       for (std::size_t c : b.cells)

@@ -105,6 +105,11 @@ class NeighbourGrid {
   // test: the cheaper loop where the cells are a reach wide).
   template <class F>
   void for_each_cell_around(double x, double y, double z, int rings, F&& f) const;
+  // The cell holding (x, y, z) (clamped to the grid along non-periodic axes):
+  // points in one cell have the same for_each_cell_around.
+  std::size_t cell_at(double x, double y, double z) const {
+    return (static_cast<std::size_t>(cell_coord(2, z)) * n_[1] + cell_coord(1, y)) * n_[0] + cell_coord(0, x);
+  }
   // The particles binned in a cell: cell_order()[cell_begin(c) .. cell_end(c)).
   std::size_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
   std::size_t cell_end(std::size_t cell) const { return cell_end_[cell]; }
@@ -184,6 +189,16 @@ class NeighbourGrid {
     }
     return c;
   }
+  std::size_t cell_index(const Particles& p, std::size_t i) const {
+    return (static_cast<std::size_t>(cell_coord(2, p.z[i])) * n_[1] + cell_coord(1, p.y[i])) * n_[0] +
+           cell_coord(0, p.x[i]);
+  }
+  // build()'s counting sort on a team of `threads` (the serial one's order).
+  void sort_on_team(const Particles& p, const std::vector<std::size_t>* subset, std::size_t ncell,
+                    std::size_t threads);
+  // Grids of fewer particles are sorted on one thread (a region costs
+  // microseconds, the sort a few nanoseconds per particle).
+  static constexpr std::size_t kSortTeamFrom = 4096;
 
   double radius_ = 0, radius_sq_ = 0, margin_ = 0;
   double slack_ = 0;  // how far beyond its radius a search reaches (margin_ or less, set_moved)

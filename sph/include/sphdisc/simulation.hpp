@@ -1,6 +1,7 @@
 #pragma once
 // A run: particles, the hydro composed for the scene, the external frame, the
 // boundaries and a second-order kick-drift-kick leapfrog.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -107,6 +108,16 @@ struct DecompositionCounts;
 // process alone (everything else, also under mpirun: ensembles of runs).
 enum class Spread { kThisProcess, kAllProcesses };
 
+// A fresh stamp for a set of marks (one per grid cell): stamps only grow, so
+// no mark holds it yet, and the marks are cleared only when the counter wraps.
+inline std::uint32_t next_stamp(std::vector<std::uint32_t>& marks, std::uint32_t& stamp) {
+  if (++stamp == 0) {
+    std::fill(marks.begin(), marks.end(), 0u);
+    stamp = 1;
+  }
+  return stamp;
+}
+
 // Block steps: what the substeps of one big step keep between them
 // (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
 // taken between big steps, need none of it.
@@ -124,6 +135,10 @@ struct SubstepState {
   bool any_gone = false;
   std::vector<std::uint32_t> cell_mark;
   std::uint32_t mark = 0;
+  // The cells whose surroundings a substep's touched set already holds
+  // (stamped with `centre`).
+  std::vector<std::uint32_t> centre_mark;
+  std::uint32_t centre = 0;
   std::vector<std::size_t> cells, touched, injector_cells;
   std::uint64_t rebuilds = 0;      // grid builds within big steps, since the Simulation was made
 };
