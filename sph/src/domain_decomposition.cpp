@@ -462,8 +462,9 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   ++since_rebalance_;
   if (!balanced_ || narrow || (counts_.imbalance > kRebalanceAbove && since_rebalance_ >= 5))
     // (Adaptive h: cells a quarter wider than the widest reach, so that h
-    // growing does not make them narrow again at once.)
-    rebalance(p, b, std::max({adaptive ? 1.25 * depth : depth, coarse_.depth, radius}));
+    // growing does not make them narrow again at once; narrower again when
+    // the reach shrinks.)
+    rebalance(p, b, adaptive ? std::max(1.25 * depth, radius) : std::max({depth, coarse_.depth, radius}));
 
   // Migration: each particle to its owner.
   std::vector<std::vector<unsigned char>> out(size_);
@@ -616,7 +617,8 @@ double DomainDecomposition::reach(const Hydro& hydro, double h, std::uint64_t id
     const auto it = std::lower_bound(widen_.begin(), widen_.end(), std::pair{id, 0.0});
     if (it != widen_.end() && it->first == id) factor = std::max(factor, it->second);
   }
-  return hydro.first_gather(h) * factor;
+  // No gather reaches beyond 2 h_max, whatever a widening asks for.
+  return std::min(hydro.first_gather(h) * factor, std::max(hydro.first_gather(h), hydro.widest_gather()));
 }
 
 bool DomainDecomposition::halo_held(Particles& p, const Hydro& hydro) {

@@ -205,9 +205,8 @@ class Hydro {
   // (the h iteration's widest), or where it kept no list (a grid wrapping at
   // that radius, or the iteration's cap) the widest any gather reaches,
   // 2 h_max. A halo that holds every particle within it holds all i read.
-  double gathered_within(std::size_t i) const {
-    return list_.has(i) ? list_.radius(i) : 2.0 * cfg_.h_max * (1 + 1e-12);
-  }
+  double gathered_within(std::size_t i) const { return list_.has(i) ? list_.radius(i) : widest_gather(); }
+  double widest_gather() const { return 2.0 * cfg_.h_max * (1 + 1e-12); }
   // The radius of the density pass's first gather for a particle of this h
   // (1.1 times the support at h clamped to h_min, hydro_density.cpp): while
   // h grows less than a tenth, the only one.
