@@ -212,14 +212,19 @@ TEST(Decomposition, BlockStepCheckpointOfTwoProcessesResumesOnThree) {
 // bounds, count and support). SCENE_AND_ARGS on 1, 2 and 3 processes: the
 // decomposition line names that path, and the outputs are the single
 // process's bit for bit. Returns how many evaluations the 2-process run
-// redid on a deeper halo (an h iteration that gathered beyond its reach).
+// redid on a deeper halo (an h iteration that gathered beyond its reach) and
+// its load imbalance at the end (percent).
 namespace {
-long expect_adaptive_domains_are_the_single_process_run(const std::string& label,
-                                                        const std::vector<std::string>& scene_and_args,
-                                                        std::size_t snapshots) {
+struct AdaptiveRun {
+  long redone = -1;
+  double imbalance = -1;
+};
+AdaptiveRun expect_adaptive_domains_are_the_single_process_run(const std::string& label,
+                                                               const std::vector<std::string>& scene_and_args,
+                                                               std::size_t snapshots) {
   const fs::path logs = scratch(label + "_logs");
   std::vector<fs::path> out;
-  long redone = -1;
+  AdaptiveRun two;
   for (int np : {1, 2, 3}) {
     out.push_back(scratch(label + "_np" + std::to_string(np)));
     std::vector<std::string> args = scene_and_args;
@@ -233,25 +238,32 @@ long expect_adaptive_domains_are_the_single_process_run(const std::string& label
               std::string::npos)
         << r.out;
     EXPECT_NE(at, std::string::npos) << r.out;
-    if (np == 2 && at != std::string::npos) redone = std::atol(r.out.c_str() + at + tag.size());
+    const auto load = r.out.find("load imbalance ", at == std::string::npos ? 0 : at);
+    if (np == 2 && at != std::string::npos) two.redone = std::atol(r.out.c_str() + at + tag.size());
+    if (np == 2 && load != std::string::npos) two.imbalance = std::atof(r.out.c_str() + load + 15);
   }
   expect_same_outputs(out[0], out[1], snapshots);
   expect_same_outputs(out[0], out[2], snapshots);
-  return redone;
+  return two;
 }
 }  // namespace
 
 // The viscous ring (adaptive h, the physical viscosity in the step; 2-D,
 // spacing 0.03: 1595 particles) to t = 2: three passes deep (density,
-// stress, forces), the ring turning through the domain boundaries. Its first evaluation grows h from the scene's 0.018 in
-// the flanks: redone at least once.
+// stress, forces), the ring turning through the domain boundaries. Its
+// first evaluation grows h from the scene's 0.018 in the flanks (to h_max in
+// places): redone at least once. The ring's halves must stay on the two
+// processes (rebalanced above 10%; measured 0.0% at the end): a widening
+// that made the coarse cells as wide as the run put every particle on one
+// process (100%), the answers still bitwise.
 TEST(Decomposition, ViscousRingOnTwoAndThreeProcessesIsTheSingleProcessRun) {
   SKIP_WITHOUT_MPI();
   const std::string scene = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/viscous-ring.toml";
-  EXPECT_GE(expect_adaptive_domains_are_the_single_process_run(
-                "ring", {scene, "--set", "initial.spacing=0.03", "--set", "time.end=2", "--set", "time.snapshots=[1.0]"},
-                2),
-            1);
+  const AdaptiveRun two = expect_adaptive_domains_are_the_single_process_run(
+      "ring", {scene, "--set", "initial.spacing=0.03", "--set", "time.end=2", "--set", "time.snapshots=[1.0]"}, 2);
+  EXPECT_GE(two.redone, 1);
+  EXPECT_GE(two.imbalance, 0.0);
+  EXPECT_LT(two.imbalance, 25.0);
 }
 
 // Sod's tube with adaptive h (1-D, 400 particles to t = 0.2: h from 0.015
@@ -275,7 +287,7 @@ TEST(Decomposition, AdaptiveSodShearAndStreamOnTwoAndThreeProcessesAreTheSingleP
   std::vector<std::string> stream = default_args("");
   stream.erase(stream.begin() + 1, stream.begin() + 6);  // the --out, --quiet and --checkpoint-wall added again
   stream.insert(stream.end(), {"--set", adaptive});
-  EXPECT_GE(expect_adaptive_domains_are_the_single_process_run("adaptive_stream", stream, 2), 1);
+  EXPECT_GE(expect_adaptive_domains_are_the_single_process_run("adaptive_stream", stream, 2).redone, 1);
 }
 
 // The split viscosity ([viscosity] integrator = "rkl2"): each stage of the
