@@ -439,11 +439,25 @@ TEST(Decomposition, KilledProcessEndsTheRunWhichResumesOnAnotherCount) {
                                   "--mca", "mpi_yield_when_idle", "1", "-np", "2", SPHDISC_BINARY, "simulate"};
   cmd.insert(cmd.end(), args.begin(), args.end());
   const auto child = test::spawn(cmd, 1, (logs / "killed").string());
-  std::this_thread::sleep_for(ref_time * 0.6);
+  // Killed as soon as its first checkpoint is in place (written under a
+  // temporary name and renamed whole), whatever the machine's load: a fixed
+  // delay either missed the checkpoint or the run's end under ctest -j2.
+  const auto has_checkpoint = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(run, ec))
+      if (e.path().filename().string().rfind("checkpoint_", 0) == 0 &&
+          e.path().filename().string().find(".tmp.") == std::string::npos)
+        return true;
+    return false;
+  };
+  int rc = 0;
+  const auto started = std::chrono::steady_clock::now();
+  while (!has_checkpoint() && !test::exited(child, &rc) &&
+         std::chrono::steady_clock::now() - started < ref_time * 20 + std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   // Rank 1 (not the writer), by its pid among this mpirun's children.
   const auto ranks = test::ranks_of(child.pid);
-  int rc = 0;
-  if (test::exited(child, &rc) || ranks.size() != 2) GTEST_SKIP() << "the run finished before the kill (machine too fast)";
+  if (test::exited(child, &rc) || ranks.size() != 2) GTEST_SKIP() << "the run finished before its first checkpoint was seen";
   kill(ranks.at(1), SIGKILL);
   const auto killed_at = std::chrono::steady_clock::now();
   while (!test::exited(child, &rc)) {
@@ -463,7 +477,7 @@ TEST(Decomposition, KilledProcessEndsTheRunWhichResumesOnAnotherCount) {
   bool checkpointed = false;
   for (const auto& e : fs::directory_iterator(run))
     checkpointed = checkpointed || e.path().filename().string().rfind("checkpoint_", 0) == 0;
-  if (!checkpointed) GTEST_SKIP() << "killed before the first checkpoint (machine too slow)";
+  ASSERT_TRUE(checkpointed) << "no checkpoint in " << run;
   const auto b = simulate_on(3, {"--resume", run.string(), "--quiet", "--checkpoint-wall", "0"}, logs / "np3");
   ASSERT_EQ(b.rc, 0) << b.err;
   expect_same_outputs(ref, run, 2);
