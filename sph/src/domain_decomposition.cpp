@@ -53,72 +53,67 @@ class CpuTimer {
   double start_;
 };
 
-// Every field travels with a migrated particle and a block substep's ghost.
-constexpr std::size_t kParticleBytes = 0
+// The records a particle travels as, each a list of fields visited in one
+// order at both ends. Every field travels with a migrated particle and a block
+// substep's ghost.
+struct WholeRecord {
+  static constexpr std::size_t bytes = 0
 #define SPHDISC_SIZE(type, name, ...) +sizeof(type)
-    SPHDISC_PARTICLE_FIELDS(SPHDISC_SIZE)
+      SPHDISC_PARTICLE_FIELDS(SPHDISC_SIZE)
 #undef SPHDISC_SIZE
-    ;
-
-void pack(const Particles& p, std::size_t i, std::vector<unsigned char>& out) {
-  const std::size_t at = out.size();
-  out.resize(at + kParticleBytes);
-  unsigned char* o = out.data() + at;
-#define SPHDISC_PACK(type, name, ...)            \
-  std::memcpy(o, &p.name[i], sizeof(type));    \
-  o += sizeof(type);
-  SPHDISC_PARTICLE_FIELDS(SPHDISC_PACK)
-#undef SPHDISC_PACK
-}
-
-// Appends the particles packed in `in`; returns how many.
-std::size_t unpack(const std::vector<unsigned char>& in, Particles& p) {
-  const std::size_t count = in.size() / kParticleBytes, base = p.size();
-  p.resize(base + count);
-  for (std::size_t k = 0; k < count; ++k) {
-    const unsigned char* o = in.data() + k * kParticleBytes;
-#define SPHDISC_UNPACK(type, name, ...)              \
-  std::memcpy(&p.name[base + k], o, sizeof(type)); \
-  o += sizeof(type);
-    SPHDISC_PARTICLE_FIELDS(SPHDISC_UNPACK)
-#undef SPHDISC_UNPACK
+      ;
+  template <class P, class F>
+  static void each(P& p, F&& f) {
+#define SPHDISC_VISIT(type, name, ...) f(p.name);
+    SPHDISC_PARTICLE_FIELDS(SPHDISC_VISIT)
+#undef SPHDISC_VISIT
   }
-  return count;
-}
+};
 
 // A halo copy carries what the passes read of a neighbour before the
 // refreshes bring its density-pass results (and stress): position, velocity,
 // mass, h (the levels bin by it), and the id and key that place it.
 #define SPHDISC_HALO_FIELDS(X) \
   X(x) X(y) X(z) X(vx) X(vy) X(vz) X(mass) X(smoothing_length) X(id) X(order_key)
-constexpr std::size_t kHaloBytes = 0
+struct HaloRecord {
+  static constexpr std::size_t bytes = 0
 #define SPHDISC_HALO_SIZE(name) +sizeof(Particles{}.name[0])
-    SPHDISC_HALO_FIELDS(SPHDISC_HALO_SIZE)
+      SPHDISC_HALO_FIELDS(SPHDISC_HALO_SIZE)
 #undef SPHDISC_HALO_SIZE
-    ;
+      ;
+  template <class P, class F>
+  static void each(P& p, F&& f) {
+#define SPHDISC_VISIT(name) f(p.name);
+    SPHDISC_HALO_FIELDS(SPHDISC_VISIT)
+#undef SPHDISC_VISIT
+  }
+};
+constexpr std::size_t kParticleBytes = WholeRecord::bytes, kHaloBytes = HaloRecord::bytes;
 
-void pack_halo(const Particles& p, std::size_t i, std::vector<unsigned char>& out) {
+// Appends particle i as a Record.
+template <class Record>
+void pack(const Particles& p, std::size_t i, std::vector<unsigned char>& out) {
   const std::size_t at = out.size();
-  out.resize(at + kHaloBytes);
+  out.resize(at + Record::bytes);
   unsigned char* o = out.data() + at;
-#define SPHDISC_HALO_PACK(name)                   \
-  std::memcpy(o, &p.name[i], sizeof(p.name[i])); \
-  o += sizeof(p.name[i]);
-  SPHDISC_HALO_FIELDS(SPHDISC_HALO_PACK)
-#undef SPHDISC_HALO_PACK
+  Record::each(p, [&](const auto& field) {
+    std::memcpy(o, &field[i], sizeof(field[i]));
+    o += sizeof(field[i]);
+  });
 }
 
-// Appends the halo copies packed in `in` (their other fields zero); returns how many.
-std::size_t unpack_halo(const std::vector<unsigned char>& in, Particles& p) {
-  const std::size_t count = in.size() / kHaloBytes, base = p.size();
+// Appends the particles packed in `in` as Records (the fields a Record does
+// not carry zero); returns how many.
+template <class Record>
+std::size_t unpack(const std::vector<unsigned char>& in, Particles& p) {
+  const std::size_t count = in.size() / Record::bytes, base = p.size();
   p.resize(base + count);
   for (std::size_t k = 0; k < count; ++k) {
-    const unsigned char* o = in.data() + k * kHaloBytes;
-#define SPHDISC_HALO_UNPACK(name)                                \
-  std::memcpy(&p.name[base + k], o, sizeof(p.name[base + k])); \
-  o += sizeof(p.name[base + k]);
-    SPHDISC_HALO_FIELDS(SPHDISC_HALO_UNPACK)
-#undef SPHDISC_HALO_UNPACK
+    const unsigned char* o = in.data() + k * Record::bytes;
+    Record::each(p, [&](auto& field) {
+      std::memcpy(&field[base + k], o, sizeof(field[base + k]));
+      o += sizeof(field[base + k]);
+    });
   }
   return count;
 }
@@ -290,7 +285,7 @@ std::vector<unsigned char> DomainDecomposition::exchange_bytes(const std::vector
 void DomainDecomposition::gather_to_root(Particles& p) {
   std::vector<unsigned char> mine;
   mine.reserve(p.size() * kParticleBytes);
-  for (std::size_t i = 0; i < p.size(); ++i) pack(p, i, mine);
+  for (std::size_t i = 0; i < p.size(); ++i) pack<WholeRecord>(p, i, mine);
   int n = static_cast<int>(mine.size());
   std::vector<int> counts(size_), displ(size_, 0);
   ++g_collectives;
@@ -308,7 +303,7 @@ void DomainDecomposition::gather_to_root(Particles& p) {
   MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
   p.resize(0);
   if (rank_ != 0) return;
-  unpack(all, p);
+  unpack<WholeRecord>(all, p);
   const auto perm = order_by_key(p);
   if (!identity(perm)) p.permute(perm);
 }
@@ -473,12 +468,12 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
   for (std::size_t i = 0; i < p.size(); ++i) {
     const int o = owner(p, i);
     if (o == rank_) continue;
-    pack(p, i, out[o]);
+    pack<WholeRecord>(p, i, out[o]);
     keep[i] = 0;
     ++leaving;
   }
   if (leaving) p.compact(keep);
-  counts_.migrated += unpack(exchange_bytes(out), p);
+  counts_.migrated += unpack<WholeRecord>(exchange_bytes(out), p);
   const std::size_t owned = p.size();
 
   // Halo: copies of the owned particles within `depth` of a coarse cell of
@@ -559,12 +554,12 @@ void DomainDecomposition::exchange(Particles& p, double radius, int layers, bool
           if (o != rank_ && std::find(to.begin(), to.end(), o) == to.end()) to.push_back(o);
         }
     for (int o : to) {
-      pack_halo(p, i, out[o]);
+      pack<HaloRecord>(p, i, out[o]);
       send_ids_[o].push_back(p.id[i]);
     }
   }
   std::vector<int> from;
-  counts_.halo_particles += unpack_halo(exchange_bytes(out, &from), p);
+  counts_.halo_particles += unpack<HaloRecord>(exchange_bytes(out, &from), p);
   halo_.assign(p.size(), 1);
   std::fill(halo_.begin(), halo_.begin() + owned, 0);
   recv_ids_.assign(size_, {});
@@ -817,13 +812,13 @@ void DomainDecomposition::import_ghosts(Particles& p, const std::vector<std::vec
   own_ = p.size();
   std::vector<std::vector<unsigned char>> out(size_);
   for (int r = 0; r < size_; ++r)
-    for (std::size_t i : exports[r]) pack(p, i, out[r]);
+    for (std::size_t i : exports[r]) pack<WholeRecord>(p, i, out[r]);
   std::vector<int> from;
   const std::vector<unsigned char> in = exchange_bytes(out, &from);
   ghost_from_.assign(size_ + 1, own_);
   for (int r = 0; r < size_; ++r)
     ghost_from_[r + 1] = ghost_from_[r] + static_cast<std::size_t>(from[r]) / kParticleBytes;
-  ghosts_ = unpack(in, p);
+  ghosts_ = unpack<WholeRecord>(in, p);
   counts_.halo_particles += ghosts_;
 }
 
