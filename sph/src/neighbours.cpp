@@ -1,7 +1,5 @@
 #include "sphdisc/neighbours.hpp"
 
-#include "team.hpp"
-
 #include <omp.h>
 
 #include <algorithm>
@@ -503,9 +501,9 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
     const std::uint32_t* cj = c + base;
     for (std::size_t k = 0; k < len; ++k) {
       double dx = xi - x[cj[k]], dy = yi - y[cj[k]], dz = zi - z[cj[k]];
-      dx = dx > hx ? dx - lx : (dx < -hx ? dx + lx : dx);
-      dy = dy > hy ? dy - ly : (dy < -hy ? dy + ly : dy);
-      dz = dz > hz ? dz - lz : (dz < -hz ? dz + lz : dz);
+      dx = nearest_image(dx, hx, lx);
+      dy = nearest_image(dy, hy, ly);
+      dz = nearest_image(dz, hz, lz);
       bx[k] = dx;
       by[k] = dy;
       bz[k] = dz;
@@ -607,13 +605,13 @@ bool VerletLists::hold(const Particles& p) const {
   std::size_t moved_id = 0;
   auto one = [&](std::size_t i, double& m, std::size_t& other) {
     double dx = p.x[i] - x0_[i], dy = p.y[i] - y0_[i], dz = p.z[i] - z0_[i];
-    dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
-    dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
-    dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+    dx = nearest_image(dx, half_[0], length_[0]);
+    dy = nearest_image(dy, half_[1], length_[1]);
+    dz = nearest_image(dz, half_[2], length_[2]);
     m = std::max(m, dx * dx + dy * dy + dz * dz);
     other += p.id[i] != id0_[i];
   };
-  if (!team_runs(n, 4096)) {
+  if (!team_runs(n, kSortTeamFrom)) {
     for (std::size_t i = 0; i < n; ++i) one(i, d2, moved_id);
   } else {
 #pragma omp parallel for schedule(static) reduction(max : d2) reduction(+ : moved_id)

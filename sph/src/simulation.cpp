@@ -200,7 +200,8 @@ void Simulation::compute_forces() {
     }
     // Kept pair lists that still hold need no grid (one process only: a
     // share's cut of the work moves between evaluations).
-    if (!hydro_.adaptive_h() && !(!share_ && hydro_.lists_hold(p_))) grid_.build(p_, support, domain_);
+    const bool kept = !hydro_.adaptive_h() && !share_ && hydro_.lists_hold(p_);
+    if (!hydro_.adaptive_h() && !kept) grid_.build(p_, support, domain_);
     compute_hydro(nullptr);
   }
   add_hydro_clamps();

@@ -19,6 +19,17 @@
 
 namespace sphdisc {
 
+// The nearest periodic image of a separation d along an axis of the given
+// length (half = length / 2; half = infinity leaves d as it is).
+inline double nearest_image(double d, double half, double length) {
+  return d > half ? d - length : (d < -half ? d + length : d);
+}
+
+// Passes over all particles of a few nanoseconds each (a grid's sort and
+// bounds, the kept lists' displacement test) run on one thread below this
+// many particles: a parallel region costs microseconds.
+inline constexpr std::size_t kSortTeamFrom = 4096;
+
 struct Domain {
   int dimensions = 3;
   bool periodic[3] = {false, false, false};
@@ -196,9 +207,6 @@ class NeighbourGrid {
   // build()'s counting sort on a team of `threads` (the serial one's order).
   void sort_on_team(const Particles& p, const std::vector<std::size_t>* subset, std::size_t ncell,
                     std::size_t threads);
-  // Grids of fewer particles are sorted on one thread (a region costs
-  // microseconds, the sort a few nanoseconds per particle).
-  static constexpr std::size_t kSortTeamFrom = 4096;
 
   double radius_ = 0, radius_sq_ = 0, margin_ = 0;
   double slack_ = 0;  // how far beyond its radius a search reaches (margin_ or less, set_moved)
@@ -250,9 +258,9 @@ class NeighbourGrid {
     dy = yi - p.y[j];
     dz = zi - p.z[j];
     if constexpr (MinImage) {
-      if (periodic_[0]) dx = dx > half_[0] ? dx - length_[0] : (dx < -half_[0] ? dx + length_[0] : dx);
-      if (periodic_[1]) dy = dy > half_[1] ? dy - length_[1] : (dy < -half_[1] ? dy + length_[1] : dy);
-      if (periodic_[2]) dz = dz > half_[2] ? dz - length_[2] : (dz < -half_[2] ? dz + length_[2] : dz);
+      if (periodic_[0]) dx = nearest_image(dx, half_[0], length_[0]);
+      if (periodic_[1]) dy = nearest_image(dy, half_[1], length_[1]);
+      if (periodic_[2]) dz = nearest_image(dz, half_[2], length_[2]);
     }
   }
   // The cells whose nearest point is closer than `reach` to (xi, yi, zi),
