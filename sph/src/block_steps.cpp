@@ -474,7 +474,10 @@ double Simulation::step_block(double t_stop) {
     else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
     parallel_filter(p.size(), [&](std::size_t i) { return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now; },
                     ending);
-    if (local) drift_to(now, tick_dt, &ending);
+    if (local) {
+      const OwnedByIndex owned(ending, p.size());  // (on the team from kTeamForAllFrom)
+      drift_to(now, tick_dt, &ending);
+    }
     // Accretion and ejection at the end of a particle's step.
     if (central) {
       std::size_t kept = 0;
@@ -591,7 +594,26 @@ double Simulation::step_block(double t_stop) {
       const std::size_t i = touched ? (*touched)[k] : k;
       if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
     };
-    team_for(m, predict, 0, kTeamFrom);
+    // On the team, the particles due and the passes over them split by the
+    // particles' owners (OwnedByIndex), and each touched particle is
+    // predicted by its owner: the passes then read, from the other core,
+    // only the neighbours across the owners' boundary.
+    const std::size_t n_now = p.size();
+    const OwnedByIndex owned(ending, n_now);
+    if (touched && team_runs(ending.size(), kTeamFrom)) {
+#pragma omp parallel
+      {
+        const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+        const std::size_t lo = owned_from(t, T, n_now), hi = t + 1 == T ? n_now : owned_from(t + 1, T, n_now);
+        for (std::size_t k = 0; k < m; ++k) {
+          const std::size_t i = (*touched)[k];
+          if (i >= lo && i < hi && !b.gone[i]) predict_one(i, now, tick_dt, periodic, true);
+        }
+      }
+    } else {
+      team_for(m, predict, 0, kTeamFrom);
+    }
     // The searches reach only as far beyond the support as a particle may
     // have moved since it was binned (widened by a part in 1e6 of itself and
     // of the margin for the rounding of the bound and of the positions), not
@@ -615,14 +637,14 @@ double Simulation::step_block(double t_stop) {
       if (now < kTicks) start_step(i, now);
       return u < floor;
     };
-    std::uint64_t floored = 0;
-    if (team_runs(ending.size(), kTeamFrom)) {
-#pragma omp parallel for reduction(+ : floored) schedule(static)
-      for (std::size_t k = 0; k < ending.size(); ++k) floored += close(k);
-    } else {
-      for (std::size_t k = 0; k < ending.size(); ++k) floored += close(k);
-    }
-    clamps_.energy_floor += floored;
+    // Each thread's count on its own cache line, summed after the loop.
+    struct alignas(64) Floored {
+      std::uint64_t n = 0;
+    };
+    std::vector<Floored> floored(static_cast<std::size_t>(omp_get_max_threads()));
+    team_for(ending.size(), [&](std::size_t k) { floored[static_cast<std::size_t>(omp_get_thread_num())].n += close(k); },
+             0, kTeamFrom);
+    for (const Floored& f : floored) clamps_.energy_floor += f.n;
     team.use_for_all(p.size());
     if (now < kTicks) {
       // A particle starting a step is binned where it is now (its

@@ -41,7 +41,41 @@ inline bool claim(Share& s, bool owner, std::uint32_t& chunk) {
     }
   }
 }
+// The list a block substep's loops run over, and the particle count that
+// fixes the owners (OwnedByIndex); per calling thread.
+struct OwnedList {
+  const std::vector<std::size_t>* list = nullptr;
+  std::size_t particles = 0;
+};
+inline thread_local OwnedList owned_list;
 }  // namespace team_detail
+
+// While alive, a team_for over `list` (ascending particle indices, f(k) on
+// list[k]) gives thread t the entries of the particles it owns: indices in
+// [N t / T, N (t + 1) / T) of the N particles, the part that a static loop
+// over all particles (parallel_filter) gives it. A block substep's loops over
+// its particles due, touched or not, then leave each particle's fields in one
+// core's cache from one substep to the next, where an equal split of each
+// list would move the boundary with the list (a cache line handed between
+// the cores costs ~230 ns here, docs/performance.md). A thread done with its
+// part takes chunks from the other's, as in any owned loop.
+class OwnedByIndex {
+ public:
+  OwnedByIndex(const std::vector<std::size_t>& list, std::size_t particles) : saved_(team_detail::owned_list) {
+    team_detail::owned_list = {&list, particles};
+  }
+  ~OwnedByIndex() { team_detail::owned_list = saved_; }
+  OwnedByIndex(const OwnedByIndex&) = delete;
+  OwnedByIndex& operator=(const OwnedByIndex&) = delete;
+
+ private:
+  team_detail::OwnedList saved_;
+};
+
+// The first index that thread t of T owns among N particles (OwnedByIndex).
+inline std::size_t owned_from(std::size_t t, std::size_t threads, std::size_t particles) {
+  return particles * t / threads;
+}
 
 // f(k) for k in [0, n): inline where team_runs says so, else one parallel
 // loop, split statically (chunk == 0) or into owned shares (chunk > 0, for
@@ -59,7 +93,7 @@ template <class F>
 void team_for(std::size_t n, F&& f, std::size_t chunk = 0, std::size_t from = 2) {
   if (!team_runs(n, from)) {
     for (std::size_t k = 0; k < n; ++k) f(k);
-  } else if (chunk == 0) {
+  } else if (chunk == 0 && !(team_detail::owned_list.list && team_detail::owned_list.list->size() == n)) {
 #pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < n; ++k) f(k);
   } else {
@@ -67,7 +101,17 @@ void team_for(std::size_t n, F&& f, std::size_t chunk = 0, std::size_t from = 2)
     std::vector<team_detail::Share> shares(threads);
     std::vector<std::size_t> begin(threads + 1);
     // Chunk c of share t covers [begin[t] + c chunk, min(begin[t + 1], ...)).
-    for (std::size_t t = 0; t <= threads; ++t) begin[t] = n * t / threads;
+    const team_detail::OwnedList& o = team_detail::owned_list;
+    if (o.list && o.list->size() == n) {  // OwnedByIndex: the owners' parts of the list
+      if (chunk == 0) chunk = 64;
+      for (std::size_t t = 0; t <= threads; ++t)
+        begin[t] = t == threads ? n
+                                : static_cast<std::size_t>(std::lower_bound(o.list->begin(), o.list->end(),
+                                                                            owned_from(t, threads, o.particles)) -
+                                                           o.list->begin());
+    } else {
+      for (std::size_t t = 0; t <= threads; ++t) begin[t] = n * t / threads;
+    }
     for (std::size_t t = 0; t < threads; ++t)
       shares[t].ends.store(team_detail::pack(0, static_cast<std::uint32_t>((begin[t + 1] - begin[t] + chunk - 1) / chunk)),
                            std::memory_order_relaxed);
