@@ -119,3 +119,30 @@ TEST(Reproducible, OneAndTwoThreadsAgreeWithKeptPairLists) {
     EXPECT_GE(compared, 3) << scene;
   }
 }
+
+// Block substeps with at least 2048 particles due run on the team, their
+// loops split by the particles' owners (block_steps.cpp): the Sod tube at
+// 2,500 particles on block steps, whose every big step ends with all of them
+// due, on 1, 2 and 3 threads (3: owners' parts of unequal length).
+TEST(Reproducible, BlockSubstepsOnTheTeamAgreeOnOneTwoAndThreeThreads) {
+  std::vector<fs::path> out;
+  for (int threads : {1, 2, 3}) {
+    out.push_back(scratch("team_substeps_" + std::to_string(threads)));
+    const auto r = test::run({SPHDISC_BINARY, "simulate", std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/tests/sod.toml",
+                              "--out", out.back().string(), "--quiet", "--checkpoint-wall", "0", "--set",
+                              "initial.spacing=0.0008", "--set", "sph.h=0.0024", "--set", "time.stepping=\"block\"",
+                              "--set", "time.end=0.05", "--set", "time.snapshot_interval=0.0125"},
+                             out.back().string() + ".log", threads);
+    ASSERT_EQ(r.rc, 0) << r.err;
+  }
+  for (int k = 1; k < 3; ++k) {
+    int compared = 0;
+    for (const auto& f : fs::directory_iterator(out[0])) {
+      const std::string name = f.path().filename().string();
+      if (name.rfind("snapshot_", 0) != 0) continue;
+      EXPECT_EQ(test::h5_difference(f.path().string(), (out[k] / name).string()), "") << k + 1 << " threads " << name;
+      ++compared;
+    }
+    EXPECT_GE(compared, 4);
+  }
+}
