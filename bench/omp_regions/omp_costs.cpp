@@ -4,7 +4,17 @@
 // region over n doubles (default 1000) on 1 and 2 threads, best of 5 runs
 // of 40,000 regions. Run it as the benchmarks are run (same OMP_* and
 // GOMP_SPINCOUNT settings): `build/bench/omp_costs [n]`.
+// Then what a busy second core costs the first: each thread's rate, in its
+// own CPU clock (time its core was taken by another process is not counted),
+// of a compute-bound loop (dependent multiply-adds on registers) and of a
+// memory-bound one (a 64 MiB array per thread written and read back, as the
+// density pass writes its pair buffer and the force pass reads it), first on
+// one thread alone, then on two at once. Two at once below one alone is the
+// host's (a shared clock or memory bus), not the program's: no code can split
+// work across the two cores faster than that.
 #include <omp.h>
+
+#include <time.h>
 
 #include <atomic>
 #include <cstdio>
@@ -13,6 +23,52 @@
 
 namespace {
 alignas(64) std::atomic<long> flag{0};
+
+double thread_cpu() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Giga multiply-adds per CPU second: eight independent chains, no memory.
+double compute_rate() {
+  double v[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+  const long reps = 100000000;
+  const double t0 = thread_cpu();
+  for (long r = 0; r < reps; ++r)
+    for (double& x : v) x = x * 0.9999999 + 1e-7;
+  const double dt = thread_cpu() - t0;
+  volatile double sink = v[0] + v[7];
+  (void)sink;
+  return 8e-9 * static_cast<double>(reps) / dt;
+}
+
+// GB per CPU second through memory: write then read a 64 MiB array, 4 times.
+double memory_rate(std::vector<double>& a) {
+  const std::size_t n = a.size();
+  double s = 0;
+  const double t0 = thread_cpu();
+  for (int r = 0; r < 4; ++r) {
+    for (std::size_t i = 0; i < n; ++i) a[i] = static_cast<double>(i + r);
+    for (std::size_t i = 0; i < n; ++i) s += a[i];
+  }
+  const double dt = thread_cpu() - t0;
+  volatile double sink = s;
+  (void)sink;
+  return 8.0 * 8.0 * static_cast<double>(n) / dt * 1e-9;
+}
+
+// Each thread's rate of `f` (one thread, or two at once).
+template <class F>
+void alone_and_together(const char* what, const char* unit, F f) {
+  double alone = 0, both[2] = {0, 0};
+#pragma omp parallel num_threads(1)
+  alone = f();
+#pragma omp parallel num_threads(2)
+  both[omp_get_thread_num()] = f();
+  std::printf("%s per thread: %.2f %s alone, %.2f and %.2f two at once (%.2f of alone)\n", what, alone, unit, both[0],
+              both[1], 0.5 * (both[0] + both[1]) / alone);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -49,5 +105,10 @@ int main(int argc, char** argv) {
     }
     std::printf("parallel-for region over %d doubles, %d thread%s: %.2f us\n", n, t, t > 1 ? "s" : "", 1e6 * best);
   }
+  alone_and_together("multiply-adds", "G/CPU s", compute_rate);
+  alone_and_together("memory, 64 MiB written and read", "GB/CPU s", [] {
+    std::vector<double> big(std::size_t{8} << 20, 0.0);  // touched by its own thread
+    return memory_rate(big);
+  });
   return static_cast<int>(a[n / 2]) & 1;
 }
