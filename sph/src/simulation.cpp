@@ -18,6 +18,15 @@ namespace {
 Units units_of(const Scene& s) {
   return Units::from_binary(s.m1_msun, s.m2_msun, s.separation_cm, s.gamma, s.mean_molecular_weight);
 }
+
+// Particle i's position back into the box along the domain's periodic axes.
+inline void wrap_one(const Domain& d, double* const c[3], std::size_t i) {
+  for (int k = 0; k < 3; ++k)
+    if (d.periodic[k]) {
+      const double lo = d.box_min[k], len = d.box_max[k] - d.box_min[k];
+      c[k][i] -= len * std::floor((c[k][i] - lo) / len);
+    }
+}
 }  // namespace
 
 Simulation::Simulation(const Scene& s, Spread spread)
@@ -313,15 +322,39 @@ double Simulation::step(double t_stop) {
   viscous_substep(half);
   // Kick (half): v_{n+1/2}, eps_{n+1/2}, in one region.
   std::size_t n = p_.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  auto kick = [&](std::size_t i) {
     p_.vhx[i] = p_.vx[i];
     p_.vhy[i] = p_.vy[i];
     p_.vhz[i] = p_.vz[i];
     half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vhx[i], p_.vhy[i], p_.vhz[i]);
     p_.u_half[i] = p_.internal_energy[i] + half * p_.du_dt[i];
+  };
+  // Where the boundaries neither take nor make particles (no central mass, no
+  // injectors), the kick, the drift, the periodic wrap and the prediction
+  // (close_step(false) below) are one pass, one region: each particle's
+  // operations as in the four loops, in their order (the same bits), and the
+  // arrays read once instead of four times.
+  const bool same_particles = scene_.frame == Frame::kNone && injectors_.empty();
+  if (same_particles) {
+    particle_drifts_ += n;
+    double* const c[3] = {p_.x.data(), p_.y.data(), p_.z.data()};
+    team_for(n, [&](std::size_t i) {
+      kick(i);
+      p_.x[i] += dt * p_.vhx[i];
+      p_.y[i] += dt * p_.vhy[i];
+      p_.z[i] += dt * p_.vhz[i];
+      wrap_one(domain_, c, i);
+      p_.vx[i] = p_.vhx[i];
+      p_.vy[i] = p_.vhy[i];
+      p_.vz[i] = p_.vhz[i];
+      half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
+      p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+    });
+  } else {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) kick(i);
+    drift(dt);
   }
-  drift(dt);
   time_ = (t_stop - time_ - dt) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + dt;
   // Accretion, ejection and injection at the new positions, before the forces,
   // so that new particles get forces in this step.
@@ -360,7 +393,7 @@ double Simulation::step(double t_stop) {
   };
   // First predicted with the old accelerations, for the velocity-dependent
   // terms (viscosities) and the pressure; then closed with the new ones.
-  close_step(false);
+  if (!same_particles) close_step(false);
   compute_forces();
   close_step(true);
   viscous_substep(half);
@@ -382,14 +415,8 @@ void Simulation::drift(double dt) {
 
 void Simulation::wrap_periodic() {
   if (!domain_.periodic[0] && !domain_.periodic[1] && !domain_.periodic[2]) return;
-  double* c[3] = {p_.x.data(), p_.y.data(), p_.z.data()};
-  team_for(p_.size(), [&](std::size_t i) {
-    for (int k = 0; k < 3; ++k)
-      if (domain_.periodic[k]) {
-        const double lo = domain_.box_min[k], len = domain_.box_max[k] - domain_.box_min[k];
-        c[k][i] -= len * std::floor((c[k][i] - lo) / len);
-      }
-  });
+  double* const c[3] = {p_.x.data(), p_.y.data(), p_.z.data()};
+  team_for(p_.size(), [&](std::size_t i) { wrap_one(domain_, c, i); });
 }
 
 void Simulation::advance_to(double t) {
