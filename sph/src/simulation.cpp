@@ -19,12 +19,17 @@ Units units_of(const Scene& s) {
   return Units::from_binary(s.m1_msun, s.m2_msun, s.separation_cm, s.gamma, s.mean_molecular_weight);
 }
 
-// Particle i's position back into the box along the domain's periodic axes.
-inline void wrap_one(const Domain& d, double* const c[3], std::size_t i) {
+// Particles [from, to) back into the box along the domain's periodic axes.
+void wrap_range(const Domain& d, Particles& p, std::size_t from, std::size_t to) {
+  double* const c[3] = {p.x.data(), p.y.data(), p.z.data()};
   for (int k = 0; k < 3; ++k)
     if (d.periodic[k]) {
       const double lo = d.box_min[k], len = d.box_max[k] - d.box_min[k];
-      c[k][i] -= len * std::floor((c[k][i] - lo) / len);
+      // floor(q) = 0 for q in [0, 1), where x - len 0 = x: the call skipped there.
+      for (std::size_t i = from; i < to; ++i) {
+        const double q = (c[k][i] - lo) / len;
+        if (q < 0 || q >= 1) c[k][i] -= len * std::floor(q);
+      }
     }
 }
 }  // namespace
@@ -331,24 +336,30 @@ double Simulation::step(double t_stop) {
   };
   // Where the boundaries neither take nor make particles (no central mass, no
   // injectors), the kick, the drift, the periodic wrap and the prediction
-  // (close_step(false) below) are one pass, one region: each particle's
-  // operations as in the four loops, in their order (the same bits), and the
-  // arrays read once instead of four times.
+  // (close_step(false) below) run in one region, block by block (each
+  // block's four loops stay vectorised and its arrays in the core's cache):
+  // each particle's operations as in four loops over all, in their order
+  // (the same bits), and the arrays read from memory once instead of four times.
   const bool same_particles = scene_.frame == Frame::kNone && injectors_.empty();
   if (same_particles) {
     particle_drifts_ += n;
-    double* const c[3] = {p_.x.data(), p_.y.data(), p_.z.data()};
-    team_for(n, [&](std::size_t i) {
-      kick(i);
-      p_.x[i] += dt * p_.vhx[i];
-      p_.y[i] += dt * p_.vhy[i];
-      p_.z[i] += dt * p_.vhz[i];
-      wrap_one(domain_, c, i);
-      p_.vx[i] = p_.vhx[i];
-      p_.vy[i] = p_.vhy[i];
-      p_.vz[i] = p_.vhz[i];
-      half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
-      p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+    constexpr std::size_t kBlock = 512;
+    team_for((n + kBlock - 1) / kBlock, [&](std::size_t b) {
+      const std::size_t lo = b * kBlock, hi = std::min(n, lo + kBlock);
+      for (std::size_t i = lo; i < hi; ++i) kick(i);
+      for (std::size_t i = lo; i < hi; ++i) {
+        p_.x[i] += dt * p_.vhx[i];
+        p_.y[i] += dt * p_.vhy[i];
+        p_.z[i] += dt * p_.vhz[i];
+      }
+      wrap_range(domain_, p_, lo, hi);
+      for (std::size_t i = lo; i < hi; ++i) {
+        p_.vx[i] = p_.vhx[i];
+        p_.vy[i] = p_.vhy[i];
+        p_.vz[i] = p_.vhz[i];
+        half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
+        p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
+      }
     });
   } else {
 #pragma omp parallel for schedule(static)
@@ -415,8 +426,10 @@ void Simulation::drift(double dt) {
 
 void Simulation::wrap_periodic() {
   if (!domain_.periodic[0] && !domain_.periodic[1] && !domain_.periodic[2]) return;
-  double* const c[3] = {p_.x.data(), p_.y.data(), p_.z.data()};
-  team_for(p_.size(), [&](std::size_t i) { wrap_one(domain_, c, i); });
+  constexpr std::size_t kBlock = 512;
+  const std::size_t n = p_.size();
+  team_for((n + kBlock - 1) / kBlock,
+           [&](std::size_t b) { wrap_range(domain_, p_, b * kBlock, std::min(n, b * kBlock + kBlock)); });
 }
 
 void Simulation::advance_to(double t) {
