@@ -274,10 +274,15 @@ bool NeighbourGrid::rebin(std::size_t j, double x, double y, double z) {
 }
 
 namespace {
-// The largest support_per_h h among `members` (a max: exact in any order).
+// The largest support_per_h h among `members` (a max: exact in any order); on
+// the team only for a level of many (a region costs more than a few members).
 double largest_support(const Particles& p, const std::vector<std::size_t>& members, double support_per_h) {
   double s = 0;
   const std::size_t m = members.size();
+  if (!team_runs(m, kSortTeamFrom)) {
+    for (std::size_t k = 0; k < m; ++k) s = std::max(s, support_per_h * p.smoothing_length[members[k]]);
+    return s;
+  }
 #pragma omp parallel for reduction(max : s) schedule(static)
   for (std::size_t k = 0; k < m; ++k) s = std::max(s, support_per_h * p.smoothing_length[members[k]]);
   return s;
@@ -391,10 +396,15 @@ void LevelGrid::update_support(const Particles& p, const SpreadFigures* run) {
 void NeighbourGrid::set_cell_support(const Particles& p, double support_per_h) {
   const std::size_t ncell = cell_count();
   cell_support_.assign(ncell, 0.0);
-#pragma omp parallel for schedule(static)
-  for (std::size_t c = 0; c < ncell; ++c)
+  // A maximum per cell: exact in any order; on the team for a grid of many
+  // particles (a level of a few would pay a region for nothing).
+  auto one = [&](std::size_t c) {
     for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s)
       cell_support_[c] = std::max(cell_support_[c], support_per_h * p.smoothing_length[order_[s]]);
+  };
+  if (team_runs(order_.size(), kSortTeamFrom)) team_for(ncell, one);
+  else
+    for (std::size_t c = 0; c < ncell; ++c) one(c);
 }
 
 void NeighbourList::reset(std::size_t n) {
