@@ -592,10 +592,6 @@ double Simulation::step_block(double t_stop) {
       if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
     };
     team_for(m, predict, 0, kTeamFrom);
-    // The grid's searches read the positions it holds per cell (in cell
-    // order): those of the cells around the ending particles, just drifted.
-    if (local)
-      for (std::size_t c : b.cells) grid_.refresh(p, c);
     // The searches reach only as far beyond the support as a particle may
     // have moved since it was binned (widened by a part in 1e6 of itself and
     // of the margin for the rounding of the bound and of the positions), not

@@ -170,14 +170,11 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
     slot_.assign(top, 0);
     cell_of_.assign(top, 0);
-    for (auto* v : {&held_x_, &held_y_, &held_z_}) v->resize(order_.size());
-    for (std::size_t c = 0; c < ncell; ++c) {
+    for (std::size_t c = 0; c < ncell; ++c)
       for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
         slot_[order_[s]] = s;
         cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
       }
-      refresh(p, c);
-    }
   }
 }
 
@@ -253,52 +250,27 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
   if (!spare) return;
   slot_.assign(top, 0);
   cell_of_.assign(top, 0);
-  for (auto* v : {&held_x_, &held_y_, &held_z_}) v->resize(order_.size());
 #pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
-  for (std::size_t c = 0; c < ncell; ++c) {
+  for (std::size_t c = 0; c < ncell; ++c)
     for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
       slot_[order_[s]] = s;
       cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
     }
-    refresh(p, c);
-  }
 }
 
 bool NeighbourGrid::rebin(std::size_t j, double x, double y, double z) {
   const std::size_t to = cell_at(x, y, z);
   const std::size_t from = cell_of_[j];
-  if (to == from) {
-    const std::size_t s = slot_[j];
-    held_x_[s] = x;
-    held_y_[s] = y;
-    held_z_[s] = z;
-    return true;
-  }
+  if (to == from) return true;
   if (cell_end_[to] == cell_start_[to + 1]) return false;
   // Out of `from`: its last particle takes j's place.
   const std::size_t s = slot_[j], last = --cell_end_[from];
   order_[s] = order_[last];
   slot_[order_[s]] = s;
-  held_x_[s] = held_x_[last];
-  held_y_[s] = held_y_[last];
-  held_z_[s] = held_z_[last];
-  const std::size_t at = cell_end_[to]++;
-  order_[at] = j;
-  slot_[j] = at;
+  order_[cell_end_[to]] = j;
+  slot_[j] = cell_end_[to]++;
   cell_of_[j] = static_cast<std::uint32_t>(to);
-  held_x_[at] = x;
-  held_y_[at] = y;
-  held_z_[at] = z;
   return true;
-}
-
-void NeighbourGrid::refresh(const Particles& p, std::size_t cell) {
-  for (std::size_t s = cell_start_[cell]; s < cell_end_[cell]; ++s) {
-    const std::size_t j = order_[s];
-    held_x_[s] = p.x[j];
-    held_y_[s] = p.y[j];
-    held_z_[s] = p.z[j];
-  }
 }
 
 namespace {

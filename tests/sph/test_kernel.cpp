@@ -179,7 +179,6 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
       }
       if (i % 3 == 0) g.rebin(i, p.x[i], p.y[i], p.z[i]);
     }
-    g.refresh(p);  // the positions its searches read (the rebinned ones hold theirs already)
     search_equals_brute_force(g, p, d, radius);
     std::vector<char> in(g.cell_count());
     for (std::size_t i = 0; i < p.size(); i += 7) {

@@ -128,16 +128,6 @@ class NeighbourGrid {
   // (binned) is moved to the cell of (x, y, z), where it then counts as
   // binned. False, and nothing changed, when that cell is full.
   bool rebin(std::size_t j, double x, double y, double z);
-  // A grid built with a margin holds its particles' positions in cell order
-  // (the searches read them there, in sequence, not scattered over p): as
-  // binned (build, rebin) or as refresh() last copied them from p. Its
-  // searches are those of p's positions wherever the cells they visit were
-  // refreshed since their particles last moved (a block substep refreshes the
-  // cells around its active particles, the only ones their searches visit).
-  void refresh(const Particles& p, std::size_t cell);
-  void refresh(const Particles& p) {
-    for (std::size_t c = 0; c < cell_count(); ++c) refresh(p, c);
-  }
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
@@ -229,7 +219,6 @@ class NeighbourGrid {
   std::vector<std::size_t> slot_;        // with a margin: each binned particle's place in order_
   std::vector<std::uint32_t> cell_of_;   // and its cell
   std::vector<std::size_t> order_;       // particle indices sorted by cell
-  std::vector<double> held_x_, held_y_, held_z_;  // with a margin: positions per slot (refresh)
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
   bool spare_ = false;                   // built with a margin: cells have spare room
   int divisions_ = 1;
@@ -262,19 +251,12 @@ class NeighbourGrid {
   }
   // (xi, yi, zi) - r_j for particle j, and with MinImage the minimum image
   // along periodic axes (where the search wraps).
-  // Held: the position held at slot s (a grid with a margin), else p's of j.
-  template <bool MinImage, bool Held = false>
+  template <bool MinImage>
   void separation(const Particles& p, std::size_t j, double xi, double yi, double zi, double& dx, double& dy,
-                  double& dz, std::size_t s = 0) const {
-    if constexpr (Held) {
-      dx = xi - held_x_[s];
-      dy = yi - held_y_[s];
-      dz = zi - held_z_[s];
-    } else {
-      dx = xi - p.x[j];
-      dy = yi - p.y[j];
-      dz = zi - p.z[j];
-    }
+                  double& dz) const {
+    dx = xi - p.x[j];
+    dy = yi - p.y[j];
+    dz = zi - p.z[j];
     if constexpr (MinImage) {
       if (periodic_[0]) dx = nearest_image(dx, half_[0], length_[0]);
       if (periodic_[1]) dy = nearest_image(dy, half_[1], length_[1]);
@@ -448,18 +430,14 @@ inline void NeighbourGrid::for_each_run(std::size_t first, int m, Run&& run) con
 template <bool MinImage, class F>
 void NeighbourGrid::within_range(const Particles& p, std::size_t b, std::size_t e, double xi, double yi, double zi,
                                  double r2max, std::size_t skip, F&& f) const {
-  auto loop = [&](auto held) {
-    for (std::size_t s = b; s < e; ++s) {
-      const std::size_t j = order_[s];
-      if (j == skip) continue;
-      double dx, dy, dz;
-      separation<MinImage, decltype(held)::value>(p, j, xi, yi, zi, dx, dy, dz, s);
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 < r2max) f(j, dx, dy, dz, r2);
-    }
-  };
-  if (spare_) loop(std::true_type{});
-  else loop(std::false_type{});
+  for (std::size_t s = b; s < e; ++s) {
+    const std::size_t j = order_[s];
+    if (j == skip) continue;
+    double dx, dy, dz;
+    separation<MinImage>(p, j, xi, yi, zi, dx, dy, dz);
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 < r2max) f(j, dx, dy, dz, r2);
+  }
 }
 
 template <bool MinImage, class F>
@@ -489,11 +467,11 @@ inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, 
   std::size_t n = out.used;
   std::uint32_t* oj = out.j.data();
   double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
-  auto run = [&](std::size_t b, std::size_t e, auto held) {
+  for_each_run(first, m, [&](std::size_t b, std::size_t e) {
     for (std::size_t s = b; s < e; ++s) {
       const std::size_t j = order_[s];
       double dx, dy, dz;
-      separation<MinImage, decltype(held)::value>(p, j, xi, yi, zi, dx, dy, dz, s);
+      separation<MinImage>(p, j, xi, yi, zi, dx, dy, dz);
       const double r2 = dx * dx + dy * dy + dz * dz;
       oj[n] = static_cast<std::uint32_t>(j);
       ox[n] = dx;
@@ -502,12 +480,7 @@ inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, 
       o2[n] = r2;
       n += static_cast<std::size_t>((r2 < r2max) & (j != i));
     }
-  };
-  if (spare_) {
-    for (int k = 0; k < m; ++k) run(cell_start_[first + k], cell_end_[first + k], std::true_type{});
-  } else {
-    run(cell_start_[first], cell_start_[first + m], std::false_type{});
-  }
+  });
   out.used = n;
 }
 
