@@ -10,7 +10,7 @@
 //                             a deep step hierarchy (orbital periods 0.05 to 1.5) at any N
 //   BM_Box                    bench/box.toml (the uniform periodic box, 58 neighbours) with n^3
 //                             particles to t = 0.45: fixed h (0) or adaptive h (1)
-// SPHDISC_BENCH_LIST_SKIN=x sets [sph] list_skin (fixed h, global steps) in each.
+// SPHDISC_BENCH_LIST_SKIN=x sets [sph] list_skin (global steps) in each.
 // Each runs once (a run is its own repetition); scripts/bench.sh calls it.
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -65,7 +65,7 @@ double state_hash(const Particles& p) {
 // SPHDISC_BENCH_LIST_SKIN=x: [sph] list_skin = x (units of h) where it applies.
 void run_scene(benchmark::State& st, const Scene& scene, const Particles* initial = nullptr) {
   Scene s = scene;
-  if (const char* skin = std::getenv("SPHDISC_BENCH_LIST_SKIN"); skin && !s.block_steps && !s.adaptive_h)
+  if (const char* skin = std::getenv("SPHDISC_BENCH_LIST_SKIN"); skin && !s.block_steps)
     s.list_skin = std::strtod(skin, nullptr);
   for (auto _ : st) {
     Simulation sim = initial ? Simulation(s, *initial) : Simulation(s);

@@ -2,6 +2,9 @@
 // (hydro_passes.hpp), and the order they run in.
 #include "sphdisc/hydro.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "hydro_passes.hpp"
 
 namespace sphdisc {
@@ -182,14 +185,70 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
   if (cfg_.adaptive_h) {
     // Levels from the h of the last step (a good guess); after the density
     // pass has moved h, each level's support is refreshed so the pair search
-    // stays exact.
+    // stays exact. On global steps with a list skin the pairs are in key
+    // order (ListedLevels), and on one process they come from the kept lists
+    // while those reach: rebuilt where some particle's first gather (1.1 x
+    // 2 h) plus twice the largest displacement no longer fits its reach. (A
+    // process of many scans at every evaluation and puts the pairs in key
+    // order: the one-process pairs. Without a skin, the scan's order.)
     const SpreadFigures* run = share ? share->figures : nullptr;
-    levels_.build(p, cfg_.domain, 2.0, run);
-    const ListedLevels g{levels_, list_};
+    ListedLevels g{levels_, list_};
+    g.keyed = !active && cfg_.adaptive_list_skin > 0;
+    g.domain = &cfg_.domain;
+    g.by_index = g.keyed && std::is_sorted(p.order_key.begin(), p.order_key.end());
+    const bool kept = g.keyed && !share;
+    bool built = false;  // levels_ of these positions
+    if (kept) {
+      const double reach_per_h = 2.2 + cfg_.adaptive_list_skin;
+      g.slack = kept_.moved(p);
+      if (!(g.slack < HUGE_VAL) || !kept_.reach_holds(p, g.slack, 2.2)) {
+        levels_.build(p, cfg_.domain, reach_per_h);
+        kept_.build(levels_, p, cfg_.domain, reach_per_h);
+        g.slack = kept_.moved(p);
+        built = true;
+      }
+      g.kept = &kept_;
+      outgrown_.assign(p.size(), 0);
+      g.outgrown = outgrown_.data();
+    } else {
+      levels_.build(p, cfg_.domain, 2.0, run);
+      built = true;
+    }
     list_.reset(p.size());
     adaptive_density_(p, g, mine, floors_);
-    passed(0);
-    levels_.update_support(p, run);
+    if (kept) {
+      // Those whose iteration outgrew their reach, solved again from a scan
+      // (the same pairs: the results do not depend on which).
+      ActiveSet redo;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (outgrown_[i]) redo.push_back(i);
+      rescans_ += redo.size();
+      if (!redo.empty()) {
+        if (!built) levels_.build(p, cfg_.domain, 2.0);
+        built = true;
+        ListedLevels again = g;
+        again.kept = nullptr;
+        again.outgrown = nullptr;
+        adaptive_density_(p, again, &redo, floors_);
+      }
+      g.outgrown = nullptr;
+      g.kept_beyond = kept_.reach_holds(p, g.slack, 2.0);
+      if (!g.kept_beyond && !built) {
+        levels_.build(p, cfg_.domain, 2.0);  // at the new h: exact as built
+      } else if (built) {
+        levels_.update_support(p);
+      }
+    } else {
+      passed(0);
+      levels_.update_support(p, run);
+    }
+    if (g.keyed) {
+      double h_top = 0;  // a maximum: exact in any order
+      const std::size_t n = p.size();
+#pragma omp parallel for schedule(static) reduction(max : h_top) if (n >= kSortTeamFrom)
+      for (std::size_t i = 0; i < n; ++i) h_top = std::max(h_top, p.smoothing_length[i]);
+      g.widest = 2.0 * h_top;
+    }
     if (adaptive_gradient_) {
       adaptive_gradient_(p, g, visc_, whole_stress ? nullptr : mine);
       if (!whole_stress) share->exchange(stress_fields(), false);

@@ -39,6 +39,7 @@ HydroConfig HydroConfig::from_scene(const Scene& s) {
   c.h_tolerance = s.h_tolerance;
   c.domain = scene_domain(s);
   c.list_skin = s.block_steps || s.adaptive_h ? 0.0 : s.list_skin * s.h;
+  c.adaptive_list_skin = s.block_steps || !s.adaptive_h ? 0.0 : s.list_skin;
   // The minimum image needs the support 2h below half of a periodic box.
   for (int k = 0; k < s.dimensions; ++k)
     if (s.periodic[k]) c.h_max = std::min(c.h_max, 0.2499 * (s.box_max[k] - s.box_min[k]));

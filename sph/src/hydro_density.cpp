@@ -86,13 +86,30 @@ SPHDISC_VECTOR_CLONES double solve_density(const AdaptiveH<K>& s, Particles& p, 
   const std::size_t start = buf.used;
   bool keep = false;
   double gathered = 0;
-  for (int iter = 0; iter < 100; ++iter) {
-    if (K::kSupport * h > gathered) {
-      gathered = std::min(1.1 * K::kSupport * h, K::kSupport * c.h_max * (1 + 1e-12));
-      gathered = std::max(gathered, K::kSupport * h);
-      buf.used = start;
+  // On global steps (g.keyed) in key order with minimum-image separations,
+  // from the kept lists where they reach (false if they do not and no scan
+  // may be made: i is marked outgrown).
+  auto gather_at = [&](double hh) {
+    gathered = std::min(1.1 * K::kSupport * hh, K::kSupport * c.h_max * (1 + 1e-12));
+    gathered = std::max(gathered, K::kSupport * hh);
+    buf.used = start;
+    if (!g.keyed) {
       g.levels.all().collect_within(p, i, gathered, buf);
       keep = !g.levels.all().wraps(gathered);
+      return true;
+    }
+    keep = true;
+    if (g.kept && g.kept->take_within(p, i, gathered, g.slack, buf)) return true;
+    if (g.outgrown) {
+      g.outgrown[i] = 1;
+      return false;
+    }
+    keyed_collect(g.levels.all(), p, *g.domain, i, gathered, g.by_index, buf);
+    return true;
+  };
+  for (int iter = 0; iter < 100; ++iter) {
+    if (K::kSupport * h > gathered) {
+      if (!gather_at(h)) return 1.0;  // (density_pass's stores are redone with i)
       const std::size_t nc = buf.used - start;
       cand.r.resize(nc);
       cand.m.resize(nc);
@@ -152,6 +169,9 @@ SPHDISC_VECTOR_CLONES double solve_density(const AdaptiveH<K>& s, Particles& p, 
     if (done) break;  // rho and Omega are those at h, which is within tolerance of the root
     h = h_new;
   }
+  // (Keyed: the cap of 100 iterations may leave h beyond the last gather; a
+  // list within the support at that h, as the passes need one.)
+  if (g.keyed && K::kSupport * h > gathered && !gather_at(h)) return 1.0;
   double omega = 1.0;
   if (!capped) omega = 1.0 + h / (d * rho) * dsum;
   // Omega -> 0 would blow up the pressure force: a guard for pathological

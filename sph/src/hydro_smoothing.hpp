@@ -158,10 +158,16 @@ struct AdaptiveH {
   }
   // r_ij < 2 max(h_i, h_j): the gather-scatter sums of the forces (the
   // gather part as in gather(), then the scatter search).
+  // Keyed (global steps): i's whole list, then the pairs beyond it, each in
+  // key order (the pairs outside both supports contribute nothing).
   template <class F>
   void pairs(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
     const double radius = K::kSupport * ci.h;
     if (!s.list.has(i)) return s.levels.pairs(p, i, radius, f);
+    if (s.keyed) {
+      s.list.for_each(i, f);
+      return beyond_list(s, p, i, ci, f);
+    }
     s.list.for_each_closer(i, radius * radius, f);
     s.levels.scatter(p, i, radius, f);
   }
@@ -176,9 +182,14 @@ struct AdaptiveH {
     r2max = HUGE_VAL;
     return true;
   }
+  // Keyed: from the kept candidates where every support is within their
+  // reach, else the scatter search's pairs put in key order.
   template <class F>
   void beyond_list(const Search& s, const Particles& p, std::size_t i, const Centre&, F&& f) const {
-    s.levels.scatter(p, i, s.list.radius(i), f);
+    if (!s.keyed) return s.levels.scatter(p, i, s.list.radius(i), f);
+    if (s.widest * (1 + 1e-9) < s.list.radius(i)) return;
+    if (s.kept_beyond) return s.kept->for_each_beyond(p, i, s.list.radius(i), f);
+    keyed_scatter(s.levels, p, *s.domain, i, s.list.radius(i), f);
   }
   double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {
     return m_over_rho * W.grad_over_r(r, ci.inv_h);

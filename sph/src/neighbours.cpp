@@ -554,11 +554,8 @@ void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Dom
   const std::size_t n = p.size();
   if (n >= std::numeric_limits<std::uint32_t>::max())
     throw std::length_error("VerletLists: more than 2^32 - 1 particles");
-  for (int k = 0; k < 3; ++k) {
-    periodic_[k] = k < domain.dimensions && domain.periodic[k];
-    length_[k] = periodic_[k] ? domain.box_max[k] - domain.box_min[k] : 0.0;
-    half_[k] = periodic_[k] ? 0.5 * length_[k] : HUGE_VAL;
-  }
+  set_domain(domain);
+  reach_.clear();
   support_sq_ = support * support;
   skin_ = skin;
   const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
@@ -591,16 +588,115 @@ void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Dom
   }, 256);
   whole_ = !subset;
   ++builds_;
-  if (!whole_) return;
+  if (whole_) keep_positions(p);
+}
+
+void VerletLists::set_domain(const Domain& domain) {
+  for (int k = 0; k < 3; ++k) {
+    periodic_[k] = k < domain.dimensions && domain.periodic[k];
+    length_[k] = periodic_[k] ? domain.box_max[k] - domain.box_min[k] : 0.0;
+    half_[k] = periodic_[k] ? 0.5 * length_[k] : HUGE_VAL;
+  }
+}
+
+void VerletLists::keep_positions(const Particles& p) {
   x0_.assign(p.x.begin(), p.x.end());
   y0_.assign(p.y.begin(), p.y.end());
   z0_.assign(p.z.begin(), p.z.end());
   id0_.assign(p.id.begin(), p.id.end());
 }
 
-bool VerletLists::hold(const Particles& p) const {
+void VerletLists::build(const LevelGrid& levels, const Particles& p, const Domain& domain, double reach_per_h) {
   const std::size_t n = p.size();
-  if (!whole_ || n != id0_.size() || !(skin_ > 0)) return false;
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("VerletLists: more than 2^32 - 1 particles");
+  set_domain(domain);
+  support_sq_ = 0;
+  skin_ = 0;
+  reach_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) reach_[i] = reach_per_h * p.smoothing_length[i];
+  const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
+  buffers_.resize(threads);
+  for (Buffer& b : buffers_) b.used = 0;
+  where_.assign(n, Where{});
+  const bool by_index = std::is_sorted(p.order_key.begin(), p.order_key.end());
+  team_for(n, [&](std::size_t i) {
+    PairBuffer& s = candidate_scratch();
+    s.used = 0;
+    levels.all().collect_within(p, i, reach_[i], s);
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    Buffer& b = buffers_[t];
+    std::size_t m = s.used;
+    auto room = [&](std::size_t more) {
+      if (b.used + more > b.j.size()) b.j.resize(std::max(2 * b.j.size(), b.used + more + 1024));
+    };
+    room(m);
+    std::copy(s.j.data(), s.j.data() + m, b.j.data() + b.used);
+    // The j beyond R_i whose R_j reaches i (none where h is uniform).
+    levels.scatter(p, i, reach_[i], [&](std::size_t j, double, double, double, double r2) {
+      if (!(r2 < reach_[j] * reach_[j])) return;
+      room(m + 1);
+      b.j[b.used + m++] = static_cast<std::uint32_t>(j);
+    });
+    std::uint32_t* out = b.j.data() + b.used;
+    if (by_index) sort_indices(out, m);
+    else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });
+    where_[i] = Where{b.used, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(m)};
+    b.used += m;
+  }, 256);
+  whole_ = true;
+  ++builds_;
+  keep_positions(p);
+}
+
+bool VerletLists::take_within(const Particles& p, std::size_t i, double radius, double slack, PairBuffer& out) const {
+  if (!(radius * (1 + 1e-9) + slack <= reach_[i])) return false;
+  const Where w = where_[i];
+  out.ensure(w.count);
+  out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, buffers_[w.thread].j.data() + w.start, w.count,
+                        length_, half_, radius * radius, out, out.used);
+  return true;
+}
+
+bool VerletLists::reach_holds(const Particles& p, double slack, double per_h) const {
+  const std::size_t n = p.size();
+  if (reach_.size() != n) return false;
+  const double f = per_h * (1 + 1e-9);
+  std::size_t short_of = 0;
+  if (!team_runs(n, kSortTeamFrom)) {
+    for (std::size_t i = 0; i < n; ++i) short_of += !(f * p.smoothing_length[i] + slack <= reach_[i]);
+  } else {
+#pragma omp parallel for schedule(static) reduction(+ : short_of)
+    for (std::size_t i = 0; i < n; ++i) short_of += !(f * p.smoothing_length[i] + slack <= reach_[i]);
+  }
+  return short_of == 0;
+}
+
+void keyed_collect(const NeighbourGrid& grid, const Particles& p, const Domain& domain, std::size_t i,
+                   double radius, bool by_index, PairBuffer& out) {
+  // The scan a little beyond `radius` (its separations are of the shifted
+  // point, which may round otherwise), the candidates put in key order, then
+  // take_pairs's minimum image and test, as from kept candidates.
+  PairBuffer& s = candidate_scratch();
+  s.used = 0;
+  grid.collect_within(p, i, radius * (1 + 1e-9), s);
+  const std::size_t m = s.used;
+  std::uint32_t* c = s.j.data();
+  if (by_index) sort_indices(c, m);
+  else std::sort(c, c + m, [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
+  double length[3], half[3];
+  for (int k = 0; k < 3; ++k) {
+    const bool periodic = k < domain.dimensions && domain.periodic[k];
+    length[k] = periodic ? domain.box_max[k] - domain.box_min[k] : 0.0;
+    half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
+  }
+  out.ensure(m);
+  out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, c, m, length, half, radius * radius, out, out.used);
+}
+
+double VerletLists::moved(const Particles& p) const {
+  const std::size_t n = p.size();
+  if (!whole_ || n != id0_.size()) return HUGE_VAL;
   double d2 = 0;
   std::size_t moved_id = 0;
   auto one = [&](std::size_t i, double& m, std::size_t& other) {
@@ -617,8 +713,14 @@ bool VerletLists::hold(const Particles& p) const {
 #pragma omp parallel for schedule(static) reduction(max : d2) reduction(+ : moved_id)
     for (std::size_t i = 0; i < n; ++i) one(i, d2, moved_id);
   }
-  // 2 |d|max < skin, with room for the rounding of the distances compared.
-  return moved_id == 0 && 4.0 * d2 < skin_ * skin_ * (1.0 - 1e-9);
+  if (moved_id != 0) return HUGE_VAL;
+  // 2 |d|max, with room for the rounding of the distances compared.
+  return 2.0 * std::sqrt(d2) * (1 + 1e-9) + 1e-300;
+}
+
+bool VerletLists::hold(const Particles& p) const {
+  // 2 |d|max < skin.
+  return skin_ > 0 && reach_.empty() && moved(p) < skin_;
 }
 
 void VerletLists::take(const Particles& p, std::size_t i, NeighbourList& list) const {

@@ -208,11 +208,11 @@ const std::vector<SceneKey> kKeys = {
     number<&S::h_tolerance>("sph", "h_tolerance", 1e-4, open(1e-12, 0.1), "",
                             "adaptive h: relative change of h that ends the Newton iteration"),
     number<&S::list_skin>("sph", "list_skin", 0.2, closed(0, 10), "h",
-                          "fixed h on global steps: the pair lists hold the particles within 2h + list_skin and are kept until some particle has moved list_skin / 2; 0: the grid scanned at every evaluation (docs/performance.md, \"Kept pair lists\")")
+                          "global steps: the pair lists hold the particles within 2h + list_skin (adaptive h: within (2.2 + list_skin) h_i, h_i at the build) and are kept until some particle has moved list_skin / 2 (adaptive h: until a gather, 2.2 h_i, or a support plus twice the largest displacement outgrows it); 0: the grid scanned at every evaluation (docs/performance.md, \"Kept pair lists\")")
         .default_depends([](const Scene& s) { return s.frame == F::kNone ? 0.2 : 0.0; },
                          "0.2 without gravity (frame = \"none\"), else 0 (an orbiting disc moves the skin in a step)")
-        .only_where([](const Scene& s) { return !s.block_steps && !s.adaptive_h; },
-                    "applies to global steps (time.stepping = \"global\") with fixed h only"),
+        .only_where([](const Scene& s) { return !s.block_steps; },
+                    "applies to global steps (time.stepping = \"global\")"),
     // [viscosity] (physical, Eqs. 15-22)
     boolean<&S::physical_viscosity>("viscosity", "enabled", false, "physical viscosity (Eqs. 15-22)"),
     choice<&S::viscosity_law>("viscosity", "law", "shakura_sunyaev",

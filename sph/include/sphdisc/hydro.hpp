@@ -89,6 +89,9 @@ struct HydroConfig {
   // density pass records each evaluation's lists from the grid scan (and
   // always with block steps or adaptive h).
   double list_skin = 0;
+  // Adaptive h on global steps: the kept lists' skin in units of each h_i
+  // (VerletLists: candidates within (2.2 + skin) h_i), or 0: none.
+  double adaptive_list_skin = 0;
 
   static HydroConfig from_scene(const Scene& s);
 };
@@ -192,6 +195,9 @@ class Hydro {
   // The kept lists' builds so far and candidates of the last (benchmarks).
   std::size_t list_builds() const { return kept_.builds(); }
   std::size_t list_candidates() const { return kept_.candidates(); }
+  // Adaptive h with kept lists: the particles whose h iteration outgrew the
+  // kept reach and were solved again from a scan, so far.
+  std::size_t list_rescans() const { return rescans_; }
   const HydroConfig& config() const { return cfg_; }
   // HydroConfig::limiter_tick and limiter_ratio from now on (the passes
   // composed again where they change: once per run at a fixed big step).
@@ -241,6 +247,8 @@ class Hydro {
   bool viscous_listed_ = false;  // list_ holds record_viscous_lists()'s lists
   VerletLists kept_;             // config().list_skin > 0
   bool kept_hold_ = false;       // lists_hold() said so for the next compute()
+  std::vector<char> outgrown_;   // adaptive h with kept lists: ListedLevels::outgrown
+  std::size_t rescans_ = 0;      // list_rescans()
   DensityPassOn<ListedGrid> density_pass_;
   PassOn<ListedGrid> gradient_pass_, force_pass_;
   PassOn<ListedGrid> viscous_gradient_, viscous_force_;  // split viscosity

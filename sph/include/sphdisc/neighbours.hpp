@@ -658,6 +658,8 @@ class NeighbourList {
   std::vector<Recorded> recorded_;
 };
 
+class LevelGrid;
+
 // Pair lists kept across evaluations (Verlet lists with a skin; Verlet 1967,
 // Phys. Rev. 159, 98): each particle's candidates, every j within support +
 // skin of it when they were built. While twice the largest displacement of
@@ -687,7 +689,45 @@ class VerletLists {
   std::size_t candidates() const;
   std::size_t builds() const { return builds_; }
 
+  // Adaptive h (global steps): each particle's candidates are every j within
+  // max(R_i, R_j) of it, R = reach_per_h h (the h of p at the build), from
+  // `levels` built over p at its current positions with support_per_h =
+  // reach_per_h (the gather grid's search within R_i, then the scatter
+  // search of the levels for the j beyond it whose R_j reaches i). While
+  // every particle's reach r_i (a gather radius, or 2 h_i) stays within R_i
+  // - moved(), every pair with |r_ij| < max(r_i, r_j) is among the
+  // candidates of both: |r_ij| was at most moved() shorter at the build.
+  void build(const LevelGrid& levels, const Particles& p, const Domain& domain, double reach_per_h);
+  // Twice the largest displacement since the build (minimum image), with
+  // room for the rounding of the compared distances; infinity where the
+  // build was not of all of p's particles (ids in the same places).
+  double moved(const Particles& p) const;
+  // i's pairs within `radius` at p's positions, in candidate order, appended
+  // to `out`; false (nothing appended) where radius + slack exceeds R_i.
+  bool take_within(const Particles& p, std::size_t i, double radius, double slack, PairBuffer& out) const;
+  // Whether every particle's per_h h_i + slack is within its R_i (with room
+  // for rounding).
+  bool reach_holds(const Particles& p, double slack, double per_h) const;
+  // f(j, dx, dy, dz, r2) over i's candidates with r2 >= inner^2 (minimum
+  // image at p's positions), in candidate order.
+  template <class F>
+  void for_each_beyond(const Particles& p, std::size_t i, double inner, F&& f) const {
+    const Where w = where_[i];
+    const std::uint32_t* c = buffers_[w.thread].j.data() + w.start;
+    const double inner2 = inner * inner;
+    for (std::size_t k = 0; k < w.count; ++k) {
+      const std::size_t j = c[k];
+      const double dx = nearest_image(p.x[i] - p.x[j], half_[0], length_[0]);
+      const double dy = nearest_image(p.y[i] - p.y[j], half_[1], length_[1]);
+      const double dz = nearest_image(p.z[i] - p.z[j], half_[2], length_[2]);
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= inner2) f(j, dx, dy, dz, r2);
+    }
+  }
+
  private:
+  void set_domain(const Domain& domain);
+  void keep_positions(const Particles& p);
   struct Where {
     std::size_t start = 0;
     std::uint32_t thread = 0, count = 0;
@@ -704,8 +744,22 @@ class VerletLists {
   bool periodic_[3] = {false, false, false};
   double length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
   double support_sq_ = 0, skin_ = 0;
+  std::vector<double> reach_;  // adaptive h: R_i of the build
   std::size_t builds_ = 0;
 };
+
+// Adaptive h on global steps: i's pairs within `radius` (minimum image, in
+// order_key order) from a scan of `grid`, appended to `out`: the pairs
+// VerletLists::take_within gives, the same bits, from wherever the
+// candidates came (by_index: p's array is in key order).
+void keyed_collect(const NeighbourGrid& grid, const Particles& p, const Domain& domain, std::size_t i,
+                   double radius, bool by_index, PairBuffer& out);
+// f(j, dx, dy, dz, r2) for every j with r2 >= inner^2 (minimum image) and
+// |r_ij| below the support of j's level, in order_key order: the scatter
+// search's pairs in the order of VerletLists::for_each_beyond.
+template <class F>
+void keyed_scatter(const LevelGrid& levels, const Particles& p, const Domain& domain, std::size_t i, double inner,
+                   F&& f);
 
 // A fixed-h grid with the lists its first pass records (what the fixed-h
 // passes search); with `kept`, the first pass takes each list from those
@@ -734,9 +788,24 @@ struct SpreadFigures {
 class LevelGrid;
 // The levels of an adaptive-h evaluation with the gather lists its density
 // pass records (what the adaptive passes search).
+// On global steps (`keyed`) the pairs are in order_key order with minimum-
+// image separations, so that they do not depend on where they came from:
+// from `kept` (candidates within their reach less `slack`) or a scan of
+// `levels`; the j beyond a list's radius whose support reaches i from
+// `kept` where `kept_beyond`, else the levels' scatter search. A particle
+// whose h iteration outgrew its kept reach is marked in `outgrown` and left
+// as it was (its h, no list), to be solved again from a scan.
 struct ListedLevels {
   const LevelGrid& levels;
   NeighbourList& list;
+  bool keyed = false;
+  const VerletLists* kept = nullptr;
+  double slack = 0;
+  bool kept_beyond = false;
+  char* outgrown = nullptr;
+  bool by_index = false;
+  double widest = HUGE_VAL;  // keyed: the largest support 2 h_j (no pair beyond a list wider than it)
+  const Domain* domain = nullptr;
 };
 
 // Neighbour search for variable smoothing lengths. Gather sums (r < 2 h_i) use
@@ -793,5 +862,33 @@ class LevelGrid {
   std::vector<Level> levels_;
   double support_per_h_ = 2.0;
 };
+
+template <class F>
+void keyed_scatter(const LevelGrid& levels, const Particles& p, const Domain& domain, std::size_t i, double inner,
+                   F&& f) {
+  // The scatter search a little inside `inner` (its separations are of the
+  // shifted point, which may round otherwise), then the minimum image's
+  // test: the complement of keyed_collect's pairs within `inner`.
+  thread_local std::vector<std::uint32_t> js;
+  js.clear();
+  levels.scatter(p, i, inner * (1 - 1e-9),
+                 [&](std::size_t j, double, double, double, double) { js.push_back(static_cast<std::uint32_t>(j)); });
+  if (js.empty()) return;
+  std::sort(js.begin(), js.end(), [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
+  double length[3], half[3];
+  for (int k = 0; k < 3; ++k) {
+    const bool periodic = k < domain.dimensions && domain.periodic[k];
+    length[k] = periodic ? domain.box_max[k] - domain.box_min[k] : 0.0;
+    half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
+  }
+  const double inner2 = inner * inner;
+  for (const std::uint32_t j : js) {
+    const double dx = nearest_image(p.x[i] - p.x[j], half[0], length[0]);
+    const double dy = nearest_image(p.y[i] - p.y[j], half[1], length[1]);
+    const double dz = nearest_image(p.z[i] - p.z[j], half[2], length[2]);
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 >= inner2) f(j, dx, dy, dz, r2);
+  }
+}
 
 }  // namespace sphdisc

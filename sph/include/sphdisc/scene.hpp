@@ -89,7 +89,7 @@ struct Scene {
   double target_neighbours;  // inside 2h; default eta = 1.2 for the dimension
   double h_min_h, h_max_h;  // bounds on h_i, units of h
   double h_tolerance;
-  double list_skin;  // units of h: the kept pair lists' skin (fixed h, global steps)
+  double list_skin;  // units of h: the kept pair lists' skin (global steps)
 
   // [viscosity] (physical, Eqs. 15-22)
   bool physical_viscosity;
