@@ -452,7 +452,8 @@ PairBuffer& candidate_scratch() {
 #define SPHDISC_COMPRESS_512 1
 // The neighbours (b2 < r2max) of len <= 64 candidates kept at out[n..], as
 // the scalar loop in take_pairs keeps them, 8 at a time with AVX-512's
-// compressing stores (moves only: the same bits). Returns the new n.
+// compresses (moves only: the same bits; out has room for 8 beyond the
+// last candidate). Returns the new n.
 __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t* cj, const double* bx,
                                                              const double* by, const double* bz, const double* b2,
                                                              std::size_t len, double r2max, PairBuffer& out,
@@ -465,11 +466,15 @@ __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t*
     const __m512d r2 = _mm512_load_pd(b2 + k);
     const __mmask8 in = _mm512_mask_cmp_pd_mask(lanes, r2, limit, _CMP_LT_OQ);
     const __m512i j = _mm512_maskz_loadu_epi32(static_cast<__mmask16>(lanes), cj + k);
-    _mm512_mask_compressstoreu_epi32(oj + n, static_cast<__mmask16>(in), j);
-    _mm512_mask_compressstoreu_pd(ox + n, in, _mm512_load_pd(bx + k));
-    _mm512_mask_compressstoreu_pd(oy + n, in, _mm512_load_pd(by + k));
-    _mm512_mask_compressstoreu_pd(oz + n, in, _mm512_load_pd(bz + k));
-    _mm512_mask_compressstoreu_pd(o2 + n, in, r2);
+    // Compressed in registers and stored whole (8 lanes, the ones beyond
+    // the kept overwritten by the next block or left unused): a compressing
+    // store to memory is microcoded on this CPU (AMD Zen), several times slower.
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(oj + n),
+                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(static_cast<__mmask16>(in), j)));
+    _mm512_storeu_pd(ox + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bx + k)));
+    _mm512_storeu_pd(oy + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(by + k)));
+    _mm512_storeu_pd(oz + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bz + k)));
+    _mm512_storeu_pd(o2 + n, _mm512_maskz_compress_pd(in, r2));
     n += static_cast<std::size_t>(__builtin_popcount(in));
   }
   return n;
@@ -652,7 +657,7 @@ void VerletLists::build(const LevelGrid& levels, const Particles& p, const Domai
 bool VerletLists::take_within(const Particles& p, std::size_t i, double radius, double slack, PairBuffer& out) const {
   if (!(radius * (1 + 1e-9) + slack <= reach_[i])) return false;
   const Where w = where_[i];
-  out.ensure(w.count);
+  out.ensure(w.count + 8);
   out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, buffers_[w.thread].j.data() + w.start, w.count,
                         length_, half_, radius * radius, out, out.used);
   return true;
@@ -690,7 +695,7 @@ void keyed_collect(const NeighbourGrid& grid, const Particles& p, const Domain& 
     length[k] = periodic ? domain.box_max[k] - domain.box_min[k] : 0.0;
     half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
   }
-  out.ensure(m);
+  out.ensure(m + 8);
   out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, c, m, length, half, radius * radius, out, out.used);
 }
 
@@ -726,7 +731,7 @@ bool VerletLists::hold(const Particles& p) const {
 void VerletLists::take(const Particles& p, std::size_t i, NeighbourList& list) const {
   const Where w = where_[i];
   PairBuffer& out = list.buffer();
-  out.ensure(w.count);
+  out.ensure(w.count + 8);  // (compress_512 stores 8 lanes whole)
   const std::size_t start = out.used;
   out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, buffers_[w.thread].j.data() + w.start, w.count,
                         length_, half_, support_sq_, out, start);

@@ -87,7 +87,7 @@ struct HydroConfig {
   // Fixed h on global steps ([sph] list_skin): the skin of the pair lists
   // kept across evaluations (VerletLists, absolute length), or 0: none, the
   // density pass records each evaluation's lists from the grid scan (and
-  // always with block steps or adaptive h).
+  // always with block steps; adaptive h has its own below).
   double list_skin = 0;
   // Adaptive h on global steps: the kept lists' skin in units of each h_i
   // (VerletLists: candidates within (2.2 + skin) h_i), or 0: none.
