@@ -232,12 +232,6 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
         adaptive_density_(p, again, &redo, floors_);
       }
       g.outgrown = nullptr;
-      g.kept_beyond = kept_.reach_holds(p, g.slack, 2.0);
-      if (!g.kept_beyond && !built) {
-        levels_.build(p, cfg_.domain, 2.0);  // at the new h: exact as built
-      } else if (built) {
-        levels_.update_support(p);
-      }
     } else {
       passed(0);
       levels_.update_support(p, run);
@@ -248,6 +242,16 @@ void Hydro::compute(Particles& p, const NeighbourGrid& grid, const ActiveSet* ac
 #pragma omp parallel for schedule(static) reduction(max : h_top) if (n >= kSortTeamFrom)
       for (std::size_t i = 0; i < n; ++i) h_top = std::max(h_top, p.smoothing_length[i]);
       g.widest = 2.0 * h_top;
+    }
+    if (kept) {
+      // The j whose support reaches i from beyond its list are among i's
+      // candidates where the widest support plus the slack is within i's
+      // reach (beyond_list); the levels' scatter search for the others.
+      g.kept_beyond = true;
+      if (!(g.widest * (1 + 1e-9) + g.slack <= kept_.smallest_reach())) {
+        if (!built) levels_.build(p, cfg_.domain, 2.0);  // at the new h: exact as built
+        else levels_.update_support(p);
+      }
     }
     if (adaptive_gradient_) {
       adaptive_gradient_(p, g, visc_, whole_stress ? nullptr : mine);

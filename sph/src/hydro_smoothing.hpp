@@ -182,13 +182,15 @@ struct AdaptiveH {
     r2max = HUGE_VAL;
     return true;
   }
-  // Keyed: from the kept candidates where every support is within their
-  // reach, else the scatter search's pairs put in key order.
+  // Keyed: from i's kept candidates where the widest support is within
+  // their reach, else the scatter search's pairs put in key order.
   template <class F>
   void beyond_list(const Search& s, const Particles& p, std::size_t i, const Centre&, F&& f) const {
     if (!s.keyed) return s.levels.scatter(p, i, s.list.radius(i), f);
-    if (s.widest * (1 + 1e-9) < s.list.radius(i)) return;
-    if (s.kept_beyond) return s.kept->for_each_beyond(p, i, s.list.radius(i), f);
+    const double widest = s.widest * (1 + 1e-9);
+    if (widest < s.list.radius(i)) return;
+    if (s.kept_beyond && widest + s.slack <= s.kept->reach(i))
+      return s.kept->for_each_beyond(p, i, s.list.radius(i), f);
     keyed_scatter(s.levels, p, *s.domain, i, s.list.radius(i), f);
   }
   double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {

@@ -534,6 +534,37 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
 }  // namespace
 
 namespace {
+// Sorts a[0..m) ascending: a least-significant-digit radix sort, a byte at
+// a time over as many bytes as the largest value has (two for up to 65,536
+// particles), without the mispredicted branches of a comparison sort
+// (measured: std::sort was a quarter of a run whose lists were rebuilt at
+// every step). Short arrays by insertion.
+void radix_sort(std::uint32_t* a, std::size_t m) {
+  if (m < 24) {
+    for (std::size_t k = 1; k < m; ++k) {
+      const std::uint32_t v = a[k];
+      std::size_t q = k;
+      for (; q > 0 && a[q - 1] > v; --q) a[q] = a[q - 1];
+      a[q] = v;
+    }
+    return;
+  }
+  thread_local std::vector<std::uint32_t> scratch;
+  if (scratch.size() < m) scratch.resize(m);
+  std::uint32_t top = 0;
+  for (std::size_t k = 0; k < m; ++k) top |= a[k];
+  std::uint32_t* from = a;
+  std::uint32_t* to = scratch.data();
+  for (int shift = 0; shift < 32 && (top >> shift) != 0; shift += 8) {
+    std::uint32_t count[257] = {};
+    for (std::size_t k = 0; k < m; ++k) ++count[((from[k] >> shift) & 0xffu) + 1];
+    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+    for (std::size_t k = 0; k < m; ++k) to[count[(from[k] >> shift) & 0xffu]++] = from[k];
+    std::swap(from, to);
+  }
+  if (from != a) std::copy(from, from + m, a);
+}
+
 // Sorts a[0..m) ascending. Where the array was put in cell order a few steps
 // before, a list comes nearly sorted (the scan visits cells in index order):
 // an insertion sort then moves few elements; else std::sort.
@@ -542,7 +573,7 @@ void sort_indices(std::uint32_t* a, std::size_t m) {
   for (std::size_t k = 1; k < m; ++k) descents += a[k] < a[k - 1];
   if (descents == 0) return;
   if (descents > 8) {
-    std::sort(a, a + m);
+    radix_sort(a, m);
     return;
   }
   for (std::size_t k = 1; k < m; ++k) {
@@ -619,7 +650,11 @@ void VerletLists::build(const LevelGrid& levels, const Particles& p, const Domai
   support_sq_ = 0;
   skin_ = 0;
   reach_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) reach_[i] = reach_per_h * p.smoothing_length[i];
+  reach_min_ = HUGE_VAL;
+  for (std::size_t i = 0; i < n; ++i) {
+    reach_[i] = reach_per_h * p.smoothing_length[i];
+    reach_min_ = std::min(reach_min_, reach_[i]);
+  }
   const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
   buffers_.resize(threads);
   for (Buffer& b : buffers_) b.used = 0;
@@ -631,18 +666,12 @@ void VerletLists::build(const LevelGrid& levels, const Particles& p, const Domai
     levels.all().collect_within(p, i, reach_[i], s);
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     Buffer& b = buffers_[t];
-    std::size_t m = s.used;
+    const std::size_t m = s.used;
     auto room = [&](std::size_t more) {
       if (b.used + more > b.j.size()) b.j.resize(std::max(2 * b.j.size(), b.used + more + 1024));
     };
     room(m);
     std::copy(s.j.data(), s.j.data() + m, b.j.data() + b.used);
-    // The j beyond R_i whose R_j reaches i (none where h is uniform).
-    levels.scatter(p, i, reach_[i], [&](std::size_t j, double, double, double, double r2) {
-      if (!(r2 < reach_[j] * reach_[j])) return;
-      room(m + 1);
-      b.j[b.used + m++] = static_cast<std::uint32_t>(j);
-    });
     std::uint32_t* out = b.j.data() + b.used;
     if (by_index) sort_indices(out, m);
     else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });

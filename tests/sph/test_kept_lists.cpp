@@ -161,27 +161,27 @@ TEST(KeptLists, ResultsDoNotDependOnTheSkinAndAgreeWithTheGridScan) {
   EXPECT_LT(largest_difference(a.p.density, scan.p.density), 1e-12);
 }
 
-// Adaptive h: candidates within max(R_i, R_j), R = 2.4 h (h varying by a
-// factor 2 between particles, so that the levels' scatter search adds the j
-// whose own reach covers i). After moves of up to a fifth of the skin, each
+// Adaptive h: candidates within R_i = 3 h_i (h varying by a factor 2
+// between particles). After moves of up to a fifth of the skin, each
 // particle's pairs within its gather 2.2 h_i are the brute-force ones, in j
-// order, and the candidates beyond it hold every j whose support 2 h_j
-// reaches i; a gather beyond R_i less twice the largest move is refused.
+// order; where the widest support 2 h_max plus twice the largest move is
+// within R_i, the candidates beyond the gather hold every j whose support
+// 2 h_j reaches i; a gather beyond R_i less twice the largest move is refused.
 TEST(KeptLists, AdaptiveCandidatesHoldEveryGatherAndScatterPair) {
   std::mt19937_64 rng(11);
   Particles p = random_box(3000, rng);
   std::uniform_real_distribution<double> u(0.03, 0.06);
   for (double& h : p.smoothing_length) h = u(rng);
   const Domain d = unit_cube();
-  const double reach_per_h = 2.4;
+  const double reach_per_h = 3.0;
   LevelGrid levels;
   levels.build(p, d, reach_per_h);
   VerletLists kept;
   kept.build(levels, p, d, reach_per_h);
   EXPECT_LT(kept.moved(p), 1e-200);
   EXPECT_FALSE(kept.hold(p));  // (the fixed-h criterion does not apply)
-  // Moves of 0.2 x 0.2 h_min = 0.0012 at most: 2 |d|max <= 0.0024, within
-  // the room 0.2 h_i >= 0.006 left beyond each gather.
+  // Moves of 0.0012 at most: 2 |d|max <= 0.0024, within the room
+  // 0.8 h_i >= 0.024 left beyond each gather.
   std::normal_distribution<double> g(0.0, 1.0);
   for (std::size_t i = 0; i < p.size(); ++i) {
     double v[3] = {g(rng), g(rng), g(rng)};
@@ -193,7 +193,7 @@ TEST(KeptLists, AdaptiveCandidatesHoldEveryGatherAndScatterPair) {
   ASSERT_LT(slack, 0.0025);
   ASSERT_GT(slack, 0.0015);
   EXPECT_TRUE(kept.reach_holds(p, slack, 2.2));
-  EXPECT_FALSE(kept.reach_holds(p, slack + 0.2 * 0.06, 2.2));
+  EXPECT_FALSE(kept.reach_holds(p, slack + 0.8 * 0.03, 2.2));
   std::size_t gathered = 0, scattered = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double gather = 2.2 * p.smoothing_length[i];
@@ -212,13 +212,14 @@ TEST(KeptLists, AdaptiveCandidatesHoldEveryGatherAndScatterPair) {
       beyond.push_back(static_cast<std::uint32_t>(j));
     });
     EXPECT_TRUE(std::is_sorted(beyond.begin(), beyond.end()));
+    if (!(0.12 + slack <= kept.reach(i))) continue;
     for (const auto& [j, r2] : brute(p, i, 0.12))
       if (r2 >= gather * gather && r2 < 4 * p.smoothing_length[j] * p.smoothing_length[j]) {
         EXPECT_TRUE(std::binary_search(beyond.begin(), beyond.end(), j)) << i << " misses " << j;
         ++scattered;
       }
     PairBuffer wide;
-    EXPECT_FALSE(kept.take_within(p, i, 2.4 * p.smoothing_length[i] - 0.5 * slack, slack, wide));
+    EXPECT_FALSE(kept.take_within(p, i, 3.0 * p.smoothing_length[i] - 0.5 * slack, slack, wide));
   }
   // 4/3 pi (2.2 h)^3 x 3000 at <h^3> = (0.06^4 - 0.03^4) / (4 x 0.03): 13.5 each.
   EXPECT_NEAR(static_cast<double>(gathered) / p.size(), 13.5, 1.0);

@@ -690,14 +690,13 @@ class VerletLists {
   std::size_t builds() const { return builds_; }
 
   // Adaptive h (global steps): each particle's candidates are every j within
-  // max(R_i, R_j) of it, R = reach_per_h h (the h of p at the build), from
-  // `levels` built over p at its current positions with support_per_h =
-  // reach_per_h (the gather grid's search within R_i, then the scatter
-  // search of the levels for the j beyond it whose R_j reaches i). While
-  // every particle's reach r_i (a gather radius, or 2 h_i) stays within R_i
-  // - moved(), every pair with |r_ij| < max(r_i, r_j) is among the
-  // candidates of both: |r_ij| was at most moved() shorter at the build.
+  // R_i = reach_per_h h_i (the h of p at the build) of it, from the gather
+  // grid of `levels` built over p at its current positions. While a radius
+  // r stays within R_i - moved(), every j within r of i is among i's
+  // candidates: |r_ij| was at most moved() shorter at the build.
   void build(const LevelGrid& levels, const Particles& p, const Domain& domain, double reach_per_h);
+  double reach(std::size_t i) const { return reach_[i]; }
+  double smallest_reach() const { return reach_min_; }
   // Twice the largest displacement since the build (minimum image), with
   // room for the rounding of the compared distances; infinity where the
   // build was not of all of p's particles (ids in the same places).
@@ -745,6 +744,7 @@ class VerletLists {
   double length_[3] = {0, 0, 0}, half_[3] = {0, 0, 0};
   double support_sq_ = 0, skin_ = 0;
   std::vector<double> reach_;  // adaptive h: R_i of the build
+  double reach_min_ = 0;
   std::size_t builds_ = 0;
 };
 
@@ -792,7 +792,8 @@ class LevelGrid;
 // image separations, so that they do not depend on where they came from:
 // from `kept` (candidates within their reach less `slack`) or a scan of
 // `levels`; the j beyond a list's radius whose support reaches i from
-// `kept` where `kept_beyond`, else the levels' scatter search. A particle
+// `kept` where `kept_beyond` and the widest support plus `slack` is within
+// i's reach, else the levels' scatter search. A particle
 // whose h iteration outgrew its kept reach is marked in `outgrown` and left
 // as it was (its h, no list), to be solved again from a scan.
 struct ListedLevels {
