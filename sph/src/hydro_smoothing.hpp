@@ -191,7 +191,7 @@ struct AdaptiveH {
     if (widest < s.list.radius(i)) return;
     if (s.kept_beyond && widest + s.slack <= s.kept->reach(i))
       return s.kept->for_each_beyond(p, i, s.list.radius(i), f);
-    keyed_scatter(s.levels, p, *s.domain, i, s.list.radius(i), f);
+    keyed_scatter(s.levels, p, *s.domain, i, s.list.radius(i), K::kSupport, f);
   }
   double weighted_gradient(double m_over_rho, double r, const Centre& ci) const {
     return m_over_rho * W.grad_over_r(r, ci.inv_h);

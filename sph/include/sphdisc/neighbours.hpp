@@ -755,11 +755,12 @@ class VerletLists {
 void keyed_collect(const NeighbourGrid& grid, const Particles& p, const Domain& domain, std::size_t i,
                    double radius, bool by_index, PairBuffer& out);
 // f(j, dx, dy, dz, r2) for every j with r2 >= inner^2 (minimum image) and
-// |r_ij| below the support of j's level, in order_key order: the scatter
-// search's pairs in the order of VerletLists::for_each_beyond.
+// |r_ij| below support_per_h max(h_i, h_j) (to a relative 1e-6 beyond), in
+// order_key order: the scatter search's pairs that may contribute, in the
+// order of VerletLists::for_each_beyond.
 template <class F>
 void keyed_scatter(const LevelGrid& levels, const Particles& p, const Domain& domain, std::size_t i, double inner,
-                   F&& f);
+                   double support_per_h, F&& f);
 
 // A fixed-h grid with the lists its first pass records (what the fixed-h
 // passes search); with `kept`, the first pass takes each list from those
@@ -866,14 +867,19 @@ class LevelGrid {
 
 template <class F>
 void keyed_scatter(const LevelGrid& levels, const Particles& p, const Domain& domain, std::size_t i, double inner,
-                   F&& f) {
+                   double support_per_h, F&& f) {
   // The scatter search a little inside `inner` (its separations are of the
   // shifted point, which may round otherwise), then the minimum image's
-  // test: the complement of keyed_collect's pairs within `inner`.
+  // test: the complement of keyed_collect's pairs within `inner`. The level
+  // search's superset (j within its level's largest support) is cut to the
+  // j whose support, or i's, may reach, before the sort.
   thread_local std::vector<std::uint32_t> js;
   js.clear();
-  levels.scatter(p, i, inner * (1 - 1e-9),
-                 [&](std::size_t j, double, double, double, double) { js.push_back(static_cast<std::uint32_t>(j)); });
+  const double s2 = support_per_h * support_per_h * (1 + 1e-6), hi = p.smoothing_length[i];
+  levels.scatter(p, i, inner * (1 - 1e-9), [&](std::size_t j, double, double, double, double r2) {
+    const double h = std::max(hi, p.smoothing_length[j]);
+    if (r2 < s2 * h * h) js.push_back(static_cast<std::uint32_t>(j));
+  });
   if (js.empty()) return;
   std::sort(js.begin(), js.end(), [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
   double length[3], half[3];
