@@ -81,8 +81,8 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
   alignas(64) double gm[kBlock], grho[kBlock], gp[kBlock], gc[kBlock], gvx[kBlock], gvy[kBlock], gvz[kBlock],
       gh[kBlock], gomega[kBlock];
   alignas(64) double tax[kBlock], tay[kBlock], taz[kBlock], tdu[kBlock], theat[kBlock], traise[kBlock],
-      tdt[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
-  alignas(64) double glen[kBlock], twake[kBlock];  // the limiter's: neighbour step lengths, pushes
+      tvsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
+  alignas(64) double glen[kBlock], twake[kBlock];  // the limiter's: neighbour step lengths, candidate pushes
   const std::uint64_t* tlen = p.tick_length.data();
   // The sums in locals (in `sums` the compiler keeps them in memory, a
   // store and a reload per pair).
@@ -120,7 +120,7 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       tdu[k] = use ? lp.t.du : 0.0;
       if constexpr (Terms::kDissipation) theat[k] = use ? lp.t.heat : 0.0;
       traise[k] = use ? lp.vsig_raise : 0.0;
-      tdt[k] = courant * (kGradH<S> ? h_j : h_one) / lp.v_sig;  // the limiter's dt (LimiterGather::visit)
+      tvsig[k] = lp.v_sig;  // the limiter's dt = C h_j / v_sig is divided out only where it may wake j
       tok[k] = use ? 1.0 : 0.0;
     }
     // In the list's order (adding 0 for a skipped pair leaves a sum as it is).
@@ -136,17 +136,28 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       // LimiterGather::visit_dt a block at a time: the neighbours' step
       // lengths gathered (exact in a double: at most 2^30 ticks), the
       // shortest and the wake test without branches, then the few pushes.
-      const double tick = lim.tick, ratio = lim.ratio;
-      double shortest = HUGE_VAL;
+      // The test len tick > ratio C h_j / v_sig is first taken without the
+      // division, as len tick v_sig > ratio C h_j with room far beyond its
+      // rounding (a superset of the pairs that wake), and the few candidates
+      // then take the exact test on dt itself: the same pushes, no division
+      // per pair.
+      const double tick = lim.tick, ratio = lim.ratio, room = ratio * courant * (1 - 1e-9);
+      double shortest = HUGE_VAL, any = 0.0;
       for (std::size_t k = 0; k < m; ++k) glen[k] = static_cast<double>(tlen[jj[k]]);
       for (std::size_t k = 0; k < m; ++k) {
         const bool ok = tok[k] != 0.0;
+        const double h_j = kGradH<S> ? gh[k] : h_one;
         shortest = std::min(shortest, ok && glen[k] > 0 ? glen[k] : HUGE_VAL);
-        twake[k] = ok && glen[k] * tick > ratio * tdt[k] ? 1.0 : 0.0;
+        twake[k] = ok && glen[k] * tick * tvsig[k] > room * h_j ? 1.0 : 0.0;
+        any = std::max(any, twake[k]);
       }
       if (shortest < HUGE_VAL) lim.shortest = std::min(lim.shortest, static_cast<std::uint64_t>(shortest));
-      for (std::size_t k = 0; k < m; ++k)
-        if (twake[k] != 0.0) LimiterGather::push(p, jj[k], tdt[k]);
+      if (any != 0.0)
+        for (std::size_t k = 0; k < m; ++k) {
+          if (twake[k] == 0.0) continue;
+          const double dt = courant * (kGradH<S> ? gh[k] : h_one) / tvsig[k];  // LimiterGather::visit's dt
+          if (lim.wakes(glen[k], dt)) LimiterGather::push(p, jj[k], dt);
+        }
     }
   }
   sums.ax = ax;
