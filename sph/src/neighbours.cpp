@@ -462,7 +462,8 @@ PairBuffer& candidate_scratch() {
 #define SPHDISC_COMPRESS_512 1
 // The neighbours (b2 < r2max) of len <= 64 candidates kept at out[n..], as
 // the scalar loop in take_pairs keeps them, 8 at a time with AVX-512's
-// compressing stores (moves only: the same bits). Returns the new n.
+// compresses (moves only: the same bits; out has room for 8 beyond the
+// last candidate). Returns the new n.
 __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t* cj, const double* bx,
                                                              const double* by, const double* bz, const double* b2,
                                                              std::size_t len, double r2max, PairBuffer& out,
@@ -475,11 +476,15 @@ __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t*
     const __m512d r2 = _mm512_load_pd(b2 + k);
     const __mmask8 in = _mm512_mask_cmp_pd_mask(lanes, r2, limit, _CMP_LT_OQ);
     const __m512i j = _mm512_maskz_loadu_epi32(static_cast<__mmask16>(lanes), cj + k);
-    _mm512_mask_compressstoreu_epi32(oj + n, static_cast<__mmask16>(in), j);
-    _mm512_mask_compressstoreu_pd(ox + n, in, _mm512_load_pd(bx + k));
-    _mm512_mask_compressstoreu_pd(oy + n, in, _mm512_load_pd(by + k));
-    _mm512_mask_compressstoreu_pd(oz + n, in, _mm512_load_pd(bz + k));
-    _mm512_mask_compressstoreu_pd(o2 + n, in, r2);
+    // Compressed in registers and stored whole (8 lanes, the ones beyond
+    // the kept overwritten by the next block or left unused): a compressing
+    // store to memory is microcoded on this CPU (AMD Zen), several times slower.
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(oj + n),
+                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(static_cast<__mmask16>(in), j)));
+    _mm512_storeu_pd(ox + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bx + k)));
+    _mm512_storeu_pd(oy + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(by + k)));
+    _mm512_storeu_pd(oz + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bz + k)));
+    _mm512_storeu_pd(o2 + n, _mm512_maskz_compress_pd(in, r2));
     n += static_cast<std::size_t>(__builtin_popcount(in));
   }
   return n;
@@ -539,6 +544,37 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
 }  // namespace
 
 namespace {
+// Sorts a[0..m) ascending: a least-significant-digit radix sort, a byte at
+// a time over as many bytes as the largest value has (two for up to 65,536
+// particles), without the mispredicted branches of a comparison sort
+// (measured: std::sort was a quarter of a run whose lists were rebuilt at
+// every step). Short arrays by insertion.
+void radix_sort(std::uint32_t* a, std::size_t m) {
+  if (m < 24) {
+    for (std::size_t k = 1; k < m; ++k) {
+      const std::uint32_t v = a[k];
+      std::size_t q = k;
+      for (; q > 0 && a[q - 1] > v; --q) a[q] = a[q - 1];
+      a[q] = v;
+    }
+    return;
+  }
+  thread_local std::vector<std::uint32_t> scratch;
+  if (scratch.size() < m) scratch.resize(m);
+  std::uint32_t top = 0;
+  for (std::size_t k = 0; k < m; ++k) top |= a[k];
+  std::uint32_t* from = a;
+  std::uint32_t* to = scratch.data();
+  for (int shift = 0; shift < 32 && (top >> shift) != 0; shift += 8) {
+    std::uint32_t count[257] = {};
+    for (std::size_t k = 0; k < m; ++k) ++count[((from[k] >> shift) & 0xffu) + 1];
+    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+    for (std::size_t k = 0; k < m; ++k) to[count[(from[k] >> shift) & 0xffu]++] = from[k];
+    std::swap(from, to);
+  }
+  if (from != a) std::copy(from, from + m, a);
+}
+
 // Sorts a[0..m) ascending. Where the array was put in cell order a few steps
 // before, a list comes nearly sorted (the scan visits cells in index order):
 // an insertion sort then moves few elements; else std::sort.
@@ -547,7 +583,7 @@ void sort_indices(std::uint32_t* a, std::size_t m) {
   for (std::size_t k = 1; k < m; ++k) descents += a[k] < a[k - 1];
   if (descents == 0) return;
   if (descents > 8) {
-    std::sort(a, a + m);
+    radix_sort(a, m);
     return;
   }
   for (std::size_t k = 1; k < m; ++k) {
@@ -564,11 +600,8 @@ void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Dom
   const std::size_t n = p.size();
   if (n >= std::numeric_limits<std::uint32_t>::max())
     throw std::length_error("VerletLists: more than 2^32 - 1 particles");
-  for (int k = 0; k < 3; ++k) {
-    periodic_[k] = k < domain.dimensions && domain.periodic[k];
-    length_[k] = periodic_[k] ? domain.box_max[k] - domain.box_min[k] : 0.0;
-    half_[k] = periodic_[k] ? 0.5 * length_[k] : HUGE_VAL;
-  }
+  set_domain(domain);
+  reach_.clear();
   support_sq_ = support * support;
   skin_ = skin;
   const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
@@ -601,16 +634,113 @@ void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Dom
   }, 256);
   whole_ = !subset;
   ++builds_;
-  if (!whole_) return;
+  if (whole_) keep_positions(p);
+}
+
+void VerletLists::set_domain(const Domain& domain) {
+  for (int k = 0; k < 3; ++k) {
+    periodic_[k] = k < domain.dimensions && domain.periodic[k];
+    length_[k] = periodic_[k] ? domain.box_max[k] - domain.box_min[k] : 0.0;
+    half_[k] = periodic_[k] ? 0.5 * length_[k] : HUGE_VAL;
+  }
+}
+
+void VerletLists::keep_positions(const Particles& p) {
   x0_.assign(p.x.begin(), p.x.end());
   y0_.assign(p.y.begin(), p.y.end());
   z0_.assign(p.z.begin(), p.z.end());
   id0_.assign(p.id.begin(), p.id.end());
 }
 
-bool VerletLists::hold(const Particles& p) const {
+void VerletLists::build(const LevelGrid& levels, const Particles& p, const Domain& domain, double reach_per_h) {
   const std::size_t n = p.size();
-  if (!whole_ || n != id0_.size() || !(skin_ > 0)) return false;
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("VerletLists: more than 2^32 - 1 particles");
+  set_domain(domain);
+  support_sq_ = 0;
+  skin_ = 0;
+  reach_.resize(n);
+  reach_min_ = HUGE_VAL;
+  for (std::size_t i = 0; i < n; ++i) {
+    reach_[i] = reach_per_h * p.smoothing_length[i];
+    reach_min_ = std::min(reach_min_, reach_[i]);
+  }
+  const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
+  buffers_.resize(threads);
+  for (Buffer& b : buffers_) b.used = 0;
+  where_.assign(n, Where{});
+  const bool by_index = std::is_sorted(p.order_key.begin(), p.order_key.end());
+  team_for(n, [&](std::size_t i) {
+    PairBuffer& s = candidate_scratch();
+    s.used = 0;
+    levels.all().collect_within(p, i, reach_[i], s);
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    Buffer& b = buffers_[t];
+    const std::size_t m = s.used;
+    auto room = [&](std::size_t more) {
+      if (b.used + more > b.j.size()) b.j.resize(std::max(2 * b.j.size(), b.used + more + 1024));
+    };
+    room(m);
+    std::copy(s.j.data(), s.j.data() + m, b.j.data() + b.used);
+    std::uint32_t* out = b.j.data() + b.used;
+    if (by_index) sort_indices(out, m);
+    else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });
+    where_[i] = Where{b.used, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(m)};
+    b.used += m;
+  }, 256);
+  whole_ = true;
+  ++builds_;
+  keep_positions(p);
+}
+
+bool VerletLists::take_within(const Particles& p, std::size_t i, double radius, double slack, PairBuffer& out) const {
+  if (!(radius * (1 + 1e-9) + slack <= reach_[i])) return false;
+  const Where w = where_[i];
+  out.ensure(w.count + 8);
+  out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, buffers_[w.thread].j.data() + w.start, w.count,
+                        length_, half_, radius * radius, out, out.used);
+  return true;
+}
+
+bool VerletLists::reach_holds(const Particles& p, double slack, double per_h) const {
+  const std::size_t n = p.size();
+  if (reach_.size() != n) return false;
+  const double f = per_h * (1 + 1e-9);
+  std::size_t short_of = 0;
+  if (!team_runs(n, kSortTeamFrom)) {
+    for (std::size_t i = 0; i < n; ++i) short_of += !(f * p.smoothing_length[i] + slack <= reach_[i]);
+  } else {
+#pragma omp parallel for schedule(static) reduction(+ : short_of)
+    for (std::size_t i = 0; i < n; ++i) short_of += !(f * p.smoothing_length[i] + slack <= reach_[i]);
+  }
+  return short_of == 0;
+}
+
+void keyed_collect(const NeighbourGrid& grid, const Particles& p, const Domain& domain, std::size_t i,
+                   double radius, bool by_index, PairBuffer& out) {
+  // The scan a little beyond `radius` (its separations are of the shifted
+  // point, which may round otherwise), the candidates put in key order, then
+  // take_pairs's minimum image and test, as from kept candidates.
+  PairBuffer& s = candidate_scratch();
+  s.used = 0;
+  grid.collect_within(p, i, radius * (1 + 1e-9), s);
+  const std::size_t m = s.used;
+  std::uint32_t* c = s.j.data();
+  if (by_index) sort_indices(c, m);
+  else std::sort(c, c + m, [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
+  double length[3], half[3];
+  for (int k = 0; k < 3; ++k) {
+    const bool periodic = k < domain.dimensions && domain.periodic[k];
+    length[k] = periodic ? domain.box_max[k] - domain.box_min[k] : 0.0;
+    half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
+  }
+  out.ensure(m + 8);
+  out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, c, m, length, half, radius * radius, out, out.used);
+}
+
+double VerletLists::moved(const Particles& p) const {
+  const std::size_t n = p.size();
+  if (!whole_ || n != id0_.size()) return HUGE_VAL;
   double d2 = 0;
   std::size_t moved_id = 0;
   auto one = [&](std::size_t i, double& m, std::size_t& other) {
@@ -627,14 +757,20 @@ bool VerletLists::hold(const Particles& p) const {
 #pragma omp parallel for schedule(static) reduction(max : d2) reduction(+ : moved_id)
     for (std::size_t i = 0; i < n; ++i) one(i, d2, moved_id);
   }
-  // 2 |d|max < skin, with room for the rounding of the distances compared.
-  return moved_id == 0 && 4.0 * d2 < skin_ * skin_ * (1.0 - 1e-9);
+  if (moved_id != 0) return HUGE_VAL;
+  // 2 |d|max, with room for the rounding of the distances compared.
+  return 2.0 * std::sqrt(d2) * (1 + 1e-9) + 1e-300;
+}
+
+bool VerletLists::hold(const Particles& p) const {
+  // 2 |d|max < skin.
+  return skin_ > 0 && reach_.empty() && moved(p) < skin_;
 }
 
 void VerletLists::take(const Particles& p, std::size_t i, NeighbourList& list) const {
   const Where w = where_[i];
   PairBuffer& out = list.buffer();
-  out.ensure(w.count);
+  out.ensure(w.count + 8);  // (compress_512 stores 8 lanes whole)
   const std::size_t start = out.used;
   out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, buffers_[w.thread].j.data() + w.start, w.count,
                         length_, half_, support_sq_, out, start);
