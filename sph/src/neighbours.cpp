@@ -479,8 +479,8 @@ __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t*
     // Compressed in registers and stored whole (8 lanes, the ones beyond
     // the kept overwritten by the next block or left unused): a compressing
     // store to memory is microcoded on this CPU (AMD Zen), several times slower.
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(oj + n),
-                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(static_cast<__mmask16>(in), j)));
+    _mm512_mask_storeu_epi32(oj + n, static_cast<__mmask16>(0xff),
+                             _mm512_maskz_compress_epi32(static_cast<__mmask16>(in), j));  // the low 8 lanes
     _mm512_storeu_pd(ox + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bx + k)));
     _mm512_storeu_pd(oy + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(by + k)));
     _mm512_storeu_pd(oz + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bz + k)));
