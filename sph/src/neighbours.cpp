@@ -593,6 +593,13 @@ void sort_indices(std::uint32_t* a, std::size_t m) {
     a[q] = v;
   }
 }
+
+// Candidates c[0..m) in order_key order: the index order wherever p's array
+// is in key order (by_index), else sorted by key.
+void key_sort(const Particles& p, bool by_index, std::uint32_t* c, std::size_t m) {
+  if (by_index) sort_indices(c, m);
+  else std::sort(c, c + m, [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
+}
 }  // namespace
 
 void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Domain& domain, double support,
@@ -604,45 +611,47 @@ void VerletLists::build(const NeighbourGrid& grid, const Particles& p, const Dom
   reach_.clear();
   support_sq_ = support * support;
   skin_ = skin;
+  collect(grid, p, subset, support + skin, nullptr);
+  whole_ = !subset;
+  ++builds_;
+  if (whole_) keep_positions(p);
+}
+
+// Every j within the reach of each particle (or of each of `subset`), from
+// `grid`, kept per thread in order_key order. The order is the index order
+// wherever the array is in key order: a process's array is kept in the
+// one-process relative order (DomainDecomposition::exchange), one process's
+// is (a reorder renumbers the keys in the new order; removals keep it; an
+// injected particle's key is the last).
+void VerletLists::collect(const NeighbourGrid& grid, const Particles& p, const std::vector<std::size_t>* subset,
+                          double reach, const double* reach_each) {
+  const std::size_t n = p.size();
   const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
   buffers_.resize(threads);
   for (Buffer& b : buffers_) b.used = 0;
   where_.assign(n, Where{});
-  const double reach = support + skin;
   const bool by_index = std::is_sorted(p.order_key.begin(), p.order_key.end());
   const std::size_t count = subset ? subset->size() : n;
   team_for(count, [&](std::size_t k) {
     const std::size_t i = subset ? (*subset)[k] : k;
     PairBuffer& s = candidate_scratch();
     s.used = 0;
-    grid.collect_within(p, i, reach, s);
+    grid.collect_within(p, i, reach_each ? reach_each[i] : reach, s);
     const std::size_t m = s.used;
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     Buffer& b = buffers_[t];
     if (b.used + m > b.j.size()) b.j.resize(std::max(2 * b.j.size(), b.used + m + 1024));
     std::uint32_t* out = b.j.data() + b.used;
-    // In order_key order, which is the index order wherever the array is
-    // in key order: a process's array is kept in the one-process relative
-    // order (DomainDecomposition::exchange), one process's is (a reorder
-    // renumbers the keys in the new order; removals keep it; an injected
-    // particle's key is the last).
     std::copy(s.j.data(), s.j.data() + m, out);
-    if (by_index) sort_indices(out, m);
-    else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });
+    key_sort(p, by_index, out, m);
     where_[i] = Where{b.used, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(m)};
     b.used += m;
   }, 256);
-  whole_ = !subset;
-  ++builds_;
-  if (whole_) keep_positions(p);
 }
 
 void VerletLists::set_domain(const Domain& domain) {
-  for (int k = 0; k < 3; ++k) {
-    periodic_[k] = k < domain.dimensions && domain.periodic[k];
-    length_[k] = periodic_[k] ? domain.box_max[k] - domain.box_min[k] : 0.0;
-    half_[k] = periodic_[k] ? 0.5 * length_[k] : HUGE_VAL;
-  }
+  periodic_images(domain, length_, half_);
+  for (int k = 0; k < 3; ++k) periodic_[k] = k < domain.dimensions && domain.periodic[k];
 }
 
 void VerletLists::keep_positions(const Particles& p) {
@@ -665,29 +674,7 @@ void VerletLists::build(const LevelGrid& levels, const Particles& p, const Domai
     reach_[i] = reach_per_h * p.smoothing_length[i];
     reach_min_ = std::min(reach_min_, reach_[i]);
   }
-  const std::size_t threads = std::max(static_cast<std::size_t>(omp_get_max_threads()), buffers_.size());
-  buffers_.resize(threads);
-  for (Buffer& b : buffers_) b.used = 0;
-  where_.assign(n, Where{});
-  const bool by_index = std::is_sorted(p.order_key.begin(), p.order_key.end());
-  team_for(n, [&](std::size_t i) {
-    PairBuffer& s = candidate_scratch();
-    s.used = 0;
-    levels.all().collect_within(p, i, reach_[i], s);
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    Buffer& b = buffers_[t];
-    const std::size_t m = s.used;
-    auto room = [&](std::size_t more) {
-      if (b.used + more > b.j.size()) b.j.resize(std::max(2 * b.j.size(), b.used + more + 1024));
-    };
-    room(m);
-    std::copy(s.j.data(), s.j.data() + m, b.j.data() + b.used);
-    std::uint32_t* out = b.j.data() + b.used;
-    if (by_index) sort_indices(out, m);
-    else std::sort(out, out + m, [&](std::uint32_t a, std::uint32_t c) { return p.order_key[a] < p.order_key[c]; });
-    where_[i] = Where{b.used, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(m)};
-    b.used += m;
-  }, 256);
+  collect(levels.all(), p, nullptr, 0.0, reach_.data());
   whole_ = true;
   ++builds_;
   keep_positions(p);
@@ -726,14 +713,9 @@ void keyed_collect(const NeighbourGrid& grid, const Particles& p, const Domain& 
   grid.collect_within(p, i, radius * (1 + 1e-9), s);
   const std::size_t m = s.used;
   std::uint32_t* c = s.j.data();
-  if (by_index) sort_indices(c, m);
-  else std::sort(c, c + m, [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
+  key_sort(p, by_index, c, m);
   double length[3], half[3];
-  for (int k = 0; k < 3; ++k) {
-    const bool periodic = k < domain.dimensions && domain.periodic[k];
-    length[k] = periodic ? domain.box_max[k] - domain.box_min[k] : 0.0;
-    half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
-  }
+  periodic_images(domain, length, half);
   out.ensure(m + 8);
   out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, c, m, length, half, radius * radius, out, out.used);
 }

@@ -36,6 +36,16 @@ struct Domain {
   double box_min[3] = {0, 0, 0}, box_max[3] = {1, 1, 1};
 };
 
+// Along each of the domain's periodic axes its length and half of it, the
+// arguments of nearest_image; elsewhere 0 and infinity (no image).
+inline void periodic_images(const Domain& d, double (&length)[3], double (&half)[3]) {
+  for (int k = 0; k < 3; ++k) {
+    const bool periodic = k < d.dimensions && d.periodic[k];
+    length[k] = periodic ? d.box_max[k] - d.box_min[k] : 0.0;
+    half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
+  }
+}
+
 // Storage for the large scratch arrays of the pair lists: elements left
 // uninitialised on growth (a list's arrays are written before they are
 // read), and arrays of megabytes in 2 MiB-aligned memory the kernel is asked
@@ -725,6 +735,8 @@ class VerletLists {
   }
 
  private:
+  void collect(const NeighbourGrid& grid, const Particles& p, const std::vector<std::size_t>* subset, double reach,
+               const double* reach_each);
   void set_domain(const Domain& domain);
   void keep_positions(const Particles& p);
   struct Where {
@@ -883,11 +895,7 @@ void keyed_scatter(const LevelGrid& levels, const Particles& p, const Domain& do
   if (js.empty()) return;
   std::sort(js.begin(), js.end(), [&](std::uint32_t a, std::uint32_t b) { return p.order_key[a] < p.order_key[b]; });
   double length[3], half[3];
-  for (int k = 0; k < 3; ++k) {
-    const bool periodic = k < domain.dimensions && domain.periodic[k];
-    length[k] = periodic ? domain.box_max[k] - domain.box_min[k] : 0.0;
-    half[k] = periodic ? 0.5 * length[k] : HUGE_VAL;
-  }
+  periodic_images(domain, length, half);
   const double inner2 = inner * inner;
   for (const std::uint32_t j : js) {
     const double dx = nearest_image(p.x[i] - p.x[j], half[0], length[0]);
