@@ -15,6 +15,7 @@ target_link_libraries(omp_regions PRIVATE ${CMAKE_DL_LIBS})
 # A cache line between two threads and one region's cost: `--target omp_costs`.
 add_executable(omp_costs EXCLUDE_FROM_ALL omp_regions/omp_costs.cpp)
 target_link_libraries(omp_costs PRIVATE OpenMP::OpenMP_CXX)
+target_include_directories(omp_costs PRIVATE ${CMAKE_SOURCE_DIR}/sph/src)  # team.hpp
 
 # The snapshot write under MPI, gathered to rank 0 against parallel HDF5
 # (bench/parallel_write/, docs/performance.md). Not built by default: `cmake

@@ -3,7 +3,11 @@
 // threads (a flag bounced 2e6 times), and the time of one parallel-for
 // region over n doubles (default 1000) on 1 and 2 threads, best of 5 runs
 // of 40,000 regions. Run it as the benchmarks are run (same OMP_* and
-// GOMP_SPINCOUNT settings): `build/bench/omp_costs [n]`.
+// GOMP_SPINCOUNT settings): `build/bench/omp_costs [n]`. The same loop handed
+// to a team held across the loops (team.hpp's hold_team and team_for, as the
+// block substeps of small runs use it), back to back and with 50 us of serial
+// work between loops (where a region's second thread has gone to sleep under
+// GOMP_SPINCOUNT=10000).
 // Then what a busy second core costs the first: each thread's rate, in its
 // own CPU clock (time its core was taken by another process is not counted),
 // of a compute-bound loop (dependent multiply-adds on registers) and of a
@@ -20,6 +24,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <vector>
+
+#include "team.hpp"
 
 namespace {
 alignas(64) std::atomic<long> flag{0};
@@ -104,6 +110,28 @@ int main(int argc, char** argv) {
       if (dt < best) best = dt;
     }
     std::printf("parallel-for region over %d doubles, %d thread%s: %.2f us\n", n, t, t > 1 ? "s" : "", 1e6 * best);
+  }
+  // The loops on a held team, and the share of them that the second thread
+  // joined in time (a loop its thread missed runs on the caller alone).
+  for (const double gap_us : {0.0, 50.0}) {
+    double best = 1e30;
+    for (int trial = 0; trial < 5; ++trial) {
+      const int reps = 20000;
+      double spent = 0;
+      sphdisc::hold_team([&] {
+        for (int r = 0; r < reps; ++r) {
+          const double g0 = omp_get_wtime();
+          while (omp_get_wtime() - g0 < 1e-6 * gap_us) {
+          }
+          const double l0 = omp_get_wtime();
+          sphdisc::team_for(static_cast<std::size_t>(n), [&](std::size_t i) { a[i] = a[i] * 1.000001 + b[i]; });
+          spent += omp_get_wtime() - l0;
+        }
+      });
+      if (spent / reps < best) best = spent / reps;
+    }
+    std::printf("loop over %d doubles on a held team of %d, %.0f us serial between loops: %.2f us\n", n,
+                omp_get_max_threads(), gap_us, 1e6 * best);
   }
   alone_and_together("multiply-adds", "G/CPU s", compute_rate);
   alone_and_together("memory, 64 MiB written and read", "GB/CPU s", [] {

@@ -77,8 +77,10 @@ constexpr double kMargin = 0.25;
 // from a real particle reaches it.
 constexpr double kGone = 1e30;
 // Loops over fewer particles than this run on one thread: a few memory
-// passes over a handful of particles cost less than waking the team.
-constexpr std::size_t kTeamFrom = 2048;
+// passes over a handful of particles cost less than handing them to the
+// team. From 128 particles due a substep is ~200 us of work (the default
+// scene's census in docs/performance.md), a loop on a held team a few us.
+constexpr std::size_t kTeamFrom = 128;
 // A substep's passes over every particle (the list of those due, a grid
 // build) run on the team only in runs of at least this many particles: such
 // a pass costs about a nanosecond per particle.
@@ -93,7 +95,10 @@ constexpr std::size_t kTeamForAllFrom = 16384;
 class TeamSize {
  public:
   void use(std::size_t particles) const { omp_set_num_threads(particles >= kTeamFrom ? all_ : 1); }
-  void use_for_all(std::size_t n) const { omp_set_num_threads(n >= kTeamForAllFrom ? all_ : 1); }
+  // A held team (hold_team) takes a pass over all particles as cheaply as one over those due.
+  void use_for_all(std::size_t n) const {
+    omp_set_num_threads(n >= (team_held() ? kTeamFrom : kTeamForAllFrom) ? all_ : 1);
+  }
   void all() const { omp_set_num_threads(all_); }
   TeamSize(const TeamSize&) = delete;
   TeamSize& operator=(const TeamSize&) = delete;
@@ -187,8 +192,21 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
     v[L] = std::max(v[L], speed(p, i));
   };
   if (team_runs(n)) {  // a region costs its futex call even for a team of one (team.hpp)
-#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
-    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
+    // Each thread's counts and fastest speeds (sums of integers and maxima: exact in any order).
+    struct alignas(64) Levels {
+      std::uint64_t count[kLevels] = {};
+      double fastest[kLevels] = {};
+    };
+    std::vector<Levels> each(static_cast<std::size_t>(omp_get_max_threads()));
+    team_for(n, [&](std::size_t i) {
+      Levels& l = each[static_cast<std::size_t>(omp_get_thread_num())];
+      bin(i, l.count, l.fastest);
+    });
+    for (const Levels& l : each)
+      for (int L = 0; L < kLevels; ++L) {
+        count[L] += l.count[L];
+        fastest[L] = std::max(fastest[L], l.fastest[L]);
+      }
   } else {
     for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
   }
@@ -451,222 +469,263 @@ double Simulation::step_block(double t_stop) {
   ActiveSet ending;
   std::vector<std::size_t> injected, woken;
   std::uint64_t now = 0;
-  const TeamSize team;
-  while (now < kTicks) {
-    team.use_for_all(p.size());
-    std::uint64_t next = kTicks;
-    if (local) {
-      // Every level-L step ends on a multiple of 2^L: the shortest level ends first.
-      for (int L = 0; L < kLevels; ++L)
-        if (b.count[L] > 0) {
-          next = ((now >> L) + 1) << L;
-          break;
-        }
-    } else {
-      const std::size_t n0 = p.size();
-#pragma omp parallel for reduction(min : next) schedule(static)
-      for (std::size_t i = 0; i < n0; ++i)
-        if (!b.gone[i]) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
-    }
-    if (dd_) next = dd_->next_substep(next, p, b.touched);  // with the last substep's signals (block_domains.cpp)
-    now = std::min(next, kTicks);
-    if (!local) drift_to(now, tick_dt, nullptr);
-    else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
-    parallel_filter(p.size(), [&](std::size_t i) { return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now; },
-                    ending);
-    if (local) {
-      const OwnedByIndex owned(ending, p.size());  // (on the team from kTeamForAllFrom)
-      drift_to(now, tick_dt, &ending);
-    }
-    // Accretion and ejection at the end of a particle's step.
-    if (central) {
-      std::size_t kept = 0;
-      for (std::size_t i : ending) {
-        const double r2 = p.x[i] * p.x[i] + p.y[i] * p.y[i] + p.z[i] * p.z[i];
-        const bool acc = r2 < r_acc2, ej = !acc && r2 > r_out2;
-        if (!acc && !ej) {
-          ending[kept++] = i;
-          continue;
-        }
-        ++(acc ? counts_.accreted : counts_.ejected);
-        b.gone[i] = 1;
-        b.any_gone = true;
-        if (b.level[i] >= 0) --b.count[b.level[i]];
-        b.level[i] = -1;
-        p.x[i] = p.y[i] = p.z[i] = kGone;
-      }
-      ending.resize(kept);
-      if (!local && b.any_gone) {
-        // Adaptive h bins all particles every substep: removed at once.
-        std::vector<char> keep(p.size());
-        for (std::size_t i = 0; i < p.size(); ++i) keep[i] = !b.gone[i];
-        p.compact(keep);
-        std::size_t k = 0;
-        for (std::size_t i = 0; i < keep.size(); ++i)
-          if (keep[i]) {
-            b.x0[k] = b.x0[i];
-            b.y0[k] = b.y0[i];
-            b.z0[k] = b.z0[i];
-            b.level[k] = b.level[i];
-            ++k;
-          }
-        for (auto* v : {&b.x0, &b.y0, &b.z0}) v->resize(k);
-        b.level.resize(k);
-        b.gone.assign(k, 0);
-        b.any_gone = false;
-        parallel_filter(p.size(), [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
-      }
-    }
-    injected.clear();
-    woken.clear();
-    auto inject = [&] {
-      if (!injectors_.empty()) inject_block(now, tick_dt, injected);
-      if (local && !injected.empty()) rebuild_substep_grid(now, tick_dt);
-    };
-    // On domains the injectors' test reads the particles near them as placed
-    // before the wake-ups (as here), gathered with the active positions after
-    // them: one gather (block_domains.cpp).
-    std::vector<double> near;
-    if (dd_) near = injector_positions(now, tick_dt);
-    else inject();
-    if (limiter) {
-      if (local) {
-        wake_up(now, tick_dt, b.touched, woken);
-      } else {
-        std::vector<std::size_t> all(p.size());
-        std::iota(all.begin(), all.end(), std::size_t{0});
-        wake_up(now, tick_dt, all, woken);
-      }
-      drift_to(now, tick_dt, &woken);  // the drift of tau with the corrected vh
-      for (std::size_t i : woken) {
-        if (b.level[i] >= 0) --b.count[b.level[i]];
-        b.level[i] = -1;
-      }
-      if (local && !woken.empty()) {
-        for (std::size_t i : woken) b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
-        if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
-      }
-    }
-    if (dd_) {
-      gather_substep(near, ending, woken);
-      inject();
-    }
-    if (!woken.empty() || !injected.empty()) {
-      ending.insert(ending.end(), woken.begin(), woken.end());
-      ending.insert(ending.end(), injected.begin(), injected.end());
-      std::sort(ending.begin(), ending.end());
-    }
-    team.use(ending.size());
-    // The particles this substep reads: those binned in the cells around the
-    // ending ones.
-    const std::vector<std::size_t>* touched = nullptr;
-    if (local) {
-      next_stamp(b.cell_mark, b.mark);
-      next_stamp(b.centre_mark, b.centre);
-      b.cells.clear();
-      for (std::size_t i : ending) {
-        // The ending particles in one cell have the same cells around: the
-        // first adds them (the same cells in the same order as each would).
-        const std::size_t at = grid_.cell_at(p.x[i], p.y[i], p.z[i]);
-        if (b.centre_mark[at] == b.centre) continue;
-        b.centre_mark[at] = b.centre;
-        grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
-          if (b.cell_mark[c] != b.mark) {
-            b.cell_mark[c] = b.mark;
-            b.cells.push_back(c);
-          }
-        });
-      }
-      b.touched.clear();
-      const auto& order = grid_.cell_order();
-      for (std::size_t c : b.cells)
-        for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
-          if (!b.gone[order[s]]) b.touched.push_back(order[s]);
-      touched = &b.touched;
-      particle_drifts_ += b.touched.size();
-    }
-    // Positions (the touched), velocities and energies at `now`: closing
-    // values for the particles whose step ends, linear predictions from the
-    // midpoint for the others.
-    const std::size_t m = touched ? touched->size() : p.size();
+  // Fixed h on few particles: the substeps' loops, most of them over a few
+  // hundred particles due, go to a team held for the big step (team.hpp).
+  // Larger runs' passes over all particles open regions of their own.
+  auto substeps = [&] {
+    const TeamSize team;
     const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
-    auto predict = [&](std::size_t k) {
-      const std::size_t i = touched ? (*touched)[k] : k;
-      if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
-    };
-    // On the team, the particles due and the passes over them split by the
-    // particles' owners (OwnedByIndex), and each touched particle is
-    // predicted by its owner: the passes then read, from the other core,
-    // only the neighbours across the owners' boundary.
-    const std::size_t n_now = p.size();
-    const OwnedByIndex owned(ending, n_now);
-    if (touched && team_runs(ending.size(), kTeamFrom)) {
-#pragma omp parallel
-      {
-        const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
-        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-        const std::size_t lo = owned_from(t, T, n_now), hi = t + 1 == T ? n_now : owned_from(t + 1, T, n_now);
-        for (std::size_t k = 0; k < m; ++k) {
-          const std::size_t i = (*touched)[k];
-          if (i >= lo && i < hi && !b.gone[i]) predict_one(i, now, tick_dt, periodic, true);
+    std::vector<char> fate;  // of the particles due (accretion, ejection)
+    std::vector<std::size_t> cell_now;  // of the particles due
+    while (now < kTicks) {
+      team.use_for_all(p.size());
+      std::uint64_t next = kTicks;
+      if (local) {
+        // Every level-L step ends on a multiple of 2^L: the shortest level ends first.
+        for (int L = 0; L < kLevels; ++L)
+          if (b.count[L] > 0) {
+            next = ((now >> L) + 1) << L;
+            break;
+          }
+      } else {
+        const std::size_t n0 = p.size();
+  #pragma omp parallel for reduction(min : next) schedule(static)
+        for (std::size_t i = 0; i < n0; ++i)
+          if (!b.gone[i]) next = std::min(next, p.tick_start[i] + p.tick_length[i]);
+      }
+      if (dd_) next = dd_->next_substep(next, p, b.touched);  // with the last substep's signals (block_domains.cpp)
+      now = std::min(next, kTicks);
+      if (!local) drift_to(now, tick_dt, nullptr);
+      else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
+      parallel_filter(p.size(), [&](std::size_t i) { return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now; },
+                      ending);
+      // Accreted (1), ejected (2) or neither (0) at the end of its step.
+      auto fate_of = [&](std::size_t i) -> char {
+        const double r2 = p.x[i] * p.x[i] + p.y[i] * p.y[i] + p.z[i] * p.z[i];
+        return r2 < r_acc2 ? 1 : r2 > r_out2 ? 2 : 0;
+      };
+      if (local) {
+        // Each particle due drifted and tested by its owner (drift_to's
+        // loop), so that the serial test below reads one byte per particle,
+        // not the positions the other core wrote.
+        const OwnedByIndex owned(ending, p.size());
+        particle_drifts_ += ending.size();
+        fate.resize(ending.size());
+        team_for(ending.size(), [&](std::size_t k) {
+          const std::size_t i = ending[k];
+          drift_one(i, now, tick_dt, periodic);
+          fate[k] = central ? fate_of(i) : 0;
+        }, 0, kTeamFrom);
+      }
+      // Accretion and ejection at the end of a particle's step.
+      if (central) {
+        std::size_t kept = 0;
+        for (std::size_t k = 0; k < ending.size(); ++k) {
+          const std::size_t i = ending[k];
+          const char f = local ? fate[k] : fate_of(i);
+          if (f == 0) {
+            ending[kept++] = i;
+            continue;
+          }
+          ++(f == 1 ? counts_.accreted : counts_.ejected);
+          b.gone[i] = 1;
+          b.any_gone = true;
+          if (b.level[i] >= 0) --b.count[b.level[i]];
+          b.level[i] = -1;
+          p.x[i] = p.y[i] = p.z[i] = kGone;
+        }
+        ending.resize(kept);
+        if (!local && b.any_gone) {
+          // Adaptive h bins all particles every substep: removed at once.
+          std::vector<char> keep(p.size());
+          for (std::size_t i = 0; i < p.size(); ++i) keep[i] = !b.gone[i];
+          p.compact(keep);
+          std::size_t k = 0;
+          for (std::size_t i = 0; i < keep.size(); ++i)
+            if (keep[i]) {
+              b.x0[k] = b.x0[i];
+              b.y0[k] = b.y0[i];
+              b.z0[k] = b.z0[i];
+              b.level[k] = b.level[i];
+              ++k;
+            }
+          for (auto* v : {&b.x0, &b.y0, &b.z0}) v->resize(k);
+          b.level.resize(k);
+          b.gone.assign(k, 0);
+          b.any_gone = false;
+          parallel_filter(p.size(), [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
         }
       }
-    } else {
-      team_for(m, predict, 0, kTeamFrom);
-    }
-    // The searches reach only as far beyond the support as a particle may
-    // have moved since it was binned (widened by a part in 1e6 of itself and
-    // of the margin for the rounding of the bound and of the positions), not
-    // the whole margin: fewer candidates, the same pairs.
-    if (local) grid_.set_moved(substep_displacement_bound(now, tick_dt) * (1 + 1e-6) + 1e-6 * margin);
-    if (dd_) import_ghosts(now, tick_dt, rings);
-    compute_forces(ending);
-    // Close the ending steps with the new forces and open the next ones.
-    for (std::size_t i : ending)
-      if (b.level[i] >= 0) --b.count[b.level[i]];
-    // Returns whether the energy was floored.
-    auto close = [&](std::size_t k) -> bool {
-      const std::size_t i = ending[k];
-      const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
-      p.vx[i] = p.vhx[i];
-      p.vy[i] = p.vhy[i];
-      p.vz[i] = p.vhz[i];
-      half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
-      const double u = p.u_half[i] + half * p.du_dt[i], floor = 1e-3 * p.u_half[i];
-      p.internal_energy[i] = std::max(u, floor);
-      if (now < kTicks) start_step(i, now);
-      return u < floor;
-    };
-    // Each thread's count on its own cache line, summed after the loop.
-    struct alignas(64) Floored {
-      std::uint64_t n = 0;
-    };
-    std::vector<Floored> floored(static_cast<std::size_t>(omp_get_max_threads()));
-    team_for(ending.size(), [&](std::size_t k) { floored[static_cast<std::size_t>(omp_get_thread_num())].n += close(k); },
-             0, kTeamFrom);
-    for (const Floored& f : floored) clamps_.energy_floor += f.n;
-    team.use_for_all(p.size());
-    if (now < kTicks) {
-      // A particle starting a step is binned where it is now (its
-      // displacement counts from here); a full cell means a new grid.
-      bool full = false;
-      for (std::size_t i : ending) {
-        const int L = b.level[i];
-        ++b.count[L];
-        if (!local) continue;
-        b.speed[L] = std::max(b.speed[L], speed(p, i));
-        if (grid_.rebin(i, p.x[i], p.y[i], p.z[i])) {
-          b.xb[i] = p.x[i];
-          b.yb[i] = p.y[i];
-          b.zb[i] = p.z[i];
+      injected.clear();
+      woken.clear();
+      auto inject = [&] {
+        if (!injectors_.empty()) inject_block(now, tick_dt, injected);
+        if (local && !injected.empty()) rebuild_substep_grid(now, tick_dt);
+      };
+      // On domains the injectors' test reads the particles near them as placed
+      // before the wake-ups (as here), gathered with the active positions after
+      // them: one gather (block_domains.cpp).
+      std::vector<double> near;
+      if (dd_) near = injector_positions(now, tick_dt);
+      else inject();
+      if (limiter) {
+        if (local) {
+          team.use(b.touched.size());
+          wake_up(now, tick_dt, b.touched, woken);
+          team.use_for_all(p.size());
         } else {
-          full = true;
+          std::vector<std::size_t> all(p.size());
+          std::iota(all.begin(), all.end(), std::size_t{0});
+          wake_up(now, tick_dt, all, woken);
+        }
+        drift_to(now, tick_dt, &woken);  // the drift of tau with the corrected vh
+        for (std::size_t i : woken) {
+          if (b.level[i] >= 0) --b.count[b.level[i]];
+          b.level[i] = -1;
+        }
+        if (local && !woken.empty()) {
+          for (std::size_t i : woken) b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
+          if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
         }
       }
-      if (full) rebuild_substep_grid(now, tick_dt);
+      if (dd_) {
+        gather_substep(near, ending, woken);
+        inject();
+      }
+      if (!woken.empty() || !injected.empty()) {
+        ending.insert(ending.end(), woken.begin(), woken.end());
+        ending.insert(ending.end(), injected.begin(), injected.end());
+        std::sort(ending.begin(), ending.end());
+      }
+      team.use(ending.size());
+      // The particles this substep reads: those binned in the cells around the
+      // ending ones.
+      const std::vector<std::size_t>* touched = nullptr;
+      if (local) {
+        // Each particle's cell, found by its owner: where it is now, until it
+        // is rebinned at the end of this substep (its forces and closing kick
+        // do not move it, and the grid stands until then).
+        {
+          const OwnedByIndex owned(ending, p.size());
+          cell_now.resize(ending.size());
+          team_for(ending.size(), [&](std::size_t k) {
+            const std::size_t i = ending[k];
+            cell_now[k] = grid_.cell_at(p.x[i], p.y[i], p.z[i]);
+          }, 0, kTeamFrom);
+        }
+        next_stamp(b.cell_mark, b.mark);
+        next_stamp(b.centre_mark, b.centre);
+        b.cells.clear();
+        for (std::size_t k = 0; k < ending.size(); ++k) {
+          const std::size_t i = ending[k];
+          // The ending particles in one cell have the same cells around: the
+          // first adds them (the same cells in the same order as each would).
+          const std::size_t at = cell_now[k];
+          if (b.centre_mark[at] == b.centre) continue;
+          b.centre_mark[at] = b.centre;
+          grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
+            if (b.cell_mark[c] != b.mark) {
+              b.cell_mark[c] = b.mark;
+              b.cells.push_back(c);
+            }
+          });
+        }
+        b.touched.clear();
+        const auto& order = grid_.cell_order();
+        for (std::size_t c : b.cells)
+          for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
+            if (!b.gone[order[s]]) b.touched.push_back(order[s]);
+        touched = &b.touched;
+        particle_drifts_ += b.touched.size();
+      }
+      // Positions (the touched), velocities and energies at `now`: closing
+      // values for the particles whose step ends, linear predictions from the
+      // midpoint for the others.
+      const std::size_t m = touched ? touched->size() : p.size();
+      auto predict = [&](std::size_t k) {
+        const std::size_t i = touched ? (*touched)[k] : k;
+        if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);
+      };
+      // On the team, the particles due and the passes over them split by the
+      // particles' owners (OwnedByIndex), and each touched particle is
+      // predicted by its owner: the passes then read, from the other core,
+      // only the neighbours across the owners' boundary.
+      const std::size_t n_now = p.size();
+      if (touched && team_runs(ending.size(), kTeamFrom)) {
+        // Item t of T: the touched particles that thread t owns (its share first).
+        const std::size_t T = static_cast<std::size_t>(omp_get_max_threads());
+        team_for(T, [&](std::size_t t) {
+          const std::size_t lo = owned_from(t, T, n_now), hi = t + 1 == T ? n_now : owned_from(t + 1, T, n_now);
+          for (std::size_t k = 0; k < m; ++k) {
+            const std::size_t i = (*touched)[k];
+            if (i >= lo && i < hi && !b.gone[i]) predict_one(i, now, tick_dt, periodic, true);
+          }
+        }, 1);
+      } else {
+        team_for(m, predict, 0, kTeamFrom);
+      }
+      const OwnedByIndex owned(ending, n_now);
+      // The searches reach only as far beyond the support as a particle may
+      // have moved since it was binned (widened by a part in 1e6 of itself and
+      // of the margin for the rounding of the bound and of the positions), not
+      // the whole margin: fewer candidates, the same pairs.
+      if (local) grid_.set_moved(substep_displacement_bound(now, tick_dt) * (1 + 1e-6) + 1e-6 * margin);
+      if (dd_) import_ghosts(now, tick_dt, rings);
+      compute_forces(ending);
+      // Close the ending steps with the new forces and open the next ones,
+      // each on its owner, with the level bookkeeping: the particle leaves
+      // its old level's count and joins its new one, whose speed bound it may
+      // raise (each thread's tallies on its own cache lines, integers and
+      // maxima: exact in any order), and it is binned where it is now (xb;
+      // where its cell is full, the grid's rebuild below sets every xb).
+      struct alignas(64) Tally {
+        std::uint64_t floored = 0;
+        std::int64_t count[kLevels] = {};
+        double speed[kLevels] = {};
+      };
+      std::vector<Tally> tally(static_cast<std::size_t>(omp_get_max_threads()));
+      auto close = [&](std::size_t k) {
+        const std::size_t i = ending[k];
+        Tally& t = tally[static_cast<std::size_t>(omp_get_thread_num())];
+        if (b.level[i] >= 0) --t.count[b.level[i]];
+        const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
+        p.vx[i] = p.vhx[i];
+        p.vy[i] = p.vhy[i];
+        p.vz[i] = p.vhz[i];
+        half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
+        const double u = p.u_half[i] + half * p.du_dt[i], floor = 1e-3 * p.u_half[i];
+        p.internal_energy[i] = std::max(u, floor);
+        t.floored += u < floor;
+        if (now == kTicks) return;
+        start_step(i, now);
+        const int L = b.level[i];
+        ++t.count[L];
+        if (!local) return;
+        t.speed[L] = std::max(t.speed[L], speed(p, i));
+        b.xb[i] = p.x[i];
+        b.yb[i] = p.y[i];
+        b.zb[i] = p.z[i];
+      };
+      team_for(ending.size(), close, 0, kTeamFrom);
+      for (const Tally& t : tally) {
+        clamps_.energy_floor += t.floored;
+        for (int L = 0; L < kLevels; ++L) {
+          b.count[L] += static_cast<std::uint64_t>(t.count[L]);
+          if (local) b.speed[L] = std::max(b.speed[L], t.speed[L]);
+        }
+      }
+      team.use_for_all(p.size());
+      if (now < kTicks && local) {
+        // A particle starting a step is binned where it is now (its
+        // displacement counts from here); a full cell means a new grid.
+        bool full = false;
+        for (std::size_t k = 0; k < ending.size(); ++k) full |= !grid_.rebin(ending[k], cell_now[k]);
+        if (full) rebuild_substep_grid(now, tick_dt);
+      }
     }
-  }
-  team.all();
+  };
+  if (local && !dd_ && n_start < kTeamForAllFrom) hold_team(substeps);
+  else substeps();
   if (dd_) dd_->measure(p, hydro_);  // every particle had forces in the last substep
   if (b.any_gone) {
     std::vector<char> keep(p.size());

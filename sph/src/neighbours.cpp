@@ -258,8 +258,7 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
     }
 }
 
-bool NeighbourGrid::rebin(std::size_t j, double x, double y, double z) {
-  const std::size_t to = cell_at(x, y, z);
+bool NeighbourGrid::rebin(std::size_t j, std::size_t to) {
   const std::size_t from = cell_of_[j];
   if (to == from) return true;
   if (cell_end_[to] == cell_start_[to + 1]) return false;

@@ -22,6 +22,22 @@ void parallel_filter(std::size_t n, Keep&& keep, std::vector<std::size_t>& out) 
     return;
   }
   std::vector<std::size_t> offset(static_cast<std::size_t>(omp_get_max_threads()) + 1, 0);
+  if (team_held()) {  // the same shares, as two loops of the held team (team.hpp)
+    const std::size_t T = offset.size() - 1;
+    team_for(T, [&](std::size_t t) {
+      std::size_t count = 0;
+      for (std::size_t i = n * t / T; i < n * (t + 1) / T; ++i) count += keep(i) ? 1 : 0;
+      offset[t + 1] = count;
+    }, 1);
+    for (std::size_t k = 0; k < T; ++k) offset[k + 1] += offset[k];
+    out.resize(offset[T]);
+    team_for(T, [&](std::size_t t) {
+      std::size_t w = offset[t];
+      for (std::size_t i = n * t / T; i < n * (t + 1) / T; ++i)
+        if (keep(i)) out[w++] = i;
+    }, 1);
+    return;
+  }
 #pragma omp parallel
   {
     const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());

@@ -146,3 +146,18 @@ TEST(Reproducible, BlockSubstepsOnTheTeamAgreeOnOneTwoAndThreeThreads) {
     EXPECT_GE(compared, 4);
   }
 }
+
+// Substeps with a few hundred particles due run on a team held for the big
+// step (hold_team, block_steps.cpp): the default scene's run above to t = 4
+// (about 400 particles; every big step ends with all of them due, and its
+// substeps from 128 due go to the team) on 1, 2 and 3 threads (3: more
+// threads than this machine's cores, so a thread often comes late or not at
+// all and the others take its share).
+TEST(Reproducible, SmallSubstepsOnTheHeldTeamAgreeOnOneTwoAndThreeThreads) {
+  const fs::path a = scratch("held1"), b = scratch("held2"), c = scratch("held3");
+  run_with_threads(a, 1);
+  run_with_threads(b, 2);
+  run_with_threads(c, 3);
+  expect_same_snapshots(a, b);
+  expect_same_snapshots(a, c);
+}

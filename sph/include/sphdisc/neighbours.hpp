@@ -137,7 +137,9 @@ class NeighbourGrid {
   // A grid built with a margin leaves spare room in each cell: particle j
   // (binned) is moved to the cell of (x, y, z), where it then counts as
   // binned. False, and nothing changed, when that cell is full.
-  bool rebin(std::size_t j, double x, double y, double z);
+  bool rebin(std::size_t j, double x, double y, double z) { return rebin(j, cell_at(x, y, z)); }
+  // The same, to the cell `to` (cell_at of where j is).
+  bool rebin(std::size_t j, std::size_t to);
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
