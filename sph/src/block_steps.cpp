@@ -78,9 +78,12 @@ constexpr double kMargin = 0.25;
 constexpr double kGone = 1e30;
 // Loops over fewer particles than this run on one thread: a few memory
 // passes over a handful of particles cost less than handing them to the
-// team. From 128 particles due a substep is ~200 us of work (the default
-// scene's census in docs/performance.md), a loop on a held team a few us.
-constexpr std::size_t kTeamFrom = 128;
+// team. Where each loop opens a parallel region (~3 us, and ~70 us for the
+// first after a serial stretch, docs/performance.md) that is 2048 particles;
+// on a team held for the big step (hold_team: a loop costs a few cache
+// lines) 128, where a substep is ~200 us of work (the default scene's census).
+constexpr std::size_t kTeamFromRegions = 2048, kTeamFromHeld = 128;
+std::size_t team_from() { return team_held() ? kTeamFromHeld : kTeamFromRegions; }
 // A substep's passes over every particle (the list of those due, a grid
 // build) run on the team only in runs of at least this many particles: such
 // a pass costs about a nanosecond per particle.
@@ -94,10 +97,10 @@ constexpr std::size_t kTeamForAllFrom = 16384;
 // block step ends, also on a throw.
 class TeamSize {
  public:
-  void use(std::size_t particles) const { omp_set_num_threads(particles >= kTeamFrom ? all_ : 1); }
+  void use(std::size_t particles) const { omp_set_num_threads(particles >= team_from() ? all_ : 1); }
   // A held team (hold_team) takes a pass over all particles as cheaply as one over those due.
   void use_for_all(std::size_t n) const {
-    omp_set_num_threads(n >= (team_held() ? kTeamFrom : kTeamForAllFrom) ? all_ : 1);
+    omp_set_num_threads(n >= (team_held() ? kTeamFromHeld : kTeamForAllFrom) ? all_ : 1);
   }
   void all() const { omp_set_num_threads(all_); }
   TeamSize(const TeamSize&) = delete;
@@ -131,7 +134,7 @@ void Simulation::drift_to(std::uint64_t now, double tick_dt, const std::vector<s
     const std::size_t i = which ? (*which)[k] : k;
     if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
   };
-  team_for(m, one, 0, kTeamFrom);
+  team_for(m, one, 0, team_from());
 }
 
 void Simulation::drift_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic) {
@@ -395,7 +398,7 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<st
     p.tick_length[i] = tau;
     wake[k] = 1;
   };
-  team_for(m, one, 0, kTeamFrom);
+  team_for(m, one, 0, team_from());
   const std::size_t first = woken.size();
   for (std::size_t k = 0; k < m; ++k)
     if (wake[k]) woken.push_back(candidates[k]);
@@ -515,7 +518,7 @@ double Simulation::step_block(double t_stop) {
           const std::size_t i = ending[k];
           drift_one(i, now, tick_dt, periodic);
           fate[k] = central ? fate_of(i) : 0;
-        }, 0, kTeamFrom);
+        }, 0, team_from());
       }
       // Accretion and ejection at the end of a particle's step.
       if (central) {
@@ -611,7 +614,7 @@ double Simulation::step_block(double t_stop) {
           team_for(ending.size(), [&](std::size_t k) {
             const std::size_t i = ending[k];
             cell_now[k] = grid_.cell_at(p.x[i], p.y[i], p.z[i]);
-          }, 0, kTeamFrom);
+          }, 0, team_from());
         }
         next_stamp(b.cell_mark, b.mark);
         next_stamp(b.centre_mark, b.centre);
@@ -651,7 +654,7 @@ double Simulation::step_block(double t_stop) {
       // predicted by its owner: the passes then read, from the other core,
       // only the neighbours across the owners' boundary.
       const std::size_t n_now = p.size();
-      if (touched && team_runs(ending.size(), kTeamFrom)) {
+      if (touched && team_runs(ending.size(), team_from())) {
         // Item t of T: the touched particles that thread t owns (its share first).
         const std::size_t T = static_cast<std::size_t>(omp_get_max_threads());
         team_for(T, [&](std::size_t t) {
@@ -662,7 +665,7 @@ double Simulation::step_block(double t_stop) {
           }
         }, 1);
       } else {
-        team_for(m, predict, 0, kTeamFrom);
+        team_for(m, predict, 0, team_from());
       }
       const OwnedByIndex owned(ending, n_now);
       // The searches reach only as far beyond the support as a particle may
@@ -706,7 +709,7 @@ double Simulation::step_block(double t_stop) {
         b.yb[i] = p.y[i];
         b.zb[i] = p.z[i];
       };
-      team_for(ending.size(), close, 0, kTeamFrom);
+      team_for(ending.size(), close, 0, team_from());
       for (const Tally& t : tally) {
         clamps_.energy_floor += t.floored;
         for (int L = 0; L < kLevels; ++L) {

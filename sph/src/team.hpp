@@ -124,7 +124,7 @@ inline void relax() {
 // wants, gives the core up.
 class HeldTeam {
  public:
-  static constexpr std::chrono::microseconds kSpin{500}, kTaken{50};
+  static constexpr std::chrono::microseconds kSpin{500}, kTaken{300};
   explicit HeldTeam(std::size_t threads) : threads_(threads) {}
   std::size_t size() const { return threads_; }
 
@@ -153,15 +153,18 @@ class HeldTeam {
       for (unsigned spins = 0; (s >> kGenShift) == seen && !stop_.load(std::memory_order_relaxed); ++spins) {
         team_detail::relax();
         if (spins % 64 == 63) {
-          // Asleep after kSpin, or at once where this thread was off its core
-          // (another process wants it).
+          // Asleep after kSpin. Where this thread was off its core for
+          // longer than kTaken, another process wants the core: then it
+          // sleeps until release(), so that the caller does not share a
+          // core with a thread spinning for loops it comes too late for.
           const auto at = std::chrono::steady_clock::now();
-          const bool taken = at - last > kTaken;
+          if (at - last > kTaken) retired_.store(true, std::memory_order_seq_cst);
           last = at;
-          if (at - waited > kSpin || taken) {
+          if (at - waited > kSpin || retired_.load(std::memory_order_relaxed)) {
             sleepers_.fetch_add(1, std::memory_order_seq_cst);
             const std::uint32_t b = bell_.load(std::memory_order_seq_cst);
-            if ((state_.load(std::memory_order_seq_cst) >> kGenShift) == seen && !stop_.load()) bell_.wait(b);
+            if ((retired_.load() || (state_.load(std::memory_order_seq_cst) >> kGenShift) == seen) && !stop_.load())
+              bell_.wait(b);
             sleepers_.fetch_sub(1, std::memory_order_relaxed);
             last = std::chrono::steady_clock::now();
           }
@@ -183,7 +186,8 @@ class HeldTeam {
   }
   void release() {
     stop_.store(true, std::memory_order_seq_cst);
-    ring();
+    bell_.fetch_add(1, std::memory_order_seq_cst);
+    bell_.notify_all();
   }
 
  private:
@@ -191,7 +195,7 @@ class HeldTeam {
   static constexpr int kGenShift = 16;
   void ring() {
     bell_.fetch_add(1, std::memory_order_seq_cst);
-    if (sleepers_.load(std::memory_order_seq_cst) > 0) bell_.notify_all();
+    if (sleepers_.load(std::memory_order_seq_cst) > 0 && !retired_.load(std::memory_order_relaxed)) bell_.notify_all();
   }
   const std::size_t threads_;
   const team_detail::Job* job_ = nullptr;
@@ -201,6 +205,7 @@ class HeldTeam {
   alignas(64) std::atomic<std::uint32_t> bell_{0};
   std::atomic<int> sleepers_{0};
   std::atomic<bool> stop_{false};
+  std::atomic<bool> retired_{false};  // a thread found its core taken: no more rings
 };
 
 namespace team_detail {
