@@ -162,36 +162,60 @@ double speed(const Particles& p, std::size_t i) {
 }  // namespace
 
 // All positions at `now`, the grid binned on them, and the displacement
-// bookkeeping restarted.
+// bookkeeping restarted. One pass over the particles evaluates the
+// positions, keeps them as the binned ones, takes the grid's bounds (those
+// NeighbourGrid::build would measure: a minimum and a maximum, exact in any
+// order) and each level's census.
 void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   auto& p = p_;
   SubstepState& b = sub_;
   const std::size_t n = p.size();
-  drift_to(now, tick_dt, nullptr);
-  std::vector<std::size_t> live;
-  if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live);
-  const double support = hydro_.support_radius();
-  grid_.build(p, support, domain_, b.any_gone ? &live : nullptr, kMargin * support);
+  const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
+  particle_drifts_ += n;
   b.xb.resize(n);
   b.yb.resize(n);
   b.zb.resize(n);
+  constexpr double kBig = std::numeric_limits<double>::max();
+  double lo[3] = {kBig, kBig, kBig}, hi[3] = {-kBig, -kBig, -kBig};
   std::uint64_t count[kLevels] = {};
   double fastest[kLevels] = {};
-  auto bin = [&](std::size_t i, std::uint64_t* c, double* v) {
-    b.xb[i] = p.x[i];
-    b.yb[i] = p.y[i];
-    b.zb[i] = p.z[i];
+  std::size_t live_n = 0;
+  auto bin = [&](std::size_t i, double* mins, double* maxs, std::uint64_t* c, double* v, std::size_t& live) {
+    if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
+    const double x = p.x[i], y = p.y[i], z = p.z[i];
+    b.xb[i] = x;
+    b.yb[i] = y;
+    b.zb[i] = z;
+    if (b.gone[i]) return;
+    ++live;
+    mins[0] = std::min(mins[0], x);
+    mins[1] = std::min(mins[1], y);
+    mins[2] = std::min(mins[2], z);
+    maxs[0] = std::max(maxs[0], x);
+    maxs[1] = std::max(maxs[1], y);
+    maxs[2] = std::max(maxs[2], z);
     const int L = b.level[i];
-    if (b.gone[i] || L < 0) return;
+    if (L < 0) return;
     ++c[L];
     v[L] = std::max(v[L], speed(p, i));
   };
-  if (team_runs(n)) {  // a region costs its futex call even for a team of one (team.hpp)
-#pragma omp parallel for schedule(static) reduction(+ : count[:kLevels]) reduction(max : fastest[:kLevels])
-    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
+  if (team_runs(n, kTeamFrom)) {  // a region costs its futex call even for a team of one (team.hpp)
+#pragma omp parallel for schedule(static) reduction(min : lo[:3]) reduction(max : hi[:3]) \
+    reduction(+ : count[:kLevels], live_n) reduction(max : fastest[:kLevels])
+    for (std::size_t i = 0; i < n; ++i) bin(i, lo, hi, count, fastest, live_n);
   } else {
-    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
+    for (std::size_t i = 0; i < n; ++i) bin(i, lo, hi, count, fastest, live_n);
   }
+  GridBounds bounds;
+  bounds.n = live_n;
+  for (int k = 0; k < 3; ++k) {
+    bounds.lo[k] = live_n ? lo[k] : 0.0;
+    bounds.hi[k] = live_n ? hi[k] : 0.0;
+  }
+  std::vector<std::size_t> live;
+  if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live);
+  const double support = hydro_.support_radius();
+  grid_.build(p, support, domain_, b.any_gone ? &live : nullptr, kMargin * support, &bounds);
   std::copy(count, count + kLevels, b.count);
   std::copy(fastest, fastest + kLevels, b.speed);
   b.shifted = 0;

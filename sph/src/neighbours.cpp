@@ -155,26 +155,34 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     sort_on_team(p, subset, ncell, threads);
     return;
   }
-  std::vector<std::size_t> cell_of(n);
-  team_for(n, [&](std::size_t k) { cell_of[k] = cell_index(p, index(k)); });
+  // (A member: a grid rebuilt every few block substeps allocates nothing.
+  // Cell indices fit 32 bits: cell_width bounds the cells by ~4N.)
+  std::vector<std::uint32_t>& cell_of = binned_cell_;
+  cell_of.resize(n);
+  std::uint32_t* const cof = cell_of.data();
+  team_for(n, [&](std::size_t k) { cof[k] = static_cast<std::uint32_t>(cell_index(p, index(k))); });
   cell_start_.assign(ncell + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of[i] + 1];
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cof[i] + 1];
   if (spare)
     for (std::size_t c = 1; c <= ncell; ++c) cell_start_[c] += 2 + cell_start_[c] / 2;
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   order_.assign(cell_start_[ncell], 0);
   cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cell_of[k]]++] = index(k);
-  if (spare) {
-    std::size_t top = 0;
-    for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
-    slot_.assign(top, 0);
-    cell_of_.assign(top, 0);
-    for (std::size_t c = 0; c < ncell; ++c)
-      for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
-        slot_[order_[s]] = s;
-        cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
-      }
+  if (!spare) {
+    for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cof[k]]++] = index(k);
+    return;
+  }
+  std::size_t top = 0;
+  for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
+  slot_.assign(top, 0);
+  cell_of_.assign(top, 0);
+  // Each particle's slot and cell as it is placed (the same as a pass over
+  // the cells after it).
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = index(k), s = cell_end_[cof[k]]++;
+    order_[s] = i;
+    slot_[i] = s;
+    cell_of_[i] = cof[k];
   }
 }
 

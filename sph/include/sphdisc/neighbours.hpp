@@ -199,16 +199,18 @@ class NeighbourGrid {
 
  private:
   int cell_coord(int k, double x) const {
-    // Bounded before the conversion: a point far outside the grid (a removed
-    // particle of a block substep is parked far away) clamps to an edge cell.
-    const double f = std::clamp(std::floor((x - lo_[k]) * inv_cell_[k]), -1e9, 1e9);
-    int c = static_cast<int>(f);
-    if (periodic_[k]) {
-      c = wrap(k, c);
-    } else {
-      c = c < 0 ? 0 : (c >= n_[k] ? n_[k] - 1 : c);
+    const double u = (x - lo_[k]) * inv_cell_[k];
+    if (!periodic_[k]) {
+      // Clamped to [0, n - 1] before the conversion, which then truncates
+      // as floor would (a point far outside the grid, such as a removed
+      // particle of a block substep parked far away, takes an edge cell):
+      // no floor, which the baseline x86-64 target emulates in a dozen
+      // instructions.
+      const double top = static_cast<double>(n_[k] - 1);
+      return static_cast<int>(u > 0 ? (u < top ? u : top) : 0.0);
     }
-    return c;
+    // Bounded before the conversion, then wrapped.
+    return wrap(k, static_cast<int>(std::clamp(std::floor(u), -1e9, 1e9)));
   }
   std::size_t cell_index(const Particles& p, std::size_t i) const {
     return (static_cast<std::size_t>(cell_coord(2, p.z[i])) * n_[1] + cell_coord(1, p.y[i])) * n_[0] +
@@ -228,6 +230,7 @@ class NeighbourGrid {
   std::vector<std::size_t> cell_end_;    // end of each cell's particles (before its spare room)
   std::vector<std::size_t> slot_;        // with a margin: each binned particle's place in order_
   std::vector<std::uint32_t> cell_of_;   // and its cell
+  std::vector<std::uint32_t> binned_cell_;  // build()'s scratch: the cell of each particle binned
   std::vector<std::size_t> order_;       // particle indices sorted by cell
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
   bool spare_ = false;                   // built with a margin: cells have spare room
