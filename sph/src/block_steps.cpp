@@ -180,6 +180,9 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   std::uint64_t count[kLevels] = {};
   double fastest[kLevels] = {};
   std::size_t live_n = 0;
+  // The particles still in the run, where some are gone (in index order).
+  std::vector<std::size_t>& live_list = b.live;
+  live_list.clear();
   auto bin = [&](std::size_t i, double* mins, double* maxs, std::uint64_t* c, double* v, std::size_t& live) {
     if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
     const double x = p.x[i], y = p.y[i], z = p.z[i];
@@ -203,8 +206,12 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
 #pragma omp parallel for schedule(static) reduction(min : lo[:3]) reduction(max : hi[:3]) \
     reduction(+ : count[:kLevels], live_n) reduction(max : fastest[:kLevels])
     for (std::size_t i = 0; i < n; ++i) bin(i, lo, hi, count, fastest, live_n);
+    if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live_list);
   } else {
-    for (std::size_t i = 0; i < n; ++i) bin(i, lo, hi, count, fastest, live_n);
+    for (std::size_t i = 0; i < n; ++i) {
+      bin(i, lo, hi, count, fastest, live_n);
+      if (b.any_gone && !b.gone[i]) live_list.push_back(i);
+    }
   }
   GridBounds bounds;
   bounds.n = live_n;
@@ -212,10 +219,8 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
     bounds.lo[k] = live_n ? lo[k] : 0.0;
     bounds.hi[k] = live_n ? hi[k] : 0.0;
   }
-  std::vector<std::size_t> live;
-  if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live);
   const double support = hydro_.support_radius();
-  grid_.build(p, support, domain_, b.any_gone ? &live : nullptr, kMargin * support, &bounds);
+  grid_.build(p, support, domain_, b.any_gone ? &live_list : nullptr, kMargin * support, &bounds);
   std::copy(count, count + kLevels, b.count);
   std::copy(fastest, fastest + kLevels, b.speed);
   b.shifted = 0;

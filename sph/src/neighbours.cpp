@@ -146,8 +146,10 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   const std::size_t ncell = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
   const bool spare = margin > 0;
   spare_ = spare;
-  slot_.clear();
-  cell_of_.clear();
+  if (!spare) {  // (a grid with spare room sizes them below, keeping their storage)
+    slot_.clear();
+    cell_of_.clear();
+  }
   // Counting sort: stable, deterministic, O(N + cells). With a margin, each
   // cell gets spare room for particles rebinned into it (rebin).
   const std::size_t threads = team_runs(n, kSortTeamFrom) ? static_cast<std::size_t>(omp_get_max_threads()) : 1;
@@ -166,7 +168,10 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   if (spare)
     for (std::size_t c = 1; c <= ncell; ++c) cell_start_[c] += 2 + cell_start_[c] / 2;
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  order_.assign(cell_start_[ncell], 0);
+  // Not cleared: every slot before a cell's end is written below, and the
+  // spare room, and the slot and cell of a particle not binned, are never
+  // read (rebin takes binned particles).
+  order_.resize(cell_start_[ncell]);
   cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
   if (!spare) {
     for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cof[k]]++] = index(k);
@@ -174,8 +179,8 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   }
   std::size_t top = 0;
   for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
-  slot_.assign(top, 0);
-  cell_of_.assign(top, 0);
+  slot_.resize(top);
+  cell_of_.resize(top);
   // Each particle's slot and cell as it is placed (the same as a pass over
   // the cells after it).
   for (std::size_t k = 0; k < n; ++k) {

@@ -140,6 +140,7 @@ struct SubstepState {
   std::vector<std::uint32_t> centre_mark;
   std::uint32_t centre = 0;
   std::vector<std::size_t> cells, touched, injector_cells;
+  std::vector<std::size_t> live;  // the grid build's particles, where some are gone
   std::uint64_t rebuilds = 0;      // grid builds within big steps, since the Simulation was made
 };
 
