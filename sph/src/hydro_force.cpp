@@ -8,6 +8,9 @@
 // vectorises) and then added to i's sums one pair at a time in the list's
 // order: the same sums, bitwise, as evaluating pair by pair.
 #include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <limits>
 #include <type_traits>
 
 #include "hydro_passes.hpp"
@@ -84,6 +87,7 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       tvsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
   alignas(64) double glen[kBlock], twake[kBlock];  // the limiter's: neighbour step lengths, candidate pushes
   const std::uint64_t* tlen = p.tick_length.data();
+  const signed char* tlog2 = p.tick_log2.size() == p.size() ? p.tick_log2.data() : nullptr;
   // The sums in locals (in `sums` the compiler keeps them in memory, a
   // store and a reload per pair).
   double ax = sums.ax, ay = sums.ay, az = sums.az, du = sums.du, heat = sums.heat, vmax = vsig_max;
@@ -142,17 +146,43 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       // then take the exact test on dt itself: the same pushes, no division
       // per pair.
       const double tick = lim.tick, ratio = lim.ratio, room = ratio * courant * (1 - 1e-9);
-      double shortest = HUGE_VAL, any = 0.0;
-      for (std::size_t k = 0; k < m; ++k) glen[k] = static_cast<double>(tlen[jj[k]]);
+      if (tlog2) {
+        // 2^L from the byte, exact; the rare step that is not a power of two
+        // then read at its full width.
+        bool exact = false;
+        for (std::size_t k = 0; k < m; ++k) {
+          const int L = tlog2[jj[k]];
+          glen[k] = std::bit_cast<double>(static_cast<std::uint64_t>(1023 + L) << 52);
+          exact |= L == Particles::kExactStep;
+        }
+        if (exact)
+          for (std::size_t k = 0; k < m; ++k)
+            if (tlog2[jj[k]] == Particles::kExactStep) glen[k] = static_cast<double>(tlen[jj[k]]);
+      } else {
+        for (std::size_t k = 0; k < m; ++k) glen[k] = static_cast<double>(tlen[jj[k]]);
+      }
+      // The shortest as an integer minimum and the test's flags as an
+      // integer or: reductions the compiler vectorises (a double minimum it
+      // keeps scalar, for the order of NaN and signed zeros; the lengths are
+      // integers, exact either way).
+      // (32 bits hold any length: at most 2^30 ticks.)
+      std::int32_t shortest = std::numeric_limits<std::int32_t>::max();
+      std::int32_t any = 0;
       for (std::size_t k = 0; k < m; ++k) {
         const bool ok = tok[k] != 0.0;
-        const double h_j = kGradH<S> ? gh[k] : h_one;
-        shortest = std::min(shortest, ok && glen[k] > 0 ? glen[k] : HUGE_VAL);
-        twake[k] = ok && glen[k] * tick * tvsig[k] > room * h_j ? 1.0 : 0.0;
-        any = std::max(any, twake[k]);
+        const double len = glen[k], h_j = kGradH<S> ? gh[k] : h_one;
+        const std::int32_t whole = static_cast<std::int32_t>(len);
+        // whole where the pair counts, else the largest int32 (whole >= 0):
+        // as a mask, since a selected operand keeps the minimum scalar.
+        const std::int32_t skip = -static_cast<std::int32_t>(!(ok & (len > 0)));
+        shortest = std::min(shortest, whole | (skip & std::numeric_limits<std::int32_t>::max()));
+        const std::int32_t wake = ok & (len * tick * tvsig[k] > room * h_j);
+        twake[k] = wake ? 1.0 : 0.0;
+        any |= wake;
       }
-      if (shortest < HUGE_VAL) lim.shortest = std::min(lim.shortest, static_cast<std::uint64_t>(shortest));
-      if (any != 0.0)
+      if (shortest < std::numeric_limits<std::int32_t>::max())
+        lim.shortest = std::min(lim.shortest, static_cast<std::uint64_t>(shortest));
+      if (any != 0)
         for (std::size_t k = 0; k < m; ++k) {
           if (twake[k] == 0.0) continue;
           const double dt = courant * (kGradH<S> ? gh[k] : h_one) / tvsig[k];  // LimiterGather::visit's dt
