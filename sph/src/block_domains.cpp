@@ -87,10 +87,6 @@ void Simulation::import_ghosts(std::uint64_t now, double tick_dt, int rings) {
     for (std::size_t i : e) predict_one(i, now, tick_dt, periodic, true);
   const std::size_t own = p_.size();
   dd_->import_ghosts(p_, exports, now);
-  if (!p_.tick_log2.empty()) {  // the limiter's step lengths a byte wide (Particles::tick_log2)
-    p_.tick_log2.resize(p_.size());
-    for (std::size_t g = own; g < p_.size(); ++g) p_.tick_log2[g] = Particles::step_log2(p_.tick_length[g]);
-  }
   std::vector<std::size_t> subset = b.touched;
   for (std::size_t g = own; g < p_.size(); ++g) subset.push_back(g);
   ghost_grid_.build(p_, hydro_.support_radius(), domain_, &subset, 0.0);

@@ -262,7 +262,6 @@ double Simulation::substep_displacement_bound(std::uint64_t now, double tick_dt)
 void Simulation::predict_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic, bool drift) {
   auto& p = p_;
   if (drift) drift_one(i, now, tick_dt, periodic);
-  if (i < p.tick_log2.size()) p.tick_log2[i] = Particles::step_log2(p.tick_length[i]);
   const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
   double vx = p.vhx[i], vy = p.vhy[i], vz = p.vhz[i];
   double e = half;  // time since the midpoint
@@ -432,11 +431,6 @@ double Simulation::step_block(double t_stop) {
     p.permute(grid_.cell_order());
   }
   const bool limiter = scene_.step_limiter;
-  // Passes outside the block step read tick_length itself (Particles::tick_log2).
-  struct ForgetLog2 {
-    Particles& p;
-    ~ForgetLog2() { p.tick_log2.clear(); }
-  } forget_log2{p};
   // The force passes push only the signals that wake (wake_up's test).
   if (limiter) hydro_.set_limiter_clock(tick_dt, static_cast<double>(kLimiterRatio));
   // Fixed h: substeps touch only the particles they move (top of this file).
@@ -625,10 +619,6 @@ double Simulation::step_block(double t_stop) {
     // midpoint for the others.
     const std::size_t m = touched ? touched->size() : p.size();
     const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
-    // The step lengths a byte wide for the passes' limiter (Particles::tick_log2),
-    // refreshed with the predictions: the passes read only predicted particles
-    // (and ghosts, import_ghosts). New entries read tick_length.
-    if (limiter) p.tick_log2.resize(p.size(), Particles::kExactStep);
     auto predict = [&](std::size_t k) {
       const std::size_t i = touched ? (*touched)[k] : k;
       if (!b.gone[i]) predict_one(i, now, tick_dt, periodic, touched != nullptr);

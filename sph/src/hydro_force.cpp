@@ -8,7 +8,6 @@
 // vectorises) and then added to i's sums one pair at a time in the list's
 // order: the same sums, bitwise, as evaluating pair by pair.
 #include <algorithm>
-#include <bit>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -87,7 +86,6 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       tvsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
   alignas(64) double glen[kBlock], twake[kBlock];  // the limiter's: neighbour step lengths, candidate pushes
   const std::uint64_t* tlen = p.tick_length.data();
-  const signed char* tlog2 = p.tick_log2.size() == p.size() ? p.tick_log2.data() : nullptr;
   // The sums in locals (in `sums` the compiler keeps them in memory, a
   // store and a reload per pair).
   double ax = sums.ax, ay = sums.ay, az = sums.az, du = sums.du, heat = sums.heat, vmax = vsig_max;
@@ -146,26 +144,11 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       // then take the exact test on dt itself: the same pushes, no division
       // per pair.
       const double tick = lim.tick, ratio = lim.ratio, room = ratio * courant * (1 - 1e-9);
-      if (tlog2) {
-        // 2^L from the byte, exact; the rare step that is not a power of two
-        // then read at its full width.
-        bool exact = false;
-        for (std::size_t k = 0; k < m; ++k) {
-          const int L = tlog2[jj[k]];
-          glen[k] = std::bit_cast<double>(static_cast<std::uint64_t>(1023 + L) << 52);
-          exact |= L == Particles::kExactStep;
-        }
-        if (exact)
-          for (std::size_t k = 0; k < m; ++k)
-            if (tlog2[jj[k]] == Particles::kExactStep) glen[k] = static_cast<double>(tlen[jj[k]]);
-      } else {
-        for (std::size_t k = 0; k < m; ++k) glen[k] = static_cast<double>(tlen[jj[k]]);
-      }
-      // The shortest as an integer minimum and the test's flags as an
-      // integer or: reductions the compiler vectorises (a double minimum it
-      // keeps scalar, for the order of NaN and signed zeros; the lengths are
-      // integers, exact either way).
-      // (32 bits hold any length: at most 2^30 ticks.)
+      for (std::size_t k = 0; k < m; ++k) glen[k] = static_cast<double>(tlen[jj[k]]);
+      // The shortest as an int32 minimum (a length is at most 2^30 ticks)
+      // and the flags as an int32 or: reductions the compiler vectorises,
+      // where a double minimum stays scalar (for the order of NaN and signed
+      // zeros; the lengths are integers, exact either way).
       std::int32_t shortest = std::numeric_limits<std::int32_t>::max();
       std::int32_t any = 0;
       for (std::size_t k = 0; k < m; ++k) {

@@ -3,7 +3,6 @@
 // (SPHDISC_PARTICLE_FIELDS) and drives allocation, removal, reordering,
 // checkpoints, health checks, snapshot writing and reading and the export, so
 // no field can be forgotten by one of them.
-#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -72,19 +71,6 @@ struct Particles {
 #define SPHDISC_DECLARE(type, name, ...) std::vector<type> name;
   SPHDISC_PARTICLE_FIELDS(SPHDISC_DECLARE)
 #undef SPHDISC_DECLARE
-
-  // Block steps: each particle's step length a byte wide for the limiter's
-  // gather in the force passes (64 neighbours to a cache line, not 8):
-  // step_log2(tick_length). Not a field: Simulation::step_block keeps it
-  // for the particles its substeps' passes read and empties it at the end;
-  // a pass reads tick_length itself where its size is not size().
-  std::vector<signed char> tick_log2;
-  // log2 of a step of `len` ticks, or kExactStep where len is not a power of
-  // two (a woken step, or 0: injected, not yet on a step): then read tick_length.
-  static constexpr signed char kExactStep = -1;
-  static signed char step_log2(std::uint64_t len) {
-    return std::has_single_bit(len) ? static_cast<signed char>(std::countr_zero(len)) : kExactStep;
-  }
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);
