@@ -360,6 +360,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     p.id[k] = next_id_++;
     p.order_key[k] = injected_order(p.id[k]);
     p.tick_start[k] = now;  // a step of length 0: it ends now
+    b.end_zeros.push_back(static_cast<signed char>(std::countr_zero(now)));
     b.x0.push_back(p.x[k]);
     b.y0.push_back(p.y[k]);
     b.z0.push_back(p.z[k]);
@@ -383,7 +384,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
 void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<std::size_t>& candidates,
                          std::vector<std::size_t>& woken) {
   auto& p = p_;
-  const SubstepState& b = sub_;
+  SubstepState& b = sub_;
   const std::size_t m = candidates.size();
   const double ratio = static_cast<double>(kLimiterRatio);
   std::vector<char> wake(m, 0);
@@ -404,6 +405,7 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<st
     p.vhz[i] = vz;
     p.u_half[i] -= (half_old - half_new) * p.du_dt[i];
     p.tick_length[i] = tau;
+    b.end_zeros[i] = static_cast<signed char>(std::countr_zero(now));
     wake[k] = 1;
   };
   team_for(m, one, 0, kTeamFrom);
@@ -451,6 +453,7 @@ double Simulation::step_block(double t_stop) {
   b.z0.resize(n_start);
   b.gone.assign(n_start, 0);
   b.level.assign(n_start, -1);
+  b.end_zeros.assign(n_start, -1);
   b.any_gone = false;
   b.touched.clear();
   // Everyone starts a step now (synchronised).
@@ -461,6 +464,7 @@ double Simulation::step_block(double t_stop) {
     if (limiter && p.tick_neighbour[i] > 0 && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
       len = std::min(len, kLimiterRatio * p.tick_neighbour[i]);
     p.tick_length[i] = len;
+    b.end_zeros[i] = static_cast<signed char>(std::countr_zero(now + len));
     b.level[i] = static_cast<signed char>(std::bit_width(len) - 1);
     p.dt_signal[i] = kNoSignal;  // its own forces now cover its neighbours' signals
     const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
@@ -501,8 +505,12 @@ double Simulation::step_block(double t_stop) {
     now = std::min(next, kTicks);
     if (!local) drift_to(now, tick_dt, nullptr);
     else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
-    parallel_filter(p.size(), [&](std::size_t i) { return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now; },
-                    ending);
+    // A step ends at `now` only where its end has as many trailing zero bits:
+    // the byte tested first, the ticks (16 bytes a particle) only then.
+    const signed char due = static_cast<signed char>(std::countr_zero(now));
+    parallel_filter(p.size(), [&](std::size_t i) {
+      return b.end_zeros[i] == due && !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now;
+    }, ending);
     if (local) {
       const OwnedByIndex owned(ending, p.size());  // (on the team from kTeamForAllFrom)
       drift_to(now, tick_dt, &ending);
@@ -519,6 +527,7 @@ double Simulation::step_block(double t_stop) {
         }
         ++(acc ? counts_.accreted : counts_.ejected);
         b.gone[i] = 1;
+        b.end_zeros[i] = -1;
         b.any_gone = true;
         if (b.level[i] >= 0) --b.count[b.level[i]];
         b.level[i] = -1;
@@ -537,10 +546,12 @@ double Simulation::step_block(double t_stop) {
             b.y0[k] = b.y0[i];
             b.z0[k] = b.z0[i];
             b.level[k] = b.level[i];
+            b.end_zeros[k] = b.end_zeros[i];
             ++k;
           }
         for (auto* v : {&b.x0, &b.y0, &b.z0}) v->resize(k);
         b.level.resize(k);
+        b.end_zeros.resize(k);
         b.gone.assign(k, 0);
         b.any_gone = false;
         parallel_filter(p.size(), [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);

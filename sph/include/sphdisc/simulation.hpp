@@ -128,6 +128,7 @@ struct SubstepState {
   std::vector<double> xb, yb, zb;  // where the grid binned it (at the build or its step's start)
   std::vector<char> gone;          // accreted or ejected in this big step (removed at its end)
   std::vector<signed char> level;  // log2 of the step length it is counted at, -1: none
+  std::vector<signed char> end_zeros;  // trailing zero bits of its step's end tick, -1: gone
   std::uint64_t count[31] = {};    // particles per level
   double speed[31] = {};           // largest |vh| on each level since the grid was built
   double shifted = 0;              // largest |x - xb| a wake-up left
