@@ -170,49 +170,87 @@ double speed(const Particles& p, std::size_t i) {
 }  // namespace
 
 // All positions at `now`, the grid binned on them, and the displacement
-// bookkeeping restarted.
+// bookkeeping restarted. One pass over the particles evaluates the
+// positions, keeps them as the binned ones, takes the grid's bounds (those
+// NeighbourGrid::build would measure: a minimum and a maximum, exact in any
+// order) and each level's census.
 void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   auto& p = p_;
   SubstepState& b = sub_;
   const std::size_t n = p.size();
-  drift_to(now, tick_dt, nullptr);
-  std::vector<std::size_t> live;
-  if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live);
-  const double support = hydro_.support_radius();
-  grid_.build(p, support, domain_, b.any_gone ? &live : nullptr, kMargin * support);
+  const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
+  particle_drifts_ += n;
   b.xb.resize(n);
   b.yb.resize(n);
   b.zb.resize(n);
+  constexpr double kBig = std::numeric_limits<double>::max();
+  double lo[3] = {kBig, kBig, kBig}, hi[3] = {-kBig, -kBig, -kBig};
   std::uint64_t count[kLevels] = {};
   double fastest[kLevels] = {};
-  auto bin = [&](std::size_t i, std::uint64_t* c, double* v) {
-    b.xb[i] = p.x[i];
-    b.yb[i] = p.y[i];
-    b.zb[i] = p.z[i];
+  std::size_t live_n = 0;
+  // The particles still in the run, where some are gone (in index order).
+  std::vector<std::size_t>& live_list = b.live;
+  live_list.clear();
+  auto bin = [&](std::size_t i, double* mins, double* maxs, std::uint64_t* c, double* v, std::size_t& live) {
+    if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
+    const double x = p.x[i], y = p.y[i], z = p.z[i];
+    b.xb[i] = x;
+    b.yb[i] = y;
+    b.zb[i] = z;
+    if (b.gone[i]) return;
+    ++live;
+    mins[0] = std::min(mins[0], x);
+    mins[1] = std::min(mins[1], y);
+    mins[2] = std::min(mins[2], z);
+    maxs[0] = std::max(maxs[0], x);
+    maxs[1] = std::max(maxs[1], y);
+    maxs[2] = std::max(maxs[2], z);
     const int L = b.level[i];
-    if (b.gone[i] || L < 0) return;
+    if (L < 0) return;
     ++c[L];
     v[L] = std::max(v[L], speed(p, i));
   };
-  if (team_runs(n)) {  // a region costs its futex call even for a team of one (team.hpp)
-    // Each thread's counts and fastest speeds (sums of integers and maxima: exact in any order).
-    struct alignas(64) Levels {
+  if (team_runs(n, team_from())) {  // a region costs its futex call even for a team of one (team.hpp)
+    // Each thread's bounds, census and count on its own cache lines (minima,
+    // maxima and sums of integers: exact in any order), as a team_for so
+    // that a held team (hold_team) takes it too.
+    struct alignas(64) Part {
+      double lo[3] = {kBig, kBig, kBig}, hi[3] = {-kBig, -kBig, -kBig};
       std::uint64_t count[kLevels] = {};
       double fastest[kLevels] = {};
+      std::size_t live = 0;
     };
-    std::vector<Levels> each(static_cast<std::size_t>(omp_get_max_threads()));
+    std::vector<Part> part(static_cast<std::size_t>(omp_get_max_threads()));
     team_for(n, [&](std::size_t i) {
-      Levels& l = each[static_cast<std::size_t>(omp_get_thread_num())];
-      bin(i, l.count, l.fastest);
+      Part& q = part[static_cast<std::size_t>(omp_get_thread_num())];
+      bin(i, q.lo, q.hi, q.count, q.fastest, q.live);
     });
-    for (const Levels& l : each)
-      for (int L = 0; L < kLevels; ++L) {
-        count[L] += l.count[L];
-        fastest[L] = std::max(fastest[L], l.fastest[L]);
+    for (const Part& q : part) {
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], q.lo[k]);
+        hi[k] = std::max(hi[k], q.hi[k]);
       }
+      for (int L = 0; L < kLevels; ++L) {
+        count[L] += q.count[L];
+        fastest[L] = std::max(fastest[L], q.fastest[L]);
+      }
+      live_n += q.live;
+    }
+    if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live_list);
   } else {
-    for (std::size_t i = 0; i < n; ++i) bin(i, count, fastest);
+    for (std::size_t i = 0; i < n; ++i) {
+      bin(i, lo, hi, count, fastest, live_n);
+      if (b.any_gone && !b.gone[i]) live_list.push_back(i);
+    }
   }
+  GridBounds bounds;
+  bounds.n = live_n;
+  for (int k = 0; k < 3; ++k) {
+    bounds.lo[k] = live_n ? lo[k] : 0.0;
+    bounds.hi[k] = live_n ? hi[k] : 0.0;
+  }
+  const double support = hydro_.support_radius();
+  grid_.build(p, support, domain_, b.any_gone ? &live_list : nullptr, kMargin * support, &bounds);
   std::copy(count, count + kLevels, b.count);
   std::copy(fastest, fastest + kLevels, b.speed);
   b.shifted = 0;
@@ -352,6 +390,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     p.id[k] = next_id_++;
     p.order_key[k] = injected_order(p.id[k]);
     p.tick_start[k] = now;  // a step of length 0: it ends now
+    b.end_zeros.push_back(static_cast<signed char>(std::countr_zero(now)));
     b.x0.push_back(p.x[k]);
     b.y0.push_back(p.y[k]);
     b.z0.push_back(p.z[k]);
@@ -375,7 +414,7 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
 void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<std::size_t>& candidates,
                          std::vector<std::size_t>& woken) {
   auto& p = p_;
-  const SubstepState& b = sub_;
+  SubstepState& b = sub_;
   const std::size_t m = candidates.size();
   const double ratio = static_cast<double>(kLimiterRatio);
   std::vector<char> wake(m, 0);
@@ -396,6 +435,7 @@ void Simulation::wake_up(std::uint64_t now, double tick_dt, const std::vector<st
     p.vhz[i] = vz;
     p.u_half[i] -= (half_old - half_new) * p.du_dt[i];
     p.tick_length[i] = tau;
+    b.end_zeros[i] = static_cast<signed char>(std::countr_zero(now));
     wake[k] = 1;
   };
   team_for(m, one, 0, team_from());
@@ -443,6 +483,7 @@ double Simulation::step_block(double t_stop) {
   b.z0.resize(n_start);
   b.gone.assign(n_start, 0);
   b.level.assign(n_start, -1);
+  b.end_zeros.assign(n_start, -1);
   b.any_gone = false;
   b.touched.clear();
   // Everyone starts a step now (synchronised).
@@ -453,6 +494,7 @@ double Simulation::step_block(double t_stop) {
     if (limiter && p.tick_neighbour[i] > 0 && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
       len = std::min(len, kLimiterRatio * p.tick_neighbour[i]);
     p.tick_length[i] = len;
+    b.end_zeros[i] = static_cast<signed char>(std::countr_zero(now + len));
     b.level[i] = static_cast<signed char>(std::bit_width(len) - 1);
     p.dt_signal[i] = kNoSignal;  // its own forces now cover its neighbours' signals
     const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
@@ -500,8 +542,12 @@ double Simulation::step_block(double t_stop) {
       now = std::min(next, kTicks);
       if (!local) drift_to(now, tick_dt, nullptr);
       else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
-      parallel_filter(p.size(), [&](std::size_t i) { return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now; },
-                      ending);
+      // A step ends at `now` only where its end has as many trailing zero bits:
+      // the byte tested first, the ticks (16 bytes a particle) only then.
+      const signed char due = static_cast<signed char>(std::countr_zero(now));
+      parallel_filter(p.size(), [&](std::size_t i) {
+        return b.end_zeros[i] == due && !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now;
+      }, ending);
       // Accreted (1), ejected (2) or neither (0) at the end of its step.
       auto fate_of = [&](std::size_t i) -> char {
         const double r2 = p.x[i] * p.x[i] + p.y[i] * p.y[i] + p.z[i] * p.z[i];
@@ -532,6 +578,7 @@ double Simulation::step_block(double t_stop) {
           }
           ++(f == 1 ? counts_.accreted : counts_.ejected);
           b.gone[i] = 1;
+          b.end_zeros[i] = -1;
           b.any_gone = true;
           if (b.level[i] >= 0) --b.count[b.level[i]];
           b.level[i] = -1;
@@ -550,10 +597,12 @@ double Simulation::step_block(double t_stop) {
               b.y0[k] = b.y0[i];
               b.z0[k] = b.z0[i];
               b.level[k] = b.level[i];
+              b.end_zeros[k] = b.end_zeros[i];
               ++k;
             }
           for (auto* v : {&b.x0, &b.y0, &b.z0}) v->resize(k);
           b.level.resize(k);
+          b.end_zeros.resize(k);
           b.gone.assign(k, 0);
           b.any_gone = false;
           parallel_filter(p.size(), [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
