@@ -134,7 +134,14 @@ class HeldTeam {
     const std::uint64_t gen = (state_.load(std::memory_order_relaxed) >> kGenShift) + 1;
     state_.store(gen << kGenShift | kOpen, std::memory_order_seq_cst);
     ring();
-    team_detail::work(j, 0);
+    // A throw from an item (an allocation) is passed on only once the joined
+    // threads are done with the job, whose loop body is on this stack.
+    std::exception_ptr failed;
+    try {
+      team_detail::work(j, 0);
+    } catch (...) {
+      failed = std::current_exception();
+    }
     // Close the job to latecomers, then wait for those that joined.
     const std::uint64_t s = state_.fetch_and(~kOpen, std::memory_order_acq_rel);
     expected_ += (s & kJoinedMask) >> 1;
@@ -142,6 +149,7 @@ class HeldTeam {
       if (spins < 4096) team_detail::relax();
       else std::this_thread::yield();  // a joined thread's core was taken
     }
+    if (failed) std::rethrow_exception(failed);
   }
   // The loop of a thread other than the caller's, until release().
   void serve(std::size_t me) {
