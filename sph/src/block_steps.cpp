@@ -741,13 +741,7 @@ double Simulation::step_block(double t_stop) {
         Tally& t = tally[static_cast<std::size_t>(omp_get_thread_num())];
         if (b.level[i] >= 0) --t.count[b.level[i]];
         const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
-        p.vx[i] = p.vhx[i];
-        p.vy[i] = p.vhy[i];
-        p.vz[i] = p.vhz[i];
-        half_kick(half, coriolis_, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
-        const double u = p.u_half[i] + half * p.du_dt[i], floor = 1e-3 * p.u_half[i];
-        p.internal_energy[i] = std::max(u, floor);
-        t.floored += u < floor;
+        t.floored += closing_kick(p, i, half, coriolis_);
         if (now == kTicks) return;
         start_step(i, now);
         const int L = b.level[i];

@@ -3,6 +3,11 @@
 // Coriolis rotation is applied implicitly (a Cayley map), so it does no work
 // and the scheme stays time-symmetric with the velocity-dependent force. One
 // particle's, for the global step's loops and the block steps' alike.
+#include <algorithm>
+#include <cstddef>
+
+#include "sphdisc/particles.hpp"
+
 namespace sphdisc {
 
 inline void half_kick(double c, bool coriolis, double ax, double ay, double az, double& vx, double& vy,
@@ -17,6 +22,19 @@ inline void half_kick(double c, bool coriolis, double ax, double ay, double az, 
     vy += c * ay;
   }
   vz += c * az;
+}
+
+// The closing half kick of particle i's step (length 2 half): v from the
+// midpoint velocity vh and the new accelerations, u from u_half and the new
+// du/dt, floored at 1e-3 u_half. Returns whether the floor was taken.
+inline bool closing_kick(Particles& p, std::size_t i, double half, bool coriolis) {
+  p.vx[i] = p.vhx[i];
+  p.vy[i] = p.vhy[i];
+  p.vz[i] = p.vhz[i];
+  half_kick(half, coriolis, p.ax[i], p.ay[i], p.az[i], p.vx[i], p.vy[i], p.vz[i]);
+  const double u = p.u_half[i] + half * p.du_dt[i], floor = 1e-3 * p.u_half[i];
+  p.internal_energy[i] = std::max(u, floor);
+  return u < floor;
 }
 
 }  // namespace sphdisc

@@ -361,13 +361,7 @@ double Simulation::step(double t_stop) {
         p_.z[i] += dt * p_.vhz[i];
       }
       wrap_range(domain_, p_, lo, hi);
-      for (std::size_t i = lo; i < hi; ++i) {
-        p_.vx[i] = p_.vhx[i];
-        p_.vy[i] = p_.vhy[i];
-        p_.vz[i] = p_.vhz[i];
-        half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
-        p_.internal_energy[i] = std::max(p_.u_half[i] + half * p_.du_dt[i], 1e-3 * p_.u_half[i]);
-      }
+      for (std::size_t i = lo; i < hi; ++i) closing_kick(p_, i, half, coriolis_);
     });
   } else {
 #pragma omp parallel for schedule(static)
@@ -389,13 +383,7 @@ double Simulation::step(double t_stop) {
     std::uint64_t floored = 0;
 #pragma omp parallel for reduction(+ : floored) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      p_.vx[i] = p_.vhx[i];
-      p_.vy[i] = p_.vhy[i];
-      p_.vz[i] = p_.vhz[i];
-      half_kick(half, coriolis_, p_.ax[i], p_.ay[i], p_.az[i], p_.vx[i], p_.vy[i], p_.vz[i]);
-      const double u = p_.u_half[i] + half * p_.du_dt[i], floor = 1e-3 * p_.u_half[i];
-      p_.internal_energy[i] = std::max(u, floor);
-      floored += u < floor;
+      floored += closing_kick(p_, i, half, coriolis_);
     }
     // Only in steps that injected (an `if` clause would still open a region).
     if (next_id_ > first_injected_id_) {
