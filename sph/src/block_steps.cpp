@@ -211,21 +211,21 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
     v[L] = std::max(v[L], speed(p, i));
   };
   if (team_runs(n, team_from())) {  // a region costs its futex call even for a team of one (team.hpp)
-    // Each thread's bounds, census and count on its own cache lines (minima,
-    // maxima and sums of integers: exact in any order), as a team_for so
-    // that a held team (hold_team) takes it too.
-    struct alignas(64) Part {
+    // Each thread's bounds, census and count (minima, maxima and sums of
+    // integers: exact in any order), as a team_for so that a held team
+    // (hold_team) takes it too.
+    struct Part {
       double lo[3] = {kBig, kBig, kBig}, hi[3] = {-kBig, -kBig, -kBig};
       std::uint64_t count[kLevels] = {};
       double fastest[kLevels] = {};
       std::size_t live = 0;
     };
-    std::vector<Part> part(static_cast<std::size_t>(omp_get_max_threads()));
+    PerThread<Part> part;
     team_for(n, [&](std::size_t i) {
-      Part& q = part[static_cast<std::size_t>(omp_get_thread_num())];
+      Part& q = part.mine();
       bin(i, q.lo, q.hi, q.count, q.fastest, q.live);
     });
-    for (const Part& q : part) {
+    part.each([&](const Part& q) {
       for (int k = 0; k < 3; ++k) {
         lo[k] = std::min(lo[k], q.lo[k]);
         hi[k] = std::max(hi[k], q.hi[k]);
@@ -235,7 +235,7 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
         fastest[L] = std::max(fastest[L], q.fastest[L]);
       }
       live_n += q.live;
-    }
+    });
     if (b.any_gone) parallel_filter(n, [&](std::size_t i) { return !b.gone[i]; }, live_list);
   } else {
     for (std::size_t i = 0; i < n; ++i) {
@@ -727,18 +727,18 @@ double Simulation::step_block(double t_stop) {
       // Close the ending steps with the new forces and open the next ones,
       // each on its owner, with the level bookkeeping: the particle leaves
       // its old level's count and joins its new one, whose speed bound it may
-      // raise (each thread's tallies on its own cache lines, integers and
-      // maxima: exact in any order), and it is binned where it is now (xb;
-      // where its cell is full, the grid's rebuild below sets every xb).
-      struct alignas(64) Tally {
+      // raise (each thread's tallies, integers and maxima: exact in any
+      // order), and it is binned where it is now (xb; where its cell is
+      // full, the grid's rebuild below sets every xb).
+      struct Tally {
         std::uint64_t floored = 0;
         std::int64_t count[kLevels] = {};
         double speed[kLevels] = {};
       };
-      std::vector<Tally> tally(static_cast<std::size_t>(omp_get_max_threads()));
+      PerThread<Tally> tally;
       auto close = [&](std::size_t k) {
         const std::size_t i = ending[k];
-        Tally& t = tally[static_cast<std::size_t>(omp_get_thread_num())];
+        Tally& t = tally.mine();
         if (b.level[i] >= 0) --t.count[b.level[i]];
         const double half = 0.5 * static_cast<double>(p.tick_length[i]) * tick_dt;
         t.floored += closing_kick(p, i, half, coriolis_);
@@ -753,13 +753,13 @@ double Simulation::step_block(double t_stop) {
         b.zb[i] = p.z[i];
       };
       team_for(ending.size(), close, 0, team_from());
-      for (const Tally& t : tally) {
+      tally.each([&](const Tally& t) {
         clamps_.energy_floor += t.floored;
         for (int L = 0; L < kLevels; ++L) {
           b.count[L] += static_cast<std::uint64_t>(t.count[L]);
           if (local) b.speed[L] = std::max(b.speed[L], t.speed[L]);
         }
-      }
+      });
       team.use_for_all(p.size());
       if (now < kTicks && local) {
         // A particle starting a step is binned where it is now (its

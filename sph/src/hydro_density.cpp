@@ -194,15 +194,15 @@ template <class S>
 void density_pass(Particles& p, const typename S::Search& search, const S& s, const HydroConfig& c,
                   const ActiveSet* active, HydroFloors& floors) {
   const std::size_t n = active ? active->size() : p.size();
-  // Each thread's counts on its own cache line, summed after the loop (exact in any order).
-  struct alignas(64) Counts {
+  // Each thread's counts, summed after the loop (exact in any order).
+  struct Counts {
     std::uint64_t omega = 0, h_max = 0, h_min = 0;
   };
-  std::vector<Counts> counts(static_cast<std::size_t>(omp_get_max_threads()));
+  PerThread<Counts> counts;
   team_for(
       n,
       [&](std::size_t k) {
-        Counts& t = counts[static_cast<std::size_t>(omp_get_thread_num())];
+        Counts& t = counts.mine();
         const std::size_t i = active ? (*active)[k] : k;
         const double rho = solve_density(s, p, search, c, i, FloorCounts{t.omega, t.h_max, t.h_min});
         p.density[i] = rho;
@@ -210,11 +210,11 @@ void density_pass(Particles& p, const typename S::Search& search, const S& s, co
         p.sound_speed[i] = std::sqrt(c.gamma * p.pressure[i] / rho);
       },
       S::kChunk);
-  for (const Counts& t : counts) {
+  counts.each([&](const Counts& t) {
     floors.omega_floor += t.omega;
     floors.h_max += t.h_max;
     floors.h_min += t.h_min;
-  }
+  });
 }
 
 #define SPHDISC_DENSITY_PASS(S)                                                                          \

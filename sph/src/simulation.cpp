@@ -310,16 +310,13 @@ void Simulation::time_step_limits(const ActiveSet* active) {
   };
   double dt_min = scene_.max_dt;
   if (team_runs(n)) {
-    // Each thread's minimum on its own cache line (a minimum: exact in any order).
-    struct alignas(64) Least {
-      double dt;
-    };
-    std::vector<Least> least(static_cast<std::size_t>(omp_get_max_threads()), Least{dt_min});
+    // Each thread's minimum (a minimum: exact in any order).
+    PerThread<double> least(dt_min);
     team_for(n, [&](std::size_t k) {
-      double& d = least[static_cast<std::size_t>(omp_get_thread_num())].dt;
+      double& d = least.mine();
       d = std::min(d, limit(k));
     });
-    for (const Least& l : least) dt_min = std::min(dt_min, l.dt);
+    least.each([&](double d) { dt_min = std::min(dt_min, d); });
   } else {
     for (std::size_t k = 0; k < n; ++k) dt_min = std::min(dt_min, limit(k));
   }

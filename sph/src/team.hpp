@@ -253,6 +253,31 @@ void hold_team(Body&& body) {
 // Whether the calling thread's loops go to a held team (hold_team).
 inline bool team_held() { return team_detail::held != nullptr; }
 
+// Each thread's partial result of a team_for (counts, minima, maxima), on
+// cache lines of its own, so that a thread adding to its part does not take
+// the line from the others; the caller combines the parts after the loop.
+// For the same result on any number of threads the combination must not
+// depend on the order of the parts (sums of integers, minima, maxima).
+template <class T>
+class PerThread {
+ public:
+  explicit PerThread(const T& first = T{})
+      : parts_(static_cast<std::size_t>(omp_get_max_threads()), Padded{first}) {}
+  // The calling thread's part (inside the loop).
+  T& mine() { return parts_[static_cast<std::size_t>(omp_get_thread_num())].value; }
+  // f(part) for each thread's part (after the loop).
+  template <class F>
+  void each(F&& f) const {
+    for (const Padded& p : parts_) f(p.value);
+  }
+
+ private:
+  struct alignas(64) Padded {
+    T value;
+  };
+  std::vector<Padded> parts_;
+};
+
 // f(k) for k in [0, n): inline where team_runs says so, else one parallel
 // loop (or a loop handed to the held team), split statically (chunk == 0) or
 // into owned shares (chunk > 0, for
