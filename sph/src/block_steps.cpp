@@ -46,6 +46,7 @@
 // The force passes gather both (LimiterGather in hydro_terms.hpp), so the limiter
 // adds no neighbour loop.
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -88,6 +89,10 @@ std::size_t team_from() { return team_held() ? kTeamFromHeld : kTeamFromRegions;
 // build) run on the team only in runs of at least this many particles: such
 // a pass costs about a nanosecond per particle.
 constexpr std::size_t kTeamForAllFrom = 16384;
+// A substep lists the particles it touches by one pass over all particles,
+// not by the touched cells' slots, where at least 1/kTouchedByPass of the
+// particles are due (the touched cells then hold most of them).
+constexpr std::size_t kTouchedByPass = 16;
 
 // The team of the calling thread's parallel regions in a part of a block step
 // (omp_set_num_threads; no result depends on it): a substep whose work is a
@@ -665,28 +670,54 @@ double Simulation::step_block(double t_stop) {
             cell_now[k] = grid_.cell_at(p.x[i], p.y[i], p.z[i]);
           }, 0, team_from());
         }
+        // The particles of the cells around the ending ones: from the cells'
+        // slots where few are due, and where many are, from one pass over
+        // all particles (on the team), a byte and a cell index each, where
+        // the slots cost a scattered read each. The two give the same
+        // particles in another order; every reader of the list treats each
+        // particle alone (the predictions, the limiter's wake-up), so no
+        // result depends on which was taken.
         next_stamp(b.cell_mark, b.mark);
         next_stamp(b.centre_mark, b.centre);
-        b.cells.clear();
-        for (std::size_t k = 0; k < ending.size(); ++k) {
-          const std::size_t i = ending[k];
-          // The ending particles in one cell have the same cells around: the
-          // first adds them (the same cells in the same order as each would).
-          const std::size_t at = cell_now[k];
-          if (b.centre_mark[at] == b.centre) continue;
-          b.centre_mark[at] = b.centre;
-          grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
-            if (b.cell_mark[c] != b.mark) {
-              b.cell_mark[c] = b.mark;
-              b.cells.push_back(c);
-            }
-          });
+        const bool by_pass = !dd_ && !share_ && ending.size() * kTouchedByPass >= p.size();
+        if (by_pass) {
+          // Each owner marks the cells around its ending particles (threads
+          // racing on a cell store the same stamp).
+          const OwnedByIndex owned(ending, p.size());
+          team_for(ending.size(), [&](std::size_t k) {
+            std::atomic_ref<std::uint32_t> centre(b.centre_mark[cell_now[k]]);
+            if (centre.load(std::memory_order_relaxed) == b.centre) return;
+            centre.store(b.centre, std::memory_order_relaxed);
+            const std::size_t i = ending[k];
+            grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
+              std::atomic_ref<std::uint32_t>(b.cell_mark[c]).store(b.mark, std::memory_order_relaxed);
+            });
+          }, 0, team_from());
+          parallel_filter(
+              p.size(), [&](std::size_t i) { return !b.gone[i] && b.cell_mark[grid_.cell_of(i)] == b.mark; },
+              b.touched);
+        } else {
+          b.cells.clear();
+          for (std::size_t k = 0; k < ending.size(); ++k) {
+            const std::size_t i = ending[k];
+            // The ending particles in one cell have the same cells around: the
+            // first adds them (the same cells in the same order as each would).
+            const std::size_t at = cell_now[k];
+            if (b.centre_mark[at] == b.centre) continue;
+            b.centre_mark[at] = b.centre;
+            grid_.for_each_cell_around(p.x[i], p.y[i], p.z[i], rings, [&](std::size_t c) {
+              if (b.cell_mark[c] != b.mark) {
+                b.cell_mark[c] = b.mark;
+                b.cells.push_back(c);
+              }
+            });
+          }
+          b.touched.clear();
+          const auto& order = grid_.cell_order();
+          for (std::size_t c : b.cells)
+            for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
+              if (!b.gone[order[s]]) b.touched.push_back(order[s]);
         }
-        b.touched.clear();
-        const auto& order = grid_.cell_order();
-        for (std::size_t c : b.cells)
-          for (std::size_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
-            if (!b.gone[order[s]]) b.touched.push_back(order[s]);
         touched = &b.touched;
         particle_drifts_ += b.touched.size();
       }

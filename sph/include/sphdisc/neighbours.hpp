@@ -140,6 +140,9 @@ class NeighbourGrid {
   bool rebin(std::size_t j, double x, double y, double z) { return rebin(j, cell_at(x, y, z)); }
   // The same, to the cell `to` (cell_at of where j is).
   bool rebin(std::size_t j, std::size_t to);
+  // A grid built with a margin: the cell binned particle j is in (after the
+  // rebins); not to be asked of a particle not binned.
+  std::size_t cell_of(std::size_t j) const { return cell_of_[j]; }
 
   // Calls f(j, dx, dy, dz, r2) for every particle j != skip with r_ij^2 < radius^2,
   // where (dx, dy, dz) = r_i - r_j (minimum image in periodic directions).
