@@ -193,6 +193,64 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
   }
 }
 
+// A grid with a margin keeps each binned particle's cell (cell_of) through its builds and
+// rebins: the cell whose slots hold the particle, also where a rebin found the new cell full.
+// So the particles of a set of marked cells are the same whether read from the cells' slots
+// or from one pass over the particles' cells (the two ways a block substep lists the
+// particles it touches), for all particles and for a subset binned.
+TEST(NeighbourGrid, CellOfIsTheCellWhoseSlotsHoldTheParticle) {
+  for (const bool periodic : {false, true})
+    for (const bool subset : {false, true}) {
+      Domain d;
+      for (int k = 0; k < 3; ++k) d.periodic[k] = periodic;
+      std::mt19937 rng(periodic ? 31 : 32);
+      Particles p = random_particles(d, 3000, rng);
+      std::vector<std::size_t> which;
+      std::vector<char> binned(p.size(), subset ? 0 : 1);
+      for (std::size_t i = 0; i < p.size(); i += 2) {
+        which.push_back(i);
+        binned[i] = 1;
+      }
+      const double radius = 0.08, margin = 0.25 * radius;
+      NeighbourGrid g;
+      g.build(p, radius, d, subset ? &which : nullptr, margin);
+      // Moves of up to three cells, so that some rebins find their new cell full.
+      std::uniform_real_distribution<double> step(-3 * radius, 3 * radius);
+      std::size_t refused = 0;
+      for (std::size_t i = 0; i < p.size(); i += 3) {
+        if (!binned[i]) continue;
+        p.x[i] += step(rng);
+        p.y[i] += step(rng);
+        if (periodic) {
+          p.x[i] -= std::floor(p.x[i]);
+          p.y[i] -= std::floor(p.y[i]);
+        }
+        refused += g.rebin(i, p.x[i], p.y[i], p.z[i]) ? 0 : 1;
+      }
+      ASSERT_GT(refused, 0u) << "no rebin found its cell full: the test does not reach that case";
+      std::vector<std::size_t> slot_cell(p.size(), g.cell_count());
+      for (std::size_t c = 0; c < g.cell_count(); ++c)
+        for (std::size_t s = g.cell_begin(c); s < g.cell_end(c); ++s) slot_cell[g.cell_order()[s]] = c;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (binned[i]) ASSERT_EQ(g.cell_of(i), slot_cell[i]) << "particle " << i;
+      // The cells around ten binned particles (at most 270 of the grid's 1000), marked; their
+      // particles both ways.
+      std::vector<char> marked(g.cell_count(), 0);
+      for (std::size_t i = 0; i < p.size(); i += 302)
+        if (binned[i]) g.for_each_cell_around(p.x[i], p.y[i], p.z[i], 1, [&](std::size_t c) { marked[c] = 1; });
+      std::vector<std::size_t> by_slots, by_pass;
+      for (std::size_t c = 0; c < g.cell_count(); ++c)
+        if (marked[c])
+          for (std::size_t s = g.cell_begin(c); s < g.cell_end(c); ++s) by_slots.push_back(g.cell_order()[s]);
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (binned[i] && marked[g.cell_of(i)]) by_pass.push_back(i);
+      std::sort(by_slots.begin(), by_slots.end());
+      ASSERT_GT(by_pass.size(), 100u);
+      ASSERT_LT(by_pass.size(), p.size() / 2);
+      ASSERT_EQ(by_slots, by_pass);
+    }
+}
+
 // The counting sort on a team (grids of thousands of particles) against the definition of
 // the serial one: every particle in the cell that holds it, the cells in index order with
 // each cell's particles in ascending index (a stable sort), each cell's room (its count, and
