@@ -75,7 +75,10 @@ void compose_kernel(const HydroConfig& c, Hydro::DensityPassOn<Search>& density,
 
 }  // namespace
 
-Hydro::Hydro(const HydroConfig& c) : cfg_(c) { compose_passes(); }
+Hydro::Hydro(const HydroConfig& c) : cfg_(c) {
+  list_.set_domain(cfg_.domain);
+  compose_passes();
+}
 
 void Hydro::compose_passes() {
   const HydroConfig& c = cfg_;

@@ -31,6 +31,7 @@ struct Own {
   Centre ci;
   PressureOf pr;
   double c, vx, vy, vz;
+  double x, y, z;  // r_i - r_j from these where the list holds no separations
 };
 
 // One pair's terms (pressure and artificial viscosity), its signal speed for
@@ -79,12 +80,16 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
   const double *mass = p.mass.data(), *rho = p.density.data(), *pre = p.pressure.data(),
                *cs = p.sound_speed.data(), *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data(),
                *hs = p.smoothing_length.data(), *omega = p.grad_h.data();
+  const double *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
+  const bool stored = v.dx != nullptr;
+  const double lx = v.length[0], ly = v.length[1], lz = v.length[2], hx = v.half[0], hy = v.half[1], hz = v.half[2];
   // The neighbours' fields, gathered (SoA), and each pair's terms.
   alignas(64) double gm[kBlock], grho[kBlock], gp[kBlock], gc[kBlock], gvx[kBlock], gvy[kBlock], gvz[kBlock],
       gh[kBlock], gomega[kBlock];
   alignas(64) double tax[kBlock], tay[kBlock], taz[kBlock], tdu[kBlock], theat[kBlock], traise[kBlock],
       tvsig[kBlock], tok[kBlock];  // tok: 1 for a pair that contributes (a double: a byte would keep the loop scalar)
   alignas(64) double glen[kBlock], twake[kBlock];  // the limiter's: neighbour step lengths, candidate pushes
+  alignas(64) double sx[kBlock], sy[kBlock], sz[kBlock];  // r_i - r_j where the list holds none
   const std::uint64_t* tlen = p.tick_length.data();
   // The sums in locals (in `sums` the compiler keeps them in memory, a
   // store and a reload per pair).
@@ -93,7 +98,21 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
   while (next < v.count) {
     const std::size_t m = std::min(kBlock, v.count - next);
     const std::uint32_t* jj = v.j + next;
-    const double *dx = v.dx + next, *dy = v.dy + next, *dz = v.dz + next, *r2 = v.r2 + next;
+    const double* r2 = v.r2 + next;
+    const double *dx = sx, *dy = sy, *dz = sz;
+    if (stored) {
+      dx = v.dx + next;
+      dy = v.dy + next;
+      dz = v.dz + next;
+    } else {
+      // The list's producer's expressions (View::separation): the same bits.
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t j = jj[k];
+        sx[k] = nearest_image(o.x - px[j], hx, lx);
+        sy[k] = nearest_image(o.y - py[j], hy, ly);
+        sz[k] = nearest_image(o.z - pz[j], hz, lz);
+      }
+    }
     next += m;
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t j = jj[k];
@@ -194,7 +213,11 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
     const Centre ci = s.centre(p, i);
     const double rho_i = p.density[i], p_i = p.pressure[i], c_i = p.sound_speed[i];
     const double Pi = p_i / (rho_i * rho_i);
-    const Own own{ci, {rho_i, p_i, Pi, s.pressure_factor(p, i, Pi)}, c_i, p.vx[i], p.vy[i], p.vz[i]};
+    const Own own{ci,      {rho_i, p_i, Pi, s.pressure_factor(p, i, Pi)},
+                  c_i,     p.vx[i],
+                  p.vy[i], p.vz[i],
+                  p.x[i],  p.y[i],
+                  p.z[i]};
     ForceSums sums;
     double vsig_max = c_i;
     double Si[6] = {0, 0, 0, 0, 0, 0};

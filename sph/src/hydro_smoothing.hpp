@@ -68,7 +68,7 @@ struct FixedH {
   // order either way).
   template <class F>
   void gather(const Search& s, const Particles& p, std::size_t i, const Centre&, F&& f) const {
-    if (s.list.has(i)) s.list.for_each(i, f);
+    if (s.list.has(i)) s.list.for_each(p, i, f);
     else s.grid.for_each_neighbour(p, p.x[i], p.y[i], p.z[i], i, f);
   }
   // Every j != i inside either support: with one h, the same.
@@ -153,7 +153,7 @@ struct AdaptiveH {
   template <class F>
   void gather(const Search& s, const Particles& p, std::size_t i, const Centre& ci, F&& f) const {
     const double radius = K::kSupport * ci.h;
-    if (s.list.has(i)) s.list.for_each_closer(i, radius * radius, f);
+    if (s.list.has(i)) s.list.for_each_closer(p, i, radius * radius, f);
     else s.levels.gather(p, p.x[i], p.y[i], p.z[i], radius, i, f);
   }
   // r_ij < 2 max(h_i, h_j): the gather-scatter sums of the forces (the
@@ -165,10 +165,10 @@ struct AdaptiveH {
     const double radius = K::kSupport * ci.h;
     if (!s.list.has(i)) return s.levels.pairs(p, i, radius, f);
     if (s.keyed) {
-      s.list.for_each(i, f);
+      s.list.for_each(p, i, f);
       return beyond_list(s, p, i, ci, f);
     }
-    s.list.for_each_closer(i, radius * radius, f);
+    s.list.for_each_closer(p, i, radius * radius, f);
     s.levels.scatter(p, i, radius, f);
   }
   // pairs() as i's listed pairs (all within the gather's radius, which

@@ -444,7 +444,8 @@ void NeighbourList::set(std::size_t i, std::size_t start) { set(i, start, 0.0); 
 
 void NeighbourList::set(std::size_t i, std::size_t start, double radius) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start), radius};
+  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(buffers_[t].used - start), radius,
+                    buffers_[t].separations};
   recorded_[t].list.push_back(i);
 }
 
@@ -453,7 +454,8 @@ void NeighbourList::record(const NeighbourGrid& grid, const Particles& p, std::s
   PairBuffer& b = buffers_[t];
   const std::size_t start = b.used;
   grid.collect(p, i, b);
-  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b.used - start)};
+  where_[i] = Where{start, static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b.used - start), 0.0,
+                    b.separations};
   recorded_[t].list.push_back(i);
 }
 
@@ -476,12 +478,11 @@ PairBuffer& candidate_scratch() {
 // the scalar loop in take_pairs keeps them, 8 at a time with AVX-512's
 // compresses (moves only: the same bits; out has room for 8 beyond the
 // last candidate). Returns the new n.
-__attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t* cj, const double* bx,
-                                                             const double* by, const double* bz, const double* b2,
+__attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t* cj, const double* b2,
                                                              std::size_t len, double r2max, PairBuffer& out,
                                                              std::size_t n) {
   std::uint32_t* oj = out.j.data();
-  double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
+  double* o2 = out.r2.data();
   const __m512d limit = _mm512_set1_pd(r2max);
   for (std::size_t k = 0; k < len; k += 8) {
     const __mmask8 lanes = static_cast<__mmask8>(len - k >= 8 ? 0xff : (1u << (len - k)) - 1);
@@ -493,9 +494,6 @@ __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t*
     // store to memory is microcoded on this CPU (AMD Zen), several times slower.
     _mm512_mask_storeu_epi32(oj + n, static_cast<__mmask16>(0xff),
                              _mm512_maskz_compress_epi32(static_cast<__mmask16>(in), j));  // the low 8 lanes
-    _mm512_storeu_pd(ox + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bx + k)));
-    _mm512_storeu_pd(oy + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(by + k)));
-    _mm512_storeu_pd(oz + n, _mm512_maskz_compress_pd(in, _mm512_load_pd(bz + k)));
     _mm512_storeu_pd(o2 + n, _mm512_maskz_compress_pd(in, r2));
     n += static_cast<std::size_t>(__builtin_popcount(in));
   }
@@ -509,10 +507,12 @@ const bool kCompress512 = [] {
 #endif
 
 // out[n..] = the pairs of i's candidates c[0..m) closer than sqrt(r2max) at
-// p's positions: (dx, dy, dz) = r_i - r_j, each the minimum image (half =
-// infinity along an axis that is not periodic, where it leaves dx as it is).
-// A block of candidates at a time: their separations (a loop the compiler
-// vectorises with gathers), then the neighbours kept (no branch per pair).
+// p's positions, with |r_ij|^2 for (dx, dy, dz) = r_i - r_j, each the
+// minimum image (half = infinity along an axis that is not periodic, where
+// it leaves dx as it is): the separations a list's readers take again
+// (NeighbourList::View::separation), so they are not stored. A block of
+// candidates at a time: their separations (a loop the compiler vectorises
+// with gathers), then the neighbours kept (no branch per pair).
 SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, const double* z, std::size_t i,
                                              const std::uint32_t* c, std::size_t m, const double length[3],
                                              const double half[3], double r2max, PairBuffer& out,
@@ -520,9 +520,10 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
   const double xi = x[i], yi = y[i], zi = z[i];
   const double lx = length[0], ly = length[1], lz = length[2], hx = half[0], hy = half[1], hz = half[2];
   constexpr std::size_t kBlock = 64;
-  alignas(64) double bx[kBlock], by[kBlock], bz[kBlock], b2[kBlock];
+  alignas(64) double b2[kBlock];
   std::uint32_t* oj = out.j.data();
-  double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
+  double* o2 = out.r2.data();
+  out.separations = false;
   for (std::size_t base = 0; base < m; base += kBlock) {
     const std::size_t len = std::min(kBlock, m - base);
     const std::uint32_t* cj = c + base;
@@ -531,22 +532,16 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
       dx = nearest_image(dx, hx, lx);
       dy = nearest_image(dy, hy, ly);
       dz = nearest_image(dz, hz, lz);
-      bx[k] = dx;
-      by[k] = dy;
-      bz[k] = dz;
       b2[k] = dx * dx + dy * dy + dz * dz;
     }
 #ifdef SPHDISC_COMPRESS_512
     if (kCompress512) {
-      n = compress_512(cj, bx, by, bz, b2, len, r2max, out, n);
+      n = compress_512(cj, b2, len, r2max, out, n);
       continue;
     }
 #endif
     for (std::size_t k = 0; k < len; ++k) {
       oj[n] = cj[k];
-      ox[n] = bx[k];
-      oy[n] = by[k];
-      oz[n] = bz[k];
       o2[n] = b2[k];
       n += static_cast<std::size_t>(b2[k] < r2max);
     }

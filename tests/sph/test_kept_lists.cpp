@@ -84,6 +84,7 @@ TEST(KeptLists, HoldEveryPairWithinTheSupportUntilHalfTheSkinIsMoved) {
   }
   ASSERT_TRUE(kept.hold(p));
   NeighbourList list;
+  list.set_domain(d);
   list.reset(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) kept.take(p, i, list);
   std::size_t pairs = 0;
@@ -91,10 +92,16 @@ TEST(KeptLists, HoldEveryPairWithinTheSupportUntilHalfTheSkinIsMoved) {
     const auto want = brute(p, i, support);
     const NeighbourList::View v = list.view(i);
     ASSERT_EQ(v.count, want.size()) << "particle " << i;
+    // Separations are taken again from the positions (the minimum image), not stored.
+    ASSERT_EQ(v.dx, nullptr);
     for (std::size_t k = 0; k < v.count; ++k) {
-      ASSERT_EQ(v.j[k], want[k].first) << "particle " << i;
+      const std::size_t j = v.j[k];
+      ASSERT_EQ(j, want[k].first) << "particle " << i;
       EXPECT_NEAR(v.r2[k], want[k].second, 1e-15);
-      EXPECT_DOUBLE_EQ(v.dx[k] * v.dx[k] + v.dy[k] * v.dy[k] + v.dz[k] * v.dz[k], v.r2[k]);
+      const double dx = v.separation(0, p.x[i], p.x[j]), dy = v.separation(1, p.y[i], p.y[j]),
+                   dz = v.separation(2, p.z[i], p.z[j]);
+      EXPECT_EQ(dx * dx + dy * dy + dz * dz, v.r2[k]);
+      EXPECT_LT(std::abs(dx), 0.5);  // the minimum image in the unit box
     }
     pairs += v.count;
   }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <cmath>
 #include <random>
 #include <set>
@@ -94,9 +95,17 @@ std::set<std::size_t> brute_force(const Particles& p, const Domain& d, std::size
 }
 
 // for_each_neighbour finds each neighbour once, and collect() records the same pairs in
-// the same order with the same separations.
+// the same order with the same separations: stored where a periodic axis shifts the
+// searching point, else taken again from the positions by a list's readers
+// (NeighbourList::for_each), to the same bits.
 void search_equals_brute_force(const NeighbourGrid& g, const Particles& p, const Domain& d, double radius) {
   PairBuffer buf;
+  bool periodic = false;
+  for (int k = 0; k < d.dimensions; ++k) periodic |= d.periodic[k];
+  NeighbourList list;
+  list.set_domain(d);
+  list.reset(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) list.record(g, p, i);
   for (std::size_t i = 0; i < p.size(); ++i) {
     std::set<std::size_t> fast;
     std::vector<std::array<double, 5>> seen;
@@ -108,9 +117,19 @@ void search_equals_brute_force(const NeighbourGrid& g, const Particles& p, const
     buf.used = 0;
     g.collect(p, i, buf);
     ASSERT_EQ(buf.used, seen.size());
+    ASSERT_EQ(buf.separations, periodic);
     for (std::size_t k = 0; k < seen.size(); ++k)
-      ASSERT_TRUE(buf.j[k] == seen[k][0] && buf.dx[k] == seen[k][1] && buf.dy[k] == seen[k][2] &&
-                  buf.dz[k] == seen[k][3] && buf.r2[k] == seen[k][4]);
+      ASSERT_TRUE(buf.j[k] == seen[k][0] && buf.r2[k] == seen[k][4] &&
+                  (!periodic || (buf.dx[k] == seen[k][1] && buf.dy[k] == seen[k][2] && buf.dz[k] == seen[k][3])));
+    std::size_t k = 0;
+    list.for_each(p, i, [&](std::size_t j, double dx, double dy, double dz, double r2) {
+      ASSERT_LT(k, seen.size());
+      // Bitwise (memcmp: the sign of a zero too).
+      const std::array<double, 5> got = {static_cast<double>(j), dx, dy, dz, r2};
+      EXPECT_EQ(std::memcmp(got.data(), seen[k].data(), sizeof got), 0) << "particle " << i << ", pair " << k;
+      ++k;
+    });
+    EXPECT_EQ(k, seen.size());
   }
 }
 

@@ -74,8 +74,14 @@ struct PairStorage {
   bool operator==(const PairStorage<U>&) const noexcept { return true; }
 };
 
-// One thread's store of neighbour pairs (NeighbourList): j and r_i - r_j,
-// |r_i - r_j|^2 as the grid scan computed them, structure of arrays. The
+// One thread's store of neighbour pairs (NeighbourList): j and |r_i - r_j|^2
+// as the grid scan computed them, and r_i - r_j where it cannot be computed
+// again to the same bits from the positions (`separations`: the scans of a
+// grid with a periodic axis, which take a periodic image by shifting the
+// searching point), structure of arrays. Elsewhere r_i - r_j is x_i - x_j
+// (its minimum image where the domain is periodic), which the readers
+// evaluate themselves: three stores per candidate fewer, the most of a
+// scan's memory traffic (a store per candidate, a neighbour or not). The
 // arrays are kept at their grown length and `used` marks the filled part, so
 // that a scan can write every candidate and keep only the neighbours (no
 // branch per candidate).
@@ -85,6 +91,7 @@ struct alignas(64) PairBuffer {
   std::vector<std::uint32_t, PairStorage<std::uint32_t>> j;
   std::vector<double, PairStorage<double>> dx, dy, dz, r2;
   std::size_t used = 0;
+  bool separations = true;  // whether the last pairs written hold dx, dy, dz
   void ensure(std::size_t more) {
     if (used + more <= j.size()) return;
     const std::size_t n = std::max(2 * j.size(), used + more + 1024);
@@ -306,10 +313,14 @@ class NeighbourGrid {
   // hold: one run in a grid without spare room, else one per cell.
   template <class Run>
   void for_each_run(std::size_t first, int m, Run&& run) const;
-  // Those cells' candidates all written to `out`, the neighbours kept.
-  template <bool MinImage>
+  // Those cells' candidates all written to `out`, the neighbours kept, with
+  // their separations where Separations.
+  template <bool MinImage, bool Separations>
   void compact_cells(const Particles& p, std::size_t first, int m, double xi, double yi, double zi,
                      std::size_t i, double r2max, PairBuffer& out) const;
+  // collect() and collect_within(): the pairs within sqrt(r2max), searched to
+  // `reach`, with separations only where a periodic axis shifts the point.
+  void collect_pairs(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
   // f over the particles in cell order [b, e) closer than sqrt(r2max) (not `skip`).
   template <bool MinImage, class F>
   void within_range(const Particles& p, std::size_t b, std::size_t e, double xi, double yi, double zi,
@@ -478,7 +489,7 @@ void NeighbourGrid::for_each_neighbour(const Particles& p, double xi, double yi,
 // to `out`, the index advanced only for a neighbour (r2 < r2max, j != i),
 // with the expressions of within_cells (so the same pairs and values) and no
 // branch per candidate.
-template <bool MinImage>
+template <bool MinImage, bool Separations>
 inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, int m, double xi, double yi,
                                          double zi, std::size_t i, double r2max, PairBuffer& out) const {
   out.ensure(cell_start_[first + m] - cell_start_[first]);  // spare room included: an upper bound
@@ -492,9 +503,11 @@ inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, 
       separation<MinImage>(p, j, xi, yi, zi, dx, dy, dz);
       const double r2 = dx * dx + dy * dy + dz * dz;
       oj[n] = static_cast<std::uint32_t>(j);
-      ox[n] = dx;
-      oy[n] = dy;
-      oz[n] = dz;
+      if constexpr (Separations) {
+        ox[n] = dx;
+        oy[n] = dy;
+        oz[n] = dz;
+      }
       o2[n] = r2;
       n += static_cast<std::size_t>((r2 < r2max) & (j != i));
     }
@@ -502,19 +515,26 @@ inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, 
   out.used = n;
 }
 
+inline void NeighbourGrid::collect_pairs(const Particles& p, std::size_t i, double reach, double r2max,
+                                         PairBuffer& out) const {
+  // Without a periodic axis the point is never shifted: r_i - r_j is x_i - x_j.
+  const bool shifted = periodic_[0] || periodic_[1] || periodic_[2];
+  out.separations = shifted;
+  auto scan = [&](auto separations) {
+    runs_within(p.x[i], p.y[i], p.z[i], reach, [&](std::size_t first, int m, double x, double y, double z, auto image) {
+      compact_cells<decltype(image)::value, decltype(separations)::value>(p, first, m, x, y, z, i, r2max, out);
+    });
+  };
+  if (shifted) scan(std::true_type{});
+  else scan(std::false_type{});
+}
+
 inline void NeighbourGrid::collect(const Particles& p, std::size_t i, PairBuffer& out) const {
-  runs_within(p.x[i], p.y[i], p.z[i], radius_ + slack_,
-              [&](std::size_t first, int m, double x, double y, double z, auto image) {
-                compact_cells<decltype(image)::value>(p, first, m, x, y, z, i, radius_sq_, out);
-              });
+  collect_pairs(p, i, radius_ + slack_, radius_sq_, out);
 }
 
 inline void NeighbourGrid::collect_within(const Particles& p, std::size_t i, double radius, PairBuffer& out) const {
-  const double r2max = radius * radius;
-  runs_within(p.x[i], p.y[i], p.z[i], radius + slack_,
-              [&](std::size_t first, int m, double x, double y, double z, auto image) {
-                compact_cells<decltype(image)::value>(p, first, m, x, y, z, i, r2max, out);
-              });
+  collect_pairs(p, i, radius + slack_, radius * radius, out);
 }
 
 template <class F>
@@ -614,6 +634,9 @@ void NeighbourGrid::for_each_cell_around(double x, double y, double z, int rings
 // filled from kept candidates (VerletLists::take), in their order.
 class NeighbourList {
  public:
+  // The periodic images of the domain the lists are of: where a list holds
+  // no separations, r_i - r_j is their minimum image of x_i - x_j.
+  void set_domain(const Domain& d) { periodic_images(d, length_, half_); }
   // Forgets every list (keeping the buffers' memory) for n particles.
   void reset(std::size_t n);
   bool has(std::size_t i) const { return where_[i].count != kNone; }
@@ -632,29 +655,45 @@ class NeighbourList {
   // f over i's recorded pairs with r2 < r2max, in order: the pairs of a
   // search of a smaller radius than the recorded one (NeighbourGrid::wraps).
   template <class F>
-  void for_each_closer(std::size_t i, double r2max, F&& f) const {
-    for_each(i, [&](std::size_t j, double dx, double dy, double dz, double r2) {
+  void for_each_closer(const Particles& p, std::size_t i, double r2max, F&& f) const {
+    for_each(p, i, [&](std::size_t j, double dx, double dy, double dz, double r2) {
       if (r2 < r2max) f(j, dx, dy, dz, r2);
     });
   }
   // i's recorded pairs as arrays, in the scan's order (for loops over blocks
-  // of pairs).
+  // of pairs). dx, dy and dz are null where the list holds no separations:
+  // r_i - r_j is then separation(), from the positions the list was of.
   struct View {
     const std::uint32_t* j;
     const double *dx, *dy, *dz, *r2;
     std::size_t count;
+    double length[3], half[3];
+    // r_i - r_j along axis k from x_i and x_j (the minimum image, as the
+    // list's producer took it: the same bits).
+    double separation(int k, double xi, double xj) const { return nearest_image(xi - xj, half[k], length[k]); }
   };
   View view(std::size_t i) const {
     const Where w = where_[i];
     const PairBuffer& b = buffers_[w.thread];
-    return {b.j.data() + w.start, b.dx.data() + w.start, b.dy.data() + w.start, b.dz.data() + w.start,
-            b.r2.data() + w.start, w.count};
+    const bool s = w.separations;
+    return {b.j.data() + w.start, s ? b.dx.data() + w.start : nullptr, s ? b.dy.data() + w.start : nullptr,
+            s ? b.dz.data() + w.start : nullptr, b.r2.data() + w.start, w.count,
+            {length_[0], length_[1], length_[2]}, {half_[0], half_[1], half_[2]}};
   }
-  // f(j, dx, dy, dz, r2) over i's recorded neighbours, in the scan's order.
+  // f(j, dx, dy, dz, r2) over i's recorded neighbours, in the scan's order
+  // (p at the positions the list was recorded at).
   template <class F>
-  void for_each(std::size_t i, F&& f) const {
+  void for_each(const Particles& p, std::size_t i, F&& f) const {
     const View v = view(i);
-    for (std::size_t k = 0; k < v.count; ++k) f(static_cast<std::size_t>(v.j[k]), v.dx[k], v.dy[k], v.dz[k], v.r2[k]);
+    if (v.dx) {
+      for (std::size_t k = 0; k < v.count; ++k) f(static_cast<std::size_t>(v.j[k]), v.dx[k], v.dy[k], v.dz[k], v.r2[k]);
+      return;
+    }
+    const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
+    for (std::size_t k = 0; k < v.count; ++k) {
+      const std::size_t j = v.j[k];
+      f(j, v.separation(0, xi, p.x[j]), v.separation(1, yi, p.y[j]), v.separation(2, zi, p.z[j]), v.r2[k]);
+    }
   }
   std::size_t pairs() const;  // recorded in all
 
@@ -664,8 +703,10 @@ class NeighbourList {
     std::size_t start = 0;
     std::uint32_t thread = 0, count = kNone;
     double radius = 0;  // set(i, start, radius) only
+    bool separations = true;  // the buffer's flag when the list was set
   };
   std::vector<Where> where_;
+  double length_[3] = {0, 0, 0}, half_[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL};  // set_domain
   std::vector<PairBuffer> buffers_;
   // The particles each thread recorded since the last reset: a reset for the
   // same n forgets only those (a block substep records few of many). One
