@@ -241,16 +241,21 @@ TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
 
   std::mt19937 rng(20031);
   std::uniform_real_distribution<double> delay(0.05 * ref_s, 0.35 * ref_s);
+  // A try killed before it wrote a checkpoint made no progress: its start-up
+  // (a sanitizer build's, beside another test) took most of its delay. The
+  // delays then grow by half, up to 8 times, so that the run still ends.
+  double stretch = 1.0;
   int resumes = 0, kills = 0;
   bool done = false;
   for (int attempt = 0; attempt < 80 && !done; ++attempt) {
-    const bool can_resume = !list_checkpoints(run.string()).empty();
+    const auto before = list_checkpoints(run.string());
+    const bool can_resume = !before.empty();
     auto args = can_resume ? resume_args(run) : simulate_args(run);
     // Killed before its first checkpoint: start again over what it left.
     if (!can_resume) args.push_back("--overwrite");
     resumes += can_resume;
     const auto child = test::spawn(args, 1, (logs / ("try" + std::to_string(attempt))).string());
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(delay(rng));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(stretch * delay(rng));
     int rc = -1;
     while (std::chrono::steady_clock::now() < until && !test::exited(child, &rc))
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -261,6 +266,8 @@ TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
       if (rc != 128 + SIGKILL) {  // it finished just before the signal
         ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
         done = true;
+      } else if (list_checkpoints(run.string()) == before) {
+        stretch = std::min(8.0, 1.5 * stretch);
       }
     } else {
       ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
