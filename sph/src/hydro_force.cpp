@@ -213,11 +213,8 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
     const Centre ci = s.centre(p, i);
     const double rho_i = p.density[i], p_i = p.pressure[i], c_i = p.sound_speed[i];
     const double Pi = p_i / (rho_i * rho_i);
-    const Own own{ci,      {rho_i, p_i, Pi, s.pressure_factor(p, i, Pi)},
-                  c_i,     p.vx[i],
-                  p.vy[i], p.vz[i],
-                  p.x[i],  p.y[i],
-                  p.z[i]};
+    const Own own{ci, {rho_i, p_i, Pi, s.pressure_factor(p, i, Pi)}, c_i, p.vx[i], p.vy[i], p.vz[i],
+                  p.x[i], p.y[i], p.z[i]};
     ForceSums sums;
     double vsig_max = c_i;
     double Si[6] = {0, 0, 0, 0, 0, 0};
