@@ -81,8 +81,8 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
                *cs = p.sound_speed.data(), *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data(),
                *hs = p.smoothing_length.data(), *omega = p.grad_h.data();
   const double *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  const bool stored = v.dx != nullptr;
-  const double lx = v.length[0], ly = v.length[1], lz = v.length[2], hx = v.half[0], hy = v.half[1], hz = v.half[2];
+  const NeighbourList::View list = v;  // (a local: the block's stores cannot change its images)
+  const bool stored = list.dx != nullptr;
   // The neighbours' fields, gathered (SoA), and each pair's terms.
   alignas(64) double gm[kBlock], grho[kBlock], gp[kBlock], gc[kBlock], gvx[kBlock], gvy[kBlock], gvz[kBlock],
       gh[kBlock], gomega[kBlock];
@@ -105,12 +105,12 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       dy = v.dy + next;
       dz = v.dz + next;
     } else {
-      // The list's producer's expressions (View::separation): the same bits.
+      // The list's producer's expressions: the same bits.
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t j = jj[k];
-        sx[k] = nearest_image(o.x - px[j], hx, lx);
-        sy[k] = nearest_image(o.y - py[j], hy, ly);
-        sz[k] = nearest_image(o.z - pz[j], hz, lz);
+        sx[k] = list.separation(0, o.x, px[j]);
+        sy[k] = list.separation(1, o.y, py[j]);
+        sz[k] = list.separation(2, o.z, pz[j]);
       }
     }
     next += m;
