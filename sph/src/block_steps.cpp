@@ -796,7 +796,10 @@ double Simulation::step_block(double t_stop) {
         // A particle starting a step is binned where it is now (its
         // displacement counts from here); a full cell means a new grid.
         bool full = false;
-        for (std::size_t k = 0; k < ending.size(); ++k) full |= !grid_.rebin(ending[k], cell_now[k]);
+        for (std::size_t k = 0; k < ending.size(); ++k) {
+          const std::size_t i = ending[k];
+          full |= !grid_.rebin(i, cell_now[k], p.x[i], p.y[i], p.z[i]);
+        }
         if (full) rebuild_substep_grid(now, tick_dt);
       }
     }

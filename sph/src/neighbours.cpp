@@ -181,6 +181,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
   slot_.resize(top);
   cell_of_.resize(top);
+  size_binned(lo, hi);
   // Each particle's slot and cell as it is placed (the same as a pass over
   // the cells after it).
   for (std::size_t k = 0; k < n; ++k) {
@@ -188,7 +189,28 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     order_[s] = i;
     slot_[i] = s;
     cell_of_[i] = cof[k];
+    bin_copy(s, i, p.x[i], p.y[i], p.z[i]);
   }
+  mark_spare_room(0, ncell);
+}
+
+// The binned copies sized for order_, and their extent to what the grid's
+// box [lo, hi] holds.
+void NeighbourGrid::size_binned(const double lo[3], const double hi[3]) {
+  binned_x_.resize(order_.size());
+  binned_y_.resize(order_.size());
+  binned_z_.resize(order_.size());
+  binned_j_.resize(order_.size());
+  binned_extent_ = 0;
+  for (int k = 0; k < 3; ++k) binned_extent_ = std::max({binned_extent_, std::abs(lo[k]), std::abs(hi[k])});
+}
+
+// The spare room of cells [c0, c1) binned infinitely far along x (rebin
+// keeps it so): a test of the binned copies over a row of cells, spare room
+// and all, keeps none of it.
+void NeighbourGrid::mark_spare_room(std::size_t c0, std::size_t c1) {
+  for (std::size_t c = c0; c < c1; ++c)
+    for (std::size_t s = cell_end_[c]; s < cell_start_[c + 1]; ++s) binned_x_[s] = HUGE_VALF;
 }
 
 // The counting sort of build() by a team, in the order of the serial one:
@@ -263,25 +285,44 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
   if (!spare) return;
   slot_.assign(top, 0);
   cell_of_.assign(top, 0);
+  {
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = lo_[k];
+      hi[k] = lo_[k] + length_[k];
+    }
+    size_binned(lo, hi);
+  }
 #pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
   for (std::size_t c = 0; c < ncell; ++c)
     for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
-      slot_[order_[s]] = s;
-      cell_of_[order_[s]] = static_cast<std::uint32_t>(c);
+      const std::size_t i = order_[s];
+      slot_[i] = s;
+      cell_of_[i] = static_cast<std::uint32_t>(c);
+      bin_copy(s, i, p.x[i], p.y[i], p.z[i]);
     }
+  mark_spare_room(0, ncell);
 }
 
-bool NeighbourGrid::rebin(std::size_t j, std::size_t to) {
+bool NeighbourGrid::rebin(std::size_t j, std::size_t to, double x, double y, double z) {
   const std::size_t from = cell_of_[j];
-  if (to == from) return true;
-  if (cell_end_[to] == cell_start_[to + 1]) return false;
-  // Out of `from`: its last particle takes j's place.
-  const std::size_t s = slot_[j], last = --cell_end_[from];
-  order_[s] = order_[last];
-  slot_[order_[s]] = s;
-  order_[cell_end_[to]] = j;
-  slot_[j] = cell_end_[to]++;
-  cell_of_[j] = static_cast<std::uint32_t>(to);
+  if (to != from) {
+    if (cell_end_[to] == cell_start_[to + 1]) return false;
+    // Out of `from`: its last particle takes j's place.
+    const std::size_t s = slot_[j], last = --cell_end_[from];
+    order_[s] = order_[last];
+    binned_x_[s] = binned_x_[last];
+    binned_y_[s] = binned_y_[last];
+    binned_z_[s] = binned_z_[last];
+    binned_j_[s] = binned_j_[last];
+    binned_x_[last] = HUGE_VALF;  // spare room now
+    slot_[order_[s]] = s;
+    order_[cell_end_[to]] = j;
+    slot_[j] = cell_end_[to]++;
+    cell_of_[j] = static_cast<std::uint32_t>(to);
+  }
+  bin_copy(slot_[j], j, x, y, z);
+  binned_extent_ = std::max({binned_extent_, std::abs(x), std::abs(y), std::abs(z)});
   return true;
 }
 
@@ -548,7 +589,90 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
   }
   return n;
 }
+
+// Appends to out[n..] the particles bj[s] of the slots [b, e) whose binned
+// positions (bx, by, bz)[s] lie closer than sqrt(limit) to (xi, yi, zi),
+// but not `skip`, in slot order; returns the new n. out has room for 16
+// beyond the last slot.
+std::size_t binned_within(const float* bx, const float* by, const float* bz, const std::uint32_t* bj,
+                          std::size_t b, std::size_t e, float xi, float yi, float zi, float limit,
+                          std::uint32_t skip, std::uint32_t* out, std::size_t n) {
+  for (std::size_t s = b; s < e; ++s) {
+    const float dx = xi - bx[s], dy = yi - by[s], dz = zi - bz[s];
+    out[n] = bj[s];
+    n += static_cast<std::size_t>((dx * dx + dy * dy + dz * dz < limit) & (bj[s] != skip));
+  }
+  return n;
+}
+#ifdef SPHDISC_COMPRESS_512
+// The same, 16 slots at a time (the kept indices compressed in registers and
+// stored whole, as in compress_512).
+__attribute__((target("avx512f"))) std::size_t binned_within_512(const float* bx, const float* by,
+                                                                  const float* bz, const std::uint32_t* bj,
+                                                                  std::size_t b, std::size_t e, float xi,
+                                                                  float yi, float zi, float limit,
+                                                                  std::uint32_t skip, std::uint32_t* out,
+                                                                  std::size_t n) {
+  const __m512 px = _mm512_set1_ps(xi), py = _mm512_set1_ps(yi), pz = _mm512_set1_ps(zi);
+  const __m512 bound = _mm512_set1_ps(limit);
+  const __m512i self = _mm512_set1_epi32(static_cast<int>(skip));
+  for (std::size_t s = b; s < e; s += 16) {
+    const __mmask16 lanes = static_cast<__mmask16>(e - s >= 16 ? 0xffff : (1u << (e - s)) - 1);
+    const __m512 dx = _mm512_sub_ps(px, _mm512_maskz_loadu_ps(lanes, bx + s));
+    const __m512 dy = _mm512_sub_ps(py, _mm512_maskz_loadu_ps(lanes, by + s));
+    const __m512 dz = _mm512_sub_ps(pz, _mm512_maskz_loadu_ps(lanes, bz + s));
+    const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+    const __m512i j = _mm512_maskz_loadu_epi32(lanes, bj + s);
+    const __mmask16 in = _mm512_mask_cmpneq_epi32_mask(_mm512_mask_cmp_ps_mask(lanes, d2, bound, _CMP_LT_OQ), j, self);
+    _mm512_storeu_si512(out + n, _mm512_maskz_compress_epi32(in, j));
+    n += static_cast<std::size_t>(__builtin_popcount(in));
+  }
+  return n;
+}
+#endif
 }  // namespace
+
+void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double reach, double r2max,
+                                   PairBuffer& out) const {
+  // A neighbour now lies within reach (the radius and the displacement
+  // bound, slack_) of i where it was binned. The candidates that pass the
+  // test of the binned copies keep their slot order, and take_pairs keeps
+  // those closer than sqrt(r2max) now with the expressions of compact_cells:
+  // the same pairs, in the same order, with the same r^2.
+  thread_local std::vector<std::uint32_t> candidates;
+  const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
+  // In single precision: each coordinate rounds by at most 2^-24 of the
+  // largest magnitude among them (binned_extent_ and the point's), each
+  // difference, square and sum by 2^-24 of itself. The reach widened by
+  // 2^-20 of both, and its square by 2^-20, covers those errors with room
+  // (a pair within reach is never dropped; a few more candidates pass).
+  const double extent = std::max({binned_extent_, std::abs(xi), std::abs(yi), std::abs(zi)});
+  const double widened = reach * (1 + 0x1p-20) + extent * 0x1p-20;
+  const float limit = std::nextafter(static_cast<float>(widened * widened * (1 + 0x1p-20)), HUGE_VALF);
+  const float xf = static_cast<float>(xi), yf = static_cast<float>(yi), zf = static_cast<float>(zi);
+  const std::uint32_t self = static_cast<std::uint32_t>(i);
+  std::size_t m = 0;
+  rows_within(xi, yi, zi, reach, [&](std::size_t row, int cx, int cells, double, double, double) {
+    // The row's cells in one run of slots (their spare room fails the test).
+    const std::size_t b = cell_start_[row + cx], e = cell_end_[row + cx + cells - 1];
+    if (e == b) return;
+    if (candidates.size() < m + (e - b) + 16) candidates.resize(2 * (m + (e - b) + 16));
+#ifdef SPHDISC_COMPRESS_512
+    if (kCompress512) {
+      m = binned_within_512(binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_j_.data(), b, e, xf, yf,
+                            zf, limit, self, candidates.data(), m);
+      return;
+    }
+#endif
+    m = binned_within(binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_j_.data(), b, e, xf, yf, zf,
+                      limit, self, candidates.data(), m);
+  });
+  // No periodic axis: r_i - r_j is x_i - x_j (no image taken).
+  static const double length[3] = {0, 0, 0}, half[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL};
+  out.ensure(m + 8);
+  out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, candidates.data(), m, length, half, r2max, out,
+                        out.used);
+}
 
 namespace {
 // Sorts a[0..m) ascending: a least-significant-digit radix sort, a byte at

@@ -212,6 +212,41 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
   }
 }
 
+// A grid with a margin and no periodic axis tests each slot's binned position, in single
+// precision, before it reads the position now. Far from the origin (coordinates of 1000,
+// where a float rounds by 3e-5, half a percent of a support of 0.012) the test must still
+// drop no pair: with the particles where they were binned and no displacement allowed
+// (set_moved(0)), after moves of up to the bound allowed, some of them rebinned, and
+// built again, when the spare room of the cells holds the earlier build's slots.
+TEST(NeighbourGrid, BinnedTestDropsNoPairFarFromTheOrigin) {
+  Domain d;
+  for (int k = 0; k < 3; ++k) {
+    d.box_min[k] = 1000.0;
+    d.box_max[k] = 1000.12;
+  }
+  std::mt19937 rng(41);
+  Particles p = random_particles(d, 4000, rng);
+  const double radius = 0.012, margin = 0.25 * radius;
+  NeighbourGrid g;
+  g.build(p, radius, d, nullptr, margin);
+  g.set_moved(0);
+  search_equals_brute_force(g, p, d, radius);
+  const double bound = 0.5 * margin;
+  std::uniform_real_distribution<double> step(-bound / std::sqrt(3.0), bound / std::sqrt(3.0));
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.x[i] += 0.999 * step(rng);
+    p.y[i] += 0.999 * step(rng);
+    p.z[i] += 0.999 * step(rng);
+    if (i % 4 == 0) g.rebin(i, p.x[i], p.y[i], p.z[i]);
+  }
+  g.set_moved(bound);
+  search_equals_brute_force(g, p, d, radius);
+  // Built again where they are now: the spare room holds copies of the first build's.
+  g.build(p, radius, d, nullptr, margin);
+  g.set_moved(0);
+  search_equals_brute_force(g, p, d, radius);
+}
+
 // A grid with a margin keeps each binned particle's cell (cell_of) through its builds and
 // rebins: the cell whose slots hold the particle, also where a rebin found the new cell full.
 // So the particles of a set of marked cells are the same whether read from the cells' slots

@@ -144,9 +144,9 @@ class NeighbourGrid {
   // A grid built with a margin leaves spare room in each cell: particle j
   // (binned) is moved to the cell of (x, y, z), where it then counts as
   // binned. False, and nothing changed, when that cell is full.
-  bool rebin(std::size_t j, double x, double y, double z) { return rebin(j, cell_at(x, y, z)); }
-  // The same, to the cell `to` (cell_at of where j is).
-  bool rebin(std::size_t j, std::size_t to);
+  bool rebin(std::size_t j, double x, double y, double z) { return rebin(j, cell_at(x, y, z), x, y, z); }
+  // The same, to the cell `to` (cell_at(x, y, z)).
+  bool rebin(std::size_t j, std::size_t to, double x, double y, double z);
   // A grid built with a margin: the cell binned particle j is in (after the
   // rebins); not to be asked of a particle not binned.
   std::size_t cell_of(std::size_t j) const { return cell_of_[j]; }
@@ -231,6 +231,7 @@ class NeighbourGrid {
   // build()'s counting sort on a team of `threads` (the serial one's order).
   void sort_on_team(const Particles& p, const std::vector<std::size_t>* subset, std::size_t ncell,
                     std::size_t threads);
+  void mark_spare_room(std::size_t c0, std::size_t c1);
 
   double radius_ = 0, radius_sq_ = 0, margin_ = 0;
   double slack_ = 0;  // how far beyond its radius a search reaches (margin_ or less, set_moved)
@@ -244,6 +245,21 @@ class NeighbourGrid {
   std::vector<std::uint32_t> cell_of_;   // and its cell
   std::vector<std::uint32_t> binned_cell_;  // build()'s scratch: the cell of each particle binned
   std::vector<std::size_t> order_;       // particle indices sorted by cell
+  // With a margin: each slot's particle and where it was binned, in single
+  // precision (slot order; spare room at x = infinity). A particle's
+  // distance from there differs from its distance now by at most the
+  // displacement bound (slack_): the scan tests these contiguous copies
+  // first, and reads the positions only of those within reach.
+  std::vector<float> binned_x_, binned_y_, binned_z_;
+  std::vector<std::uint32_t> binned_j_;
+  double binned_extent_ = 0;  // the largest |coordinate| binned (for the copies' rounding)
+  void bin_copy(std::size_t s, std::size_t j, double x, double y, double z) {
+    binned_x_[s] = static_cast<float>(x);
+    binned_y_[s] = static_cast<float>(y);
+    binned_z_[s] = static_cast<float>(z);
+    binned_j_[s] = static_cast<std::uint32_t>(j);
+  }
+  void size_binned(const double lo[3], const double hi[3]);
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
   bool spare_ = false;                   // built with a margin: cells have spare room
   int divisions_ = 1;
@@ -321,6 +337,10 @@ class NeighbourGrid {
   // collect() and collect_within(): the pairs within sqrt(r2max), searched to
   // `reach`, with separations only where a periodic axis shifts the point.
   void collect_pairs(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
+  // collect_pairs of a grid with a margin and no periodic axis: the slots
+  // whose binned positions lie within `reach` (a test of contiguous copies),
+  // then of those the pairs at the positions now.
+  void collect_binned(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
   // f over the particles in cell order [b, e) closer than sqrt(r2max) (not `skip`).
   template <bool MinImage, class F>
   void within_range(const Particles& p, std::size_t b, std::size_t e, double xi, double yi, double zi,
@@ -520,6 +540,10 @@ inline void NeighbourGrid::collect_pairs(const Particles& p, std::size_t i, doub
   // Without a periodic axis the point is never shifted: r_i - r_j is x_i - x_j.
   const bool shifted = periodic_[0] || periodic_[1] || periodic_[2];
   out.separations = shifted;
+  if (spare_ && !shifted) {
+    collect_binned(p, i, reach, r2max, out);
+    return;
+  }
   auto scan = [&](auto separations) {
     runs_within(p.x[i], p.y[i], p.z[i], reach, [&](std::size_t first, int m, double x, double y, double z, auto image) {
       compact_cells<decltype(image)::value, decltype(separations)::value>(p, first, m, x, y, z, i, r2max, out);
