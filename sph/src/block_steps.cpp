@@ -159,18 +159,27 @@ void Simulation::drift_one(std::size_t i, std::uint64_t now, double tick_dt, boo
 }
 
 namespace {
-// |r_now - r_built| of particle i, minimum image along periodic axes.
-double moved(const Particles& p, const SubstepState& b, const Domain& d, std::size_t i) {
-  double r[3] = {p.x[i] - b.xb[i], p.y[i] - b.yb[i], p.z[i] - b.zb[i]};
+// An upper bound on |r_now - r_binned| of binned particle i (minimum image
+// along periodic axes), from the grid's single-precision copy of where it
+// was binned and what that copy's rounding can hide.
+double moved(const Particles& p, const NeighbourGrid& g, const Domain& d, std::size_t i) {
+  double r[3];
+  g.binned_position(i, r);
+  r[0] = p.x[i] - r[0];
+  r[1] = p.y[i] - r[1];
+  r[2] = p.z[i] - r[2];
   for (int k = 0; k < 3; ++k)
     if (d.periodic[k]) {
       const double len = d.box_max[k] - d.box_min[k];
       r[k] -= len * std::round(r[k] / len);
     }
-  return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) + g.binned_rounding();
 }
-double speed(const Particles& p, std::size_t i) {
-  return std::sqrt(p.vhx[i] * p.vhx[i] + p.vhy[i] * p.vhy[i] + p.vhz[i] * p.vhz[i]);
+// |v_half|^2: the census keeps each level's largest, and its square root
+// once (the root of the largest is the largest root: sqrt is monotonic and
+// correctly rounded).
+double speed_squared(const Particles& p, std::size_t i) {
+  return p.vhx[i] * p.vhx[i] + p.vhy[i] * p.vhy[i] + p.vhz[i] * p.vhz[i];
 }
 }  // namespace
 
@@ -185,24 +194,18 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   const std::size_t n = p.size();
   const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
   particle_drifts_ += n;
-  b.xb.resize(n);
-  b.yb.resize(n);
-  b.zb.resize(n);
   constexpr double kBig = std::numeric_limits<double>::max();
   double lo[3] = {kBig, kBig, kBig}, hi[3] = {-kBig, -kBig, -kBig};
   std::uint64_t count[kLevels] = {};
-  double fastest[kLevels] = {};
+  double fastest[kLevels] = {};  // the largest |vh|^2 on each level
   std::size_t live_n = 0;
   // The particles still in the run, where some are gone (in index order).
   std::vector<std::size_t>& live_list = b.live;
   live_list.clear();
   auto bin = [&](std::size_t i, double* mins, double* maxs, std::uint64_t* c, double* v, std::size_t& live) {
     if (!b.gone[i]) drift_one(i, now, tick_dt, periodic);
-    const double x = p.x[i], y = p.y[i], z = p.z[i];
-    b.xb[i] = x;
-    b.yb[i] = y;
-    b.zb[i] = z;
     if (b.gone[i]) return;
+    const double x = p.x[i], y = p.y[i], z = p.z[i];
     ++live;
     mins[0] = std::min(mins[0], x);
     mins[1] = std::min(mins[1], y);
@@ -213,7 +216,7 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
     const int L = b.level[i];
     if (L < 0) return;
     ++c[L];
-    v[L] = std::max(v[L], speed(p, i));
+    v[L] = std::max(v[L], speed_squared(p, i));
   };
   if (team_runs(n, team_from())) {  // a region costs its futex call even for a team of one (team.hpp)
     // Each thread's bounds, census and count (minima, maxima and sums of
@@ -257,7 +260,7 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   const double support = hydro_.support_radius();
   grid_.build(p, support, domain_, b.any_gone ? &live_list : nullptr, kMargin * support, &bounds);
   std::copy(count, count + kLevels, b.count);
-  std::copy(fastest, fastest + kLevels, b.speed);
+  for (int L = 0; L < kLevels; ++L) b.speed[L] = std::sqrt(fastest[L]);
   b.shifted = 0;
   b.built = now;
   ++b.rebuilds;
@@ -399,9 +402,6 @@ void Simulation::inject_block(std::uint64_t now, double tick_dt, std::vector<std
     b.x0.push_back(p.x[k]);
     b.y0.push_back(p.y[k]);
     b.z0.push_back(p.z[k]);
-    b.xb.push_back(p.x[k]);
-    b.yb.push_back(p.y[k]);
-    b.zb.push_back(p.z[k]);
     b.gone.push_back(0);
     b.level.push_back(-1);
     if (!dd_) near.push_back(k);
@@ -641,7 +641,7 @@ double Simulation::step_block(double t_stop) {
           b.level[i] = -1;
         }
         if (local && !woken.empty()) {
-          for (std::size_t i : woken) b.shifted = std::max(b.shifted, moved(p, b, domain_, i));
+          for (std::size_t i : woken) b.shifted = std::max(b.shifted, moved(p, grid_, domain_, i));
           if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
         }
       }
@@ -759,12 +759,12 @@ double Simulation::step_block(double t_stop) {
       // each on its owner, with the level bookkeeping: the particle leaves
       // its old level's count and joins its new one, whose speed bound it may
       // raise (each thread's tallies, integers and maxima: exact in any
-      // order), and it is binned where it is now (xb; where its cell is
-      // full, the grid's rebuild below sets every xb).
+      // order), and it is binned where it is now (the rebin below; where its
+      // cell is full, the grid's rebuild bins every particle).
       struct Tally {
         std::uint64_t floored = 0;
         std::int64_t count[kLevels] = {};
-        double speed[kLevels] = {};
+        double speed_squared[kLevels] = {};
       };
       PerThread<Tally> tally;
       auto close = [&](std::size_t k) {
@@ -778,17 +778,14 @@ double Simulation::step_block(double t_stop) {
         const int L = b.level[i];
         ++t.count[L];
         if (!local) return;
-        t.speed[L] = std::max(t.speed[L], speed(p, i));
-        b.xb[i] = p.x[i];
-        b.yb[i] = p.y[i];
-        b.zb[i] = p.z[i];
+        t.speed_squared[L] = std::max(t.speed_squared[L], speed_squared(p, i));
       };
       team_for(ending.size(), close, 0, team_from());
       tally.each([&](const Tally& t) {
         clamps_.energy_floor += t.floored;
         for (int L = 0; L < kLevels; ++L) {
           b.count[L] += static_cast<std::uint64_t>(t.count[L]);
-          if (local) b.speed[L] = std::max(b.speed[L], t.speed[L]);
+          if (local) b.speed[L] = std::max(b.speed[L], std::sqrt(t.speed_squared[L]));
         }
       });
       team.use_for_all(p.size());

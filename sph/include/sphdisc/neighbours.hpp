@@ -147,6 +147,16 @@ class NeighbourGrid {
   bool rebin(std::size_t j, double x, double y, double z) { return rebin(j, cell_at(x, y, z), x, y, z); }
   // The same, to the cell `to` (cell_at(x, y, z)).
   bool rebin(std::size_t j, std::size_t to, double x, double y, double z);
+  // A grid built with a margin: where binned particle j was binned (by the
+  // build or its last rebin), to single precision, and a bound on the
+  // distance that rounding can hide.
+  void binned_position(std::size_t j, double r[3]) const {
+    const std::size_t s = slot_[j];
+    r[0] = binned_x_[s];
+    r[1] = binned_y_[s];
+    r[2] = binned_z_[s];
+  }
+  double binned_rounding() const { return binned_extent_ * 0x1p-23; }
   // A grid built with a margin: the cell binned particle j is in (after the
   // rebins); not to be asked of a particle not binned.
   std::size_t cell_of(std::size_t j) const { return cell_of_[j]; }

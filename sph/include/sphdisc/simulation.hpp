@@ -125,13 +125,12 @@ struct SubstepState {
   // Each particle's position at the start of its step: its position at any
   // tick of the step is x0 + (tick - start) dt_tick vh, whenever it is asked.
   std::vector<double> x0, y0, z0;
-  std::vector<double> xb, yb, zb;  // where the grid binned it (at the build or its step's start)
   std::vector<char> gone;          // accreted or ejected in this big step (removed at its end)
   std::vector<signed char> level;  // log2 of the step length it is counted at, -1: none
   std::vector<signed char> end_zeros;  // trailing zero bits of its step's end tick, -1: gone
   std::uint64_t count[31] = {};    // particles per level
   double speed[31] = {};           // largest |vh| on each level since the grid was built
-  double shifted = 0;              // largest |x - xb| a wake-up left
+  double shifted = 0;              // largest distance from where the grid binned it a wake-up left
   std::uint64_t built = 0;         // tick of the grid build
   bool any_gone = false;
   std::vector<std::uint32_t> cell_mark;
