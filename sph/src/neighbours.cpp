@@ -143,6 +143,9 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
       inv_cell_[k] = 1.0 / cell;
     }
   }
+  narrowest_ = HUGE_VAL;
+  for (int k = 0; k < dim_; ++k)
+    if (n_[k] > 1) narrowest_ = std::min(narrowest_, 1.0 / inv_cell_[k]);
   const std::size_t ncell = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
   const bool spare = margin > 0;
   spare_ = spare;
@@ -652,9 +655,9 @@ void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double rea
   const float xf = static_cast<float>(xi), yf = static_cast<float>(yi), zf = static_cast<float>(zi);
   const std::uint32_t self = static_cast<std::uint32_t>(i);
   std::size_t m = 0;
-  rows_within(xi, yi, zi, reach, [&](std::size_t row, int cx, int cells, double, double, double) {
-    // The row's cells in one run of slots (their spare room fails the test).
-    const std::size_t b = cell_start_[row + cx], e = cell_end_[row + cx + cells - 1];
+  // The slots [b, e) of a run of a row's cells at once (their spare room
+  // fails the test).
+  auto test = [&](std::size_t b, std::size_t e) {
     if (e == b) return;
     if (candidates.size() < m + (e - b) + 16) candidates.resize(2 * (m + (e - b) + 16));
 #ifdef SPHDISC_COMPRESS_512
@@ -666,7 +669,43 @@ void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double rea
 #endif
     m = binned_within(binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_j_.data(), b, e, xf, yf, zf,
                       limit, self, candidates.data(), m);
-  });
+  };
+  if (reach <= narrowest_) {
+    // Cells at least a reach wide (the usual case: the margin's cells, the
+    // reach at most the radius and the margin): the point's cell and its
+    // neighbours along each axis, the rows and edge cells farther than the
+    // reach left out, in rows_within's order (z, then y, then x) and with its
+    // distances (cells widened by 1e-9 of themselves).
+    const double pos[3] = {xi, yi, zi};
+    int c[3], lo[3], hi[3];
+    double below[3], above[3];  // squared distance to the neighbour cell below / above
+    for (int k = 0; k < 3; ++k) {
+      c[k] = k < dim_ ? cell_coord(k, pos[k]) : 0;
+      lo[k] = c[k] > 0 ? c[k] - 1 : c[k];
+      hi[k] = c[k] + 1 < n_[k] ? c[k] + 1 : c[k];
+      const double w = 1.0 / inv_cell_[k], face = lo_[k] + c[k] * w, slack = 1e-9 * w;
+      const double d_below = std::max(0.0, pos[k] - face - slack), d_above = std::max(0.0, face + w - pos[k] - slack);
+      below[k] = d_below * d_below;
+      above[k] = d_above * d_above;
+    }
+    const double r2 = reach * reach;
+    for (int cz = lo[2]; cz <= hi[2]; ++cz) {
+      const double dz = cz < c[2] ? below[2] : cz > c[2] ? above[2] : 0.0;
+      if (dz >= r2) continue;
+      for (int cy = lo[1]; cy <= hi[1]; ++cy) {
+        const double dyz = dz + (cy < c[1] ? below[1] : cy > c[1] ? above[1] : 0.0);
+        if (dyz >= r2) continue;
+        const std::size_t row = (static_cast<std::size_t>(cz) * n_[1] + cy) * n_[0];
+        const int x0 = lo[0] < c[0] && dyz + below[0] < r2 ? lo[0] : c[0];
+        const int x1 = hi[0] > c[0] && dyz + above[0] < r2 ? hi[0] : c[0];
+        test(cell_start_[row + x0], cell_end_[row + x1]);
+      }
+    }
+  } else {
+    rows_within(xi, yi, zi, reach, [&](std::size_t row, int cx, int cells, double, double, double) {
+      test(cell_start_[row + cx], cell_end_[row + cx + cells - 1]);
+    });
+  }
   // No periodic axis: r_i - r_j is x_i - x_j (no image taken).
   static const double length[3] = {0, 0, 0}, half[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL};
   out.ensure(m + 8);

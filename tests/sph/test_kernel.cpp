@@ -216,8 +216,9 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
 // precision, before it reads the position now. Far from the origin (coordinates of 1000,
 // where a float rounds by 3e-5, half a percent of a support of 0.012) the test must still
 // drop no pair: with the particles where they were binned and no displacement allowed
-// (set_moved(0)), after moves of up to the bound allowed, some of them rebinned, and
-// built again, when the spare room of the cells holds the earlier build's slots.
+// (set_moved(0)), after moves of up to the bound allowed, some of them rebinned (also for
+// a search wider than the cells), and built again, when the spare room of the cells holds
+// the earlier build's slots.
 TEST(NeighbourGrid, BinnedTestDropsNoPairFarFromTheOrigin) {
   Domain d;
   for (int k = 0; k < 3; ++k) {
@@ -241,6 +242,23 @@ TEST(NeighbourGrid, BinnedTestDropsNoPairFarFromTheOrigin) {
   }
   g.set_moved(bound);
   search_equals_brute_force(g, p, d, radius);
+  // A search wider than the cells (the rows of more than three cells): collect_within gives
+  // for_each_within's pairs, in its order, and they are the brute force's.
+  PairBuffer buf;
+  for (std::size_t i = 0; i < p.size(); i += 13) {
+    const double wide = 2.5 * radius;
+    std::vector<std::array<double, 2>> seen;
+    std::set<std::size_t> fast;
+    g.for_each_within(p, p.x[i], p.y[i], p.z[i], wide, i, [&](std::size_t j, double, double, double, double r2) {
+      fast.insert(j);
+      seen.push_back({static_cast<double>(j), r2});
+    });
+    ASSERT_EQ(fast, brute_force(p, d, i, wide)) << "particle " << i;
+    buf.used = 0;
+    g.collect_within(p, i, wide, buf);
+    ASSERT_EQ(buf.used, seen.size()) << "particle " << i;
+    for (std::size_t k = 0; k < seen.size(); ++k) ASSERT_TRUE(buf.j[k] == seen[k][0] && buf.r2[k] == seen[k][1]);
+  }
   // Built again where they are now: the spare room holds copies of the first build's.
   g.build(p, radius, d, nullptr, margin);
   g.set_moved(0);

@@ -263,6 +263,7 @@ class NeighbourGrid {
   std::vector<float> binned_x_, binned_y_, binned_z_;
   std::vector<std::uint32_t> binned_j_;
   double binned_extent_ = 0;  // the largest |coordinate| binned (for the copies' rounding)
+  double narrowest_ = HUGE_VAL;  // the narrowest cell along an axis of more than one
   void bin_copy(std::size_t s, std::size_t j, double x, double y, double z) {
     binned_x_[s] = static_cast<float>(x);
     binned_y_[s] = static_cast<float>(y);
