@@ -16,3 +16,11 @@ foreach(src ${TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The neighbour searches and kept lists again as on a CPU without AVX-512
+# (SPHDISC_NO_AVX512: the loops without its compresses, and the scan without
+# the test of the binned copies), held to the same pairs.
+add_test(NAME NeighbourGrid.WithoutAVX512 COMMAND test_kernel --gtest_filter=NeighbourGrid.*)
+add_test(NAME KeptLists.WithoutAVX512 COMMAND test_kept_lists)
+set_tests_properties(NeighbourGrid.WithoutAVX512 KeptLists.WithoutAVX512 PROPERTIES
+  ENVIRONMENT SPHDISC_NO_AVX512=1 TIMEOUT 600 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

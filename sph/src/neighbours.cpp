@@ -543,10 +543,13 @@ __attribute__((target("avx512f"))) std::size_t compress_512(const std::uint32_t*
   }
   return n;
 }
-// (At static initialisation: the CPU model is read first.)
+// (At static initialisation: the CPU model is read first.) SPHDISC_NO_AVX512
+// set and not empty takes the other loops, as on a CPU without AVX-512 (the
+// tests run them so; the results are the same bits).
 const bool kCompress512 = [] {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") != 0;
+  const char* off = std::getenv("SPHDISC_NO_AVX512");
+  return __builtin_cpu_supports("avx512f") != 0 && !(off && *off);
 }();
 #endif
 
@@ -593,23 +596,12 @@ SPHDISC_VECTOR_CLONES std::size_t take_pairs(const double* x, const double* y, c
   return n;
 }
 
+#ifdef SPHDISC_COMPRESS_512
 // Appends to out[n..] the particles bj[s] of the slots [b, e) whose binned
 // positions (bx, by, bz)[s] lie closer than sqrt(limit) to (xi, yi, zi),
-// but not `skip`, in slot order; returns the new n. out has room for 16
-// beyond the last slot.
-std::size_t binned_within(const float* bx, const float* by, const float* bz, const std::uint32_t* bj,
-                          std::size_t b, std::size_t e, float xi, float yi, float zi, float limit,
-                          std::uint32_t skip, std::uint32_t* out, std::size_t n) {
-  for (std::size_t s = b; s < e; ++s) {
-    const float dx = xi - bx[s], dy = yi - by[s], dz = zi - bz[s];
-    out[n] = bj[s];
-    n += static_cast<std::size_t>((dx * dx + dy * dy + dz * dz < limit) & (bj[s] != skip));
-  }
-  return n;
-}
-#ifdef SPHDISC_COMPRESS_512
-// The same, 16 slots at a time (the kept indices compressed in registers and
-// stored whole, as in compress_512).
+// but not `skip`, in slot order; returns the new n. 16 slots at a time (the
+// kept indices compressed in registers and stored whole, as in compress_512:
+// out has room for 16 beyond the last slot).
 __attribute__((target("avx512f"))) std::size_t binned_within_512(const float* bx, const float* by,
                                                                   const float* bz, const std::uint32_t* bj,
                                                                   std::size_t b, std::size_t e, float xi,
@@ -635,8 +627,17 @@ __attribute__((target("avx512f"))) std::size_t binned_within_512(const float* bx
 #endif
 }  // namespace
 
+bool NeighbourGrid::binned_test_pays() {
+#ifdef SPHDISC_COMPRESS_512
+  return kCompress512;
+#else
+  return false;
+#endif
+}
+
 void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double reach, double r2max,
                                    PairBuffer& out) const {
+#ifdef SPHDISC_COMPRESS_512
   // A neighbour now lies within reach (the radius and the displacement
   // bound, slack_) of i where it was binned. The candidates that pass the
   // test of the binned copies keep their slot order, and take_pairs keeps
@@ -660,15 +661,8 @@ void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double rea
   auto test = [&](std::size_t b, std::size_t e) {
     if (e == b) return;
     if (candidates.size() < m + (e - b) + 16) candidates.resize(2 * (m + (e - b) + 16));
-#ifdef SPHDISC_COMPRESS_512
-    if (kCompress512) {
-      m = binned_within_512(binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_j_.data(), b, e, xf, yf,
-                            zf, limit, self, candidates.data(), m);
-      return;
-    }
-#endif
-    m = binned_within(binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_j_.data(), b, e, xf, yf, zf,
-                      limit, self, candidates.data(), m);
+    m = binned_within_512(binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_j_.data(), b, e, xf, yf, zf,
+                          limit, self, candidates.data(), m);
   };
   if (reach <= narrowest_) {
     // Cells at least a reach wide (the usual case: the margin's cells, the
@@ -711,6 +705,9 @@ void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double rea
   out.ensure(m + 8);
   out.used = take_pairs(p.x.data(), p.y.data(), p.z.data(), i, candidates.data(), m, length, half, r2max, out,
                         out.used);
+#else
+  (void)p, (void)i, (void)reach, (void)r2max, (void)out;  // not called: binned_test_pays() is false
+#endif
 }
 
 namespace {

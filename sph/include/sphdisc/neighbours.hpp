@@ -350,8 +350,11 @@ class NeighbourGrid {
   void collect_pairs(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
   // collect_pairs of a grid with a margin and no periodic axis: the slots
   // whose binned positions lie within `reach` (a test of contiguous copies),
-  // then of those the pairs at the positions now.
+  // then of those the pairs at the positions now; taken where the CPU has
+  // AVX-512 (binned_test_pays), whose 16 lanes and compress make the test
+  // cheaper than the scan it saves (a scalar test was measured slower).
   void collect_binned(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
+  static bool binned_test_pays();
   // f over the particles in cell order [b, e) closer than sqrt(r2max) (not `skip`).
   template <bool MinImage, class F>
   void within_range(const Particles& p, std::size_t b, std::size_t e, double xi, double yi, double zi,
@@ -551,7 +554,7 @@ inline void NeighbourGrid::collect_pairs(const Particles& p, std::size_t i, doub
   // Without a periodic axis the point is never shifted: r_i - r_j is x_i - x_j.
   const bool shifted = periodic_[0] || periodic_[1] || periodic_[2];
   out.separations = shifted;
-  if (spare_ && !shifted) {
+  if (spare_ && !shifted && binned_test_pays()) {
     collect_binned(p, i, reach, r2max, out);
     return;
   }
