@@ -177,7 +177,12 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   order_.resize(cell_start_[ncell]);
   cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
   if (!spare) {
-    for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cof[k]]++] = index(k);
+    size_binned(lo, hi);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = index(k), s = cell_end_[cof[k]]++;
+      order_[s] = i;
+      bin_copy(s, i, p.x[i], p.y[i], p.z[i]);
+    }
     return;
   }
   std::size_t top = 0;
@@ -285,17 +290,22 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
     order.assign(cell_start_[ncell], 0);
     for (std::size_t k = lo; k < hi; ++k) order[mine[cof[k]]++] = index(k);
   }
-  if (!spare) return;
+  double lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = lo_[k];
+    hi[k] = lo_[k] + length_[k];
+  }
+  size_binned(lo, hi);
+  if (!spare) {
+#pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
+    for (std::size_t s = 0; s < order_.size(); ++s) {
+      const std::size_t i = order_[s];
+      bin_copy(s, i, p.x[i], p.y[i], p.z[i]);
+    }
+    return;
+  }
   slot_.assign(top, 0);
   cell_of_.assign(top, 0);
-  {
-    double lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = lo_[k];
-      hi[k] = lo_[k] + length_[k];
-    }
-    size_binned(lo, hi);
-  }
 #pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
   for (std::size_t c = 0; c < ncell; ++c)
     for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
@@ -665,11 +675,11 @@ void NeighbourGrid::collect_binned(const Particles& p, std::size_t i, double rea
                           limit, self, candidates.data(), m);
   };
   if (reach <= narrowest_) {
-    // Cells at least a reach wide (the usual case: the margin's cells, the
-    // reach at most the radius and the margin): the point's cell and its
-    // neighbours along each axis, the rows and edge cells farther than the
-    // reach left out, in rows_within's order (z, then y, then x) and with its
-    // distances (cells widened by 1e-9 of themselves).
+    // Cells at least a reach wide (a grid with a margin: its cells are the
+    // radius and the margin wide, the reach at most that): the point's cell
+    // and its neighbours along each axis, the rows and edge cells farther
+    // than the reach left out, in rows_within's order (z, then y, then x)
+    // and with its distances (cells widened by 1e-9 of themselves).
     const double pos[3] = {xi, yi, zi};
     int c[3], lo[3], hi[3];
     double below[3], above[3];  // squared distance to the neighbour cell below / above

@@ -255,11 +255,11 @@ class NeighbourGrid {
   std::vector<std::uint32_t> cell_of_;   // and its cell
   std::vector<std::uint32_t> binned_cell_;  // build()'s scratch: the cell of each particle binned
   std::vector<std::size_t> order_;       // particle indices sorted by cell
-  // With a margin: each slot's particle and where it was binned, in single
-  // precision (slot order; spare room at x = infinity). A particle's
-  // distance from there differs from its distance now by at most the
-  // displacement bound (slack_): the scan tests these contiguous copies
-  // first, and reads the positions only of those within reach.
+  // Each slot's particle and where it was binned, in single precision (slot
+  // order; a margin's spare room at x = infinity). A particle's distance
+  // from there differs from its distance now by at most the displacement
+  // bound (slack_, 0 without a margin): the scan tests these contiguous
+  // copies first, and reads the positions only of those within reach.
   std::vector<float> binned_x_, binned_y_, binned_z_;
   std::vector<std::uint32_t> binned_j_;
   double binned_extent_ = 0;  // the largest |coordinate| binned (for the copies' rounding)
@@ -348,9 +348,9 @@ class NeighbourGrid {
   // collect() and collect_within(): the pairs within sqrt(r2max), searched to
   // `reach`, with separations only where a periodic axis shifts the point.
   void collect_pairs(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
-  // collect_pairs of a grid with a margin and no periodic axis: the slots
-  // whose binned positions lie within `reach` (a test of contiguous copies),
-  // then of those the pairs at the positions now; taken where the CPU has
+  // collect_pairs of a grid with no periodic axis: the slots whose binned
+  // positions lie within `reach` (a test of contiguous copies), then of
+  // those the pairs at the positions now; taken where the CPU has
   // AVX-512 (binned_test_pays), whose 16 lanes and compress make the test
   // cheaper than the scan it saves (a scalar test was measured slower).
   void collect_binned(const Particles& p, std::size_t i, double reach, double r2max, PairBuffer& out) const;
@@ -554,7 +554,7 @@ inline void NeighbourGrid::collect_pairs(const Particles& p, std::size_t i, doub
   // Without a periodic axis the point is never shifted: r_i - r_j is x_i - x_j.
   const bool shifted = periodic_[0] || periodic_[1] || periodic_[2];
   out.separations = shifted;
-  if (spare_ && !shifted && binned_test_pays()) {
+  if (!shifted && binned_test_pays()) {
     collect_binned(p, i, reach, r2max, out);
     return;
   }
