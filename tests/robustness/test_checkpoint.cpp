@@ -244,34 +244,48 @@ TEST(Checkpoint, KilledAndResumedRunIsBitwiseIdentical) {
   // A try killed before it wrote a checkpoint made no progress: its start-up
   // (a sanitizer build's, beside another test) took most of its delay. The
   // delays then grow by half, up to 8 times, so that the run still ends.
-  double stretch = 1.0;
+  // A run that ended with fewer than two resumes (the reference run was slow
+  // beside another test, so the delays were long) is run again from the
+  // start with the delays halved, up to three times.
+  double stretch = 1.0, scale = 1.0;
   int resumes = 0, kills = 0;
   bool done = false;
-  for (int attempt = 0; attempt < 80 && !done; ++attempt) {
-    const auto before = list_checkpoints(run.string());
-    const bool can_resume = !before.empty();
-    auto args = can_resume ? resume_args(run) : simulate_args(run);
-    // Killed before its first checkpoint: start again over what it left.
-    if (!can_resume) args.push_back("--overwrite");
-    resumes += can_resume;
-    const auto child = test::spawn(args, 1, (logs / ("try" + std::to_string(attempt))).string());
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(stretch * delay(rng));
-    int rc = -1;
-    while (std::chrono::steady_clock::now() < until && !test::exited(child, &rc))
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    if (rc == -1) {
-      kill(child.pid, SIGKILL);
-      rc = test::wait_for(child);
-      ++kills;
-      if (rc != 128 + SIGKILL) {  // it finished just before the signal
+  for (int round = 0; round < 4 && (round == 0 || resumes < 2); ++round) {
+    if (round > 0) {
+      fs::remove_all(run);
+      fs::create_directories(run);
+      scale *= 0.5;
+      stretch = 1.0;
+      resumes = kills = 0;
+      done = false;
+    }
+    for (int attempt = 0; attempt < 80 && !done; ++attempt) {
+      const auto before = list_checkpoints(run.string());
+      const bool can_resume = !before.empty();
+      auto args = can_resume ? resume_args(run) : simulate_args(run);
+      // Killed before its first checkpoint: start again over what it left.
+      if (!can_resume) args.push_back("--overwrite");
+      resumes += can_resume;
+      const auto child = test::spawn(args, 1, (logs / ("try" + std::to_string(attempt))).string());
+      const auto until =
+          std::chrono::steady_clock::now() + std::chrono::duration<double>(scale * stretch * delay(rng));
+      int rc = -1;
+      while (std::chrono::steady_clock::now() < until && !test::exited(child, &rc))
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      if (rc == -1) {
+        kill(child.pid, SIGKILL);
+        rc = test::wait_for(child);
+        ++kills;
+        if (rc != 128 + SIGKILL) {  // it finished just before the signal
+          ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
+          done = true;
+        } else if (list_checkpoints(run.string()) == before) {
+          stretch = std::min(8.0, 1.5 * stretch);
+        }
+      } else {
         ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
         done = true;
-      } else if (list_checkpoints(run.string()) == before) {
-        stretch = std::min(8.0, 1.5 * stretch);
       }
-    } else {
-      ASSERT_EQ(rc, 0) << test::slurp(child.err_file);
-      done = true;
     }
   }
   ASSERT_TRUE(done);
