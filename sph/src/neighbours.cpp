@@ -149,6 +149,12 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   const std::size_t ncell = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
   const bool spare = margin > 0;
   spare_ = spare;
+  // The binned copies where something reads them: the scan's test (no
+  // periodic axis, AVX-512) and, with a margin, the wake-up's displacement.
+  binned_scan_ = !(periodic_[0] || periodic_[1] || periodic_[2]) && binned_test_pays();
+  keep_binned_ = spare || binned_scan_;
+  binned_extent_ = 0;
+  for (int k = 0; k < 3; ++k) binned_extent_ = std::max({binned_extent_, std::abs(lo[k]), std::abs(hi[k])});
   if (!spare) {  // (a grid with spare room sizes them below, keeping their storage)
     slot_.clear();
     cell_of_.clear();
@@ -177,7 +183,11 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   order_.resize(cell_start_[ncell]);
   cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
   if (!spare) {
-    size_binned(lo, hi);
+    if (!keep_binned_) {
+      for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cof[k]]++] = index(k);
+      return;
+    }
+    size_binned();
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = index(k), s = cell_end_[cof[k]]++;
       order_[s] = i;
@@ -189,7 +199,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   for (std::size_t k = 0; k < n; ++k) top = std::max(top, index(k) + 1);
   slot_.resize(top);
   cell_of_.resize(top);
-  size_binned(lo, hi);
+  size_binned();
   // Each particle's slot and cell as it is placed (the same as a pass over
   // the cells after it).
   for (std::size_t k = 0; k < n; ++k) {
@@ -202,15 +212,12 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   mark_spare_room(0, ncell);
 }
 
-// The binned copies sized for order_, and their extent to what the grid's
-// box [lo, hi] holds.
-void NeighbourGrid::size_binned(const double lo[3], const double hi[3]) {
+// The binned copies sized for order_.
+void NeighbourGrid::size_binned() {
   binned_x_.resize(order_.size());
   binned_y_.resize(order_.size());
   binned_z_.resize(order_.size());
   binned_j_.resize(order_.size());
-  binned_extent_ = 0;
-  for (int k = 0; k < 3; ++k) binned_extent_ = std::max({binned_extent_, std::abs(lo[k]), std::abs(hi[k])});
 }
 
 // The spare room of cells [c0, c1) binned infinitely far along x (rebin
@@ -290,12 +297,8 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
     order.assign(cell_start_[ncell], 0);
     for (std::size_t k = lo; k < hi; ++k) order[mine[cof[k]]++] = index(k);
   }
-  double lo[3], hi[3];
-  for (int k = 0; k < 3; ++k) {
-    lo[k] = lo_[k];
-    hi[k] = lo_[k] + length_[k];
-  }
-  size_binned(lo, hi);
+  if (!spare && !keep_binned_) return;
+  size_binned();
   if (!spare) {
 #pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
     for (std::size_t s = 0; s < order_.size(); ++s) {

@@ -270,7 +270,9 @@ class NeighbourGrid {
     binned_z_[s] = static_cast<float>(z);
     binned_j_[s] = static_cast<std::uint32_t>(j);
   }
-  void size_binned(const double lo[3], const double hi[3]);
+  void size_binned();
+  bool keep_binned_ = false;  // the copies are kept (a margin, or binned_scan_)
+  bool binned_scan_ = false;  // collect_pairs takes collect_binned (no periodic axis, AVX-512)
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
   bool spare_ = false;                   // built with a margin: cells have spare room
   int divisions_ = 1;
@@ -554,7 +556,7 @@ inline void NeighbourGrid::collect_pairs(const Particles& p, std::size_t i, doub
   // Without a periodic axis the point is never shifted: r_i - r_j is x_i - x_j.
   const bool shifted = periodic_[0] || periodic_[1] || periodic_[2];
   out.separations = shifted;
-  if (!shifted && binned_test_pays()) {
+  if (binned_scan_) {
     collect_binned(p, i, reach, r2max, out);
     return;
   }
