@@ -548,10 +548,11 @@ double Simulation::step_block(double t_stop) {
       if (!local) drift_to(now, tick_dt, nullptr);
       else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
       // A step ends at `now` only where its end has as many trailing zero bits:
-      // the byte tested first, the ticks (16 bytes a particle) only then.
+      // the bytes tested first (a word at a time), the ticks (16 bytes a
+      // particle) only then.
       const signed char due = static_cast<signed char>(std::countr_zero(now));
-      parallel_filter(p.size(), [&](std::size_t i) {
-        return b.end_zeros[i] == due && !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now;
+      parallel_filter(b.end_zeros.data(), due, p.size(), [&](std::size_t i) {
+        return !b.gone[i] && p.tick_start[i] + p.tick_length[i] == now;
       }, ending);
       // Accreted (1), ejected (2) or neither (0) at the end of its step.
       auto fate_of = [&](std::size_t i) -> char {
