@@ -19,7 +19,8 @@
 // displacement since the build exceeds the margin, when particles were
 // injected, and at each big step's start: the searches are exact meanwhile
 // (NeighbourGrid::build). A particle starting a step is moved to the cell it
-// is in then (NeighbourGrid::rebin), so the bound is kept per level of the
+// is in then (NeighbourGrid::rebin; a full cell borrows room from the cells
+// after it), so the bound is kept per level of the
 // hierarchy (all steps of a level start together): for each level its
 // largest |vh| times the time its current step has run since the particle
 // was binned (plus what a wake-up moved a particle). Accretion and ejection are tested when a

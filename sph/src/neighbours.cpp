@@ -320,10 +320,35 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
   mark_spare_room(0, ncell);
 }
 
+// A slot for one more particle in full cell c: the nearest cell after it
+// (within kRoomReach cells) with spare room gives up its last free slot, and
+// each full cell between moves along by one, its first particle to its end
+// (the slots of a row stay contiguous, each cell's particles in one run).
+// False, and nothing changed, where no cell that near has room.
+bool NeighbourGrid::make_room(std::size_t c) {
+  constexpr std::size_t kRoomReach = 64;
+  const std::size_t ncell = cell_end_.size();
+  std::size_t d = c + 1;
+  while (d < ncell && d - c <= kRoomReach && cell_end_[d] == cell_start_[d + 1]) ++d;
+  if (d >= ncell || d - c > kRoomReach) return false;
+  for (std::size_t k = d; k > c; --k) {
+    const std::size_t first = cell_start_[k]++, end = cell_end_[k]++;
+    if (first == end) continue;  // an empty cell: its room moves along
+    order_[end] = order_[first];
+    binned_x_[end] = binned_x_[first];
+    binned_y_[end] = binned_y_[first];
+    binned_z_[end] = binned_z_[first];
+    binned_j_[end] = binned_j_[first];
+    slot_[order_[end]] = end;
+  }
+  binned_x_[cell_end_[c]] = HUGE_VALF;  // c's new spare room (cell c + 1's first slot)
+  return true;
+}
+
 bool NeighbourGrid::rebin(std::size_t j, std::size_t to, double x, double y, double z) {
   const std::size_t from = cell_of_[j];
   if (to != from) {
-    if (cell_end_[to] == cell_start_[to + 1]) return false;
+    if (cell_end_[to] == cell_start_[to + 1] && !make_room(to)) return false;
     // Out of `from`: its last particle takes j's place.
     const std::size_t s = slot_[j], last = --cell_end_[from];
     order_[s] = order_[last];

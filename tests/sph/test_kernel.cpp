@@ -212,6 +212,72 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
   }
 }
 
+// A rebin into a full cell takes a slot from the nearest cell after it with room, each full
+// cell between moving along by one. 150 particles are moved into one cell of a grid
+// with a margin (far beyond its spare room of 2 + count / 2), one by one, each to a
+// different place in it: every rebin succeeds while the cells after it have room, every
+// cell's slots then hold exactly the particles whose cell_of it is, and the searches equal
+// brute force. Into the last cell, which has no cell after it, rebins are refused once its
+// room is used up, and a refused rebin changes nothing.
+TEST(NeighbourGrid, RebinIntoAFullCellTakesRoomFromTheCellsAfter) {
+  for (const bool last : {false, true}) {
+    Domain d;
+    std::mt19937 rng(last ? 52 : 51);
+    Particles p = random_particles(d, 3000, rng);
+    const double radius = 0.1, margin = 0.25 * radius;
+    NeighbourGrid g;
+    g.build(p, radius, d, nullptr, margin);
+    g.set_moved(margin);
+    // The target: a cell in the middle of the box, or the last cell (the box's corner).
+    const double at = last ? 0.999 : 0.5;
+    const std::size_t target = g.cell_at(at, at, at);
+    ASSERT_EQ(target == g.cell_count() - 1, last);
+    const std::size_t room = g.cell_begin(target + 1) - g.cell_begin(target);
+    std::uniform_real_distribution<double> jitter(-0.02, 0.02);
+    std::size_t moved = 0, refused = 0;
+    for (std::size_t i = 0; i < p.size() && moved < 150; ++i) {
+      if (g.cell_of(i) == target) continue;
+      double x = 0, y = 0, z = 0;
+      do {
+        x = at + jitter(rng);
+        y = at + jitter(rng);
+        z = at + jitter(rng);
+      } while (g.cell_at(x, y, z) != target);
+      const std::size_t from = g.cell_of(i), begin = g.cell_begin(target), end = g.cell_end(target);
+      if (!g.rebin(i, x, y, z)) {
+        ++refused;
+        EXPECT_EQ(g.cell_of(i), from);
+        EXPECT_EQ(g.cell_begin(target), begin);
+        EXPECT_EQ(g.cell_end(target), end);
+        continue;
+      }
+      p.x[i] = x;
+      p.y[i] = y;
+      p.z[i] = z;
+      ++moved;
+    }
+    if (last) {
+      EXPECT_GT(refused, 0u) << "the last cell took more than its room";
+      EXPECT_EQ(g.cell_end(target) - g.cell_begin(target), room);
+    } else {
+      EXPECT_EQ(refused, 0u);
+      EXPECT_EQ(moved, 150u);
+      EXPECT_GT(g.cell_end(target) - g.cell_begin(target), room + 100);
+    }
+    std::vector<std::size_t> slot_cell(p.size(), g.cell_count());
+    for (std::size_t c = 0; c < g.cell_count(); ++c) {
+      ASSERT_LE(g.cell_begin(c), g.cell_end(c));
+      ASSERT_LE(g.cell_end(c), g.cell_begin(c + 1));
+      for (std::size_t s = g.cell_begin(c); s < g.cell_end(c); ++s) {
+        ASSERT_EQ(slot_cell[g.cell_order()[s]], g.cell_count()) << "particle in two slots";
+        slot_cell[g.cell_order()[s]] = c;
+      }
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) ASSERT_EQ(slot_cell[i], g.cell_of(i)) << "particle " << i;
+    search_equals_brute_force(g, p, d, radius);
+  }
+}
+
 // A grid with a margin and no periodic axis tests each slot's binned position, in single
 // precision, before it reads the position now. Far from the origin (coordinates of 1000,
 // where a float rounds by 3e-5, half a percent of a support of 0.012) the test must still
@@ -286,9 +352,10 @@ TEST(NeighbourGrid, CellOfIsTheCellWhoseSlotsHoldTheParticle) {
       const double radius = 0.08, margin = 0.25 * radius;
       NeighbourGrid g;
       g.build(p, radius, d, subset ? &which : nullptr, margin);
-      // Moves of up to three cells, so that some rebins find their new cell full.
+      // Moves of up to three cells, so that some rebins find their new cell full (and take
+      // room from the cells after it).
       std::uniform_real_distribution<double> step(-3 * radius, 3 * radius);
-      std::size_t refused = 0;
+      std::size_t into_full = 0;
       for (std::size_t i = 0; i < p.size(); i += 3) {
         if (!binned[i]) continue;
         p.x[i] += step(rng);
@@ -297,9 +364,11 @@ TEST(NeighbourGrid, CellOfIsTheCellWhoseSlotsHoldTheParticle) {
           p.x[i] -= std::floor(p.x[i]);
           p.y[i] -= std::floor(p.y[i]);
         }
-        refused += g.rebin(i, p.x[i], p.y[i], p.z[i]) ? 0 : 1;
+        const std::size_t to = g.cell_at(p.x[i], p.y[i], p.z[i]);
+        into_full += to != g.cell_of(i) && g.cell_end(to) == g.cell_begin(to + 1) ? 1 : 0;
+        g.rebin(i, p.x[i], p.y[i], p.z[i]);
       }
-      ASSERT_GT(refused, 0u) << "no rebin found its cell full: the test does not reach that case";
+      ASSERT_GT(into_full, 0u) << "no rebin found its cell full: the test does not reach that case";
       std::vector<std::size_t> slot_cell(p.size(), g.cell_count());
       for (std::size_t c = 0; c < g.cell_count(); ++c)
         for (std::size_t s = g.cell_begin(c); s < g.cell_end(c); ++s) slot_cell[g.cell_order()[s]] = c;

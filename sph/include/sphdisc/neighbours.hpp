@@ -143,7 +143,8 @@ class NeighbourGrid {
   std::size_t cell_end(std::size_t cell) const { return cell_end_[cell]; }
   // A grid built with a margin leaves spare room in each cell: particle j
   // (binned) is moved to the cell of (x, y, z), where it then counts as
-  // binned. False, and nothing changed, when that cell is full.
+  // binned. Where that cell is full, a cell up to 64 after it with room
+  // gives it a slot; false, and nothing changed, where none has.
   bool rebin(std::size_t j, double x, double y, double z) { return rebin(j, cell_at(x, y, z), x, y, z); }
   // The same, to the cell `to` (cell_at(x, y, z)).
   bool rebin(std::size_t j, std::size_t to, double x, double y, double z);
@@ -271,6 +272,7 @@ class NeighbourGrid {
     binned_j_[s] = static_cast<std::uint32_t>(j);
   }
   void size_binned();
+  bool make_room(std::size_t c);
   bool keep_binned_ = false;  // the copies are kept (a margin, or binned_scan_)
   bool binned_scan_ = false;  // collect_pairs takes collect_binned (no periodic axis, AVX-512)
   std::vector<double> cell_support_;     // variable h only (set_cell_support)
