@@ -341,8 +341,7 @@ bool NeighbourGrid::make_room(std::size_t c) {
     binned_j_[end] = binned_j_[first];
     slot_[order_[end]] = end;
   }
-  binned_x_[cell_end_[c]] = HUGE_VALF;  // c's new spare room (cell c + 1's first slot)
-  return true;
+  return true;  // (c's new slot, c + 1's first before, is filled at once by rebin)
 }
 
 bool NeighbourGrid::rebin(std::size_t j, std::size_t to, double x, double y, double z) {
