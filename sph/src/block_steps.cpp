@@ -49,7 +49,9 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <numeric>
 
@@ -117,6 +119,17 @@ class TeamSize {
  private:
   const int all_ = omp_get_max_threads();
 };
+
+// SPHDISC_HOLD_TEAM=1 (or 0) in the environment: a small run's block steps
+// hold the team at every big step (or never) instead of choosing by their
+// times (TeamChoice), for tests and timings of one way. -1: not set.
+int forced_team() {
+  static const int forced = [] {
+    const char* v = std::getenv("SPHDISC_HOLD_TEAM");
+    return v && (v[0] == '0' || v[0] == '1') && v[1] == '\0' ? v[0] - '0' : -1;
+  }();
+  return forced;
+}
 
 // The longest power-of-two step (ticks) that starts at `now` on the hierarchy,
 // ends by the end of the big step and does not exceed dt_limit.
@@ -457,6 +470,23 @@ double Simulation::step_block(double t_stop) {
   const double tick_dt = big / static_cast<double>(kTicks);
   auto& p = p_;
   SubstepState& b = sub_;
+  // A small run (fixed h, one process: the substeps' loops go to a team held
+  // for the big step, below). The held team pays where handing a loop and a
+  // cache line to the other core is cheap; on a host where it is not, one
+  // thread alone is faster (docs/performance.md). No result depends on which
+  // (team.hpp), so each big step, all of it, takes the way measured faster
+  // (TeamChoice).
+  const bool small = !hydro_.adaptive_h() && !dd_ && p.size() < kTeamForAllFrom && omp_get_max_threads() > 1;
+  const int forced = forced_team();
+  const bool alone = small && !(forced >= 0 ? forced == 1 : b.team_choice.hold());
+  const int all = omp_get_max_threads();
+  struct Restore {
+    int all;
+    ~Restore() { omp_set_num_threads(all); }
+  } restore{all};
+  if (alone) omp_set_num_threads(1);
+  const std::uint64_t updates_before = particle_updates_;
+  const auto t0 = std::chrono::steady_clock::now();
   // Split viscosity: P(big/2) on all particles at both synchronisation points
   // of the big step (super_time_stepping.cpp).
   viscous_substep(0.5 * big);
@@ -803,7 +833,7 @@ double Simulation::step_block(double t_stop) {
       }
     }
   };
-  if (local && !dd_ && n_start < kTeamForAllFrom) hold_team(substeps);
+  if (small) hold_team(substeps);  // (on one thread where the choice is one thread)
   else substeps();
   if (dd_) dd_->measure(p, hydro_);  // every particle had forces in the last substep
   if (b.any_gone) {
@@ -817,6 +847,10 @@ double Simulation::step_block(double t_stop) {
   // every particle its forces and limits (dt_next_ is the global minimum).
   time_ = (t_stop - time_ - big) <= 1e-14 * std::max(1.0, std::abs(t_stop)) ? t_stop : time_ + big;
   ++steps_;
+  if (small) {
+    const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - t0;
+    b.team_choice.record(!alone, wall.count(), particle_updates_ - updates_before);
+  }
   return big;
 }
 

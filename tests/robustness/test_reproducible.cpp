@@ -15,12 +15,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
 #include "robustness/h5_compare.hpp"
 #include "common/csv.hpp"
 #include "common/process.hpp"
+#include "sphdisc/simulation.hpp"
 
 namespace fs = std::filesystem;
 using namespace sphdisc;
@@ -153,11 +155,68 @@ TEST(Reproducible, BlockSubstepsOnTheTeamAgreeOnOneTwoAndThreeThreads) {
 // substeps from 128 due go to the team) on 1, 2 and 3 threads (3: more
 // threads than this machine's cores, so a thread often comes late or not at
 // all and the others take its share).
+// A small run's block steps take the team or one thread by their measured
+// wall time per update (TeamChoice, sphdisc/simulation.hpp): the first big
+// step holds the team and the second does not; then each takes the faster
+// way, and every kProbeEvery-th the other. A probe that finds the other way
+// faster (the host's state changed) switches to it at once.
+TEST(TeamChoice, TakesTheFasterWayAndProbesTheOther) {
+  using sphdisc::TeamChoice;
+  TeamChoice c;
+  std::vector<int> held;
+  // The team at 2 s per 1000 updates, one thread at 1 s.
+  auto step = [&](double team, double alone) {
+    const bool h = c.hold();
+    held.push_back(h ? 1 : 0);
+    c.record(h, h ? team : alone, 1000);
+  };
+  for (int k = 0; k < 40; ++k) step(2.0, 1.0);
+  ASSERT_EQ(c.steps(), 40u);
+  std::vector<int> want(40, 0);
+  want[0] = 1;                      // the first step holds the team, the second does not
+  want[16] = want[32] = 1;          // the probes of the slower way
+  EXPECT_EQ(held, want);
+  EXPECT_EQ(c.held_steps(), 3u);
+  // The team becomes eight times faster: found by the probe at step 48 and taken from
+  // then on, but for the probe of one thread at step 64.
+  held.clear();
+  for (int k = 0; k < 30; ++k) step(0.25, 1.0);
+  for (std::size_t k = 0; k < held.size(); ++k) {
+    const std::size_t s = 40 + k;
+    EXPECT_EQ(held[k], s < 48 || s == 64 ? 0 : 1) << "step " << s;
+  }
+  // One thread becomes slower than the team while taken: left after the step that shows it.
+  TeamChoice e;
+  e.record(true, 2.0, 1000);
+  e.record(false, 1.0, 1000);
+  for (int k = 0; k < 3; ++k) e.record(e.hold(), 1.0, 1000);
+  ASSERT_FALSE(e.hold());
+  e.record(false, 10.0, 1000);  // average 0.75 + 2.5 = 3.25 > 2
+  EXPECT_TRUE(e.hold());
+  // A big step of no updates measures nothing; a way not yet measured is taken next.
+  TeamChoice d;
+  d.record(true, 5.0, 0);
+  d.record(false, 1.0, 1000);
+  EXPECT_TRUE(d.hold());
+}
+
+// The team is held at every big step here (SPHDISC_HOLD_TEAM=1), as a run
+// otherwise takes, step by step, whichever of the team and one thread it
+// measured faster; a run that never holds it (=0) and one that chooses agree
+// with it as well.
 TEST(Reproducible, SmallSubstepsOnTheHeldTeamAgreeOnOneTwoAndThreeThreads) {
-  const fs::path a = scratch("held1"), b = scratch("held2"), c = scratch("held3");
+  const fs::path a = scratch("held1"), b = scratch("held2"), c = scratch("held3"), never = scratch("held2_never"),
+                 chosen = scratch("held2_chosen");
   run_with_threads(a, 1);
+  ASSERT_EQ(setenv("SPHDISC_HOLD_TEAM", "1", 1), 0);
   run_with_threads(b, 2);
   run_with_threads(c, 3);
+  ASSERT_EQ(setenv("SPHDISC_HOLD_TEAM", "0", 1), 0);
+  run_with_threads(never, 2);
+  ASSERT_EQ(unsetenv("SPHDISC_HOLD_TEAM"), 0);
+  run_with_threads(chosen, 2);
   expect_same_snapshots(a, b);
   expect_same_snapshots(a, c);
+  expect_same_snapshots(a, never);
+  expect_same_snapshots(a, chosen);
 }

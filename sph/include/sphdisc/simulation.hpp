@@ -121,6 +121,42 @@ inline std::uint32_t next_stamp(std::vector<std::uint32_t>& marks, std::uint32_t
 // Block steps: what the substeps of one big step keep between them
 // (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
 // taken between big steps, need none of it.
+// Whether the block steps of a small run (fixed h, one process) hold a team
+// of threads for a big step's substeps or run them on one: each way's wall
+// time per particle-update, averaged over the big steps that took it, and
+// the faster taken, the other again every kProbeEvery big steps (the host's
+// cost of a cache line between cores changes within minutes). The first two
+// big steps take one way each; a way not yet measured is taken next.
+class TeamChoice {
+ public:
+  static constexpr std::uint64_t kProbeEvery = 16;
+  bool hold() const {
+    if (steps_ < 2) return steps_ == 0;
+    const bool faster_held = seconds_per_update_[1] <= seconds_per_update_[0];
+    return steps_ % kProbeEvery == 0 ? !faster_held : faster_held;
+  }
+  void record(bool held, double seconds, std::uint64_t updates) {
+    ++steps_;
+    held_steps_ += held ? 1 : 0;
+    if (updates == 0) return;
+    const int way = held ? 1 : 0;
+    double& r = seconds_per_update_[way];
+    const double now = seconds / static_cast<double>(updates);
+    // A way taken again averages its recent steps; a way taken after the
+    // other (a probe, a switch) starts from this step, its last figure
+    // being from before the host may have changed.
+    r = r == 0 || way != last_ ? now : 0.75 * r + 0.25 * now;
+    last_ = way;
+  }
+  std::uint64_t steps() const { return steps_; }
+  std::uint64_t held_steps() const { return held_steps_; }
+
+ private:
+  double seconds_per_update_[2] = {0, 0};  // one thread, held team
+  std::uint64_t steps_ = 0, held_steps_ = 0;
+  int last_ = -1;  // the way the last measured step took
+};
+
 struct SubstepState {
   // Each particle's position at the start of its step: its position at any
   // tick of the step is x0 + (tick - start) dt_tick vh, whenever it is asked.
@@ -142,6 +178,7 @@ struct SubstepState {
   std::vector<std::size_t> cells, touched, injector_cells;
   std::vector<std::size_t> live;  // the grid build's particles, where some are gone
   std::uint64_t rebuilds = 0;      // grid builds within big steps, since the Simulation was made
+  TeamChoice team_choice;
 };
 
 class Simulation {
@@ -198,6 +235,9 @@ class Simulation {
   // Block steps: neighbour grids built inside big steps (the first substep's
   // included), for throughput figures.
   std::uint64_t substep_grid_builds() const { return sub_.rebuilds; }
+  // Block steps of a small run on several threads: the big steps that chose
+  // between a held team and one thread, and those that held the team.
+  const TeamChoice& team_choice() const { return sub_.team_choice; }
   // A work budget: once particle-updates plus particle-drifts exceed `n`
   // (0: no limit), the next force evaluation throws RuntimeError naming the
   // budget, the time, and the smallest particle step with the limit that sets
