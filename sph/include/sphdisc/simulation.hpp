@@ -118,9 +118,6 @@ inline std::uint32_t next_stamp(std::vector<std::uint32_t>& marks, std::uint32_t
   return stamp;
 }
 
-// Block steps: what the substeps of one big step keep between them
-// (block_steps.cpp). Nothing of it outlives the big step, so checkpoints,
-// taken between big steps, need none of it.
 // Whether the block steps of a small run (fixed h, one process) hold a team
 // of threads for a big step's substeps or run them on one: each way's wall
 // time per particle-update, averaged over the big steps that took it, and
@@ -157,6 +154,9 @@ class TeamChoice {
   int last_ = -1;  // the way the last measured step took
 };
 
+// Block steps: what the substeps of one big step keep between them
+// (block_steps.cpp). Nothing of it outlives the big step but the team choice
+// (timings, no result), so checkpoints, taken between big steps, need none of it.
 struct SubstepState {
   // Each particle's position at the start of its step: its position at any
   // tick of the step is x0 + (tick - start) dt_tick vh, whenever it is asked.
