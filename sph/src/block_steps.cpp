@@ -101,8 +101,9 @@ constexpr std::size_t kTouchedByPass = 16;
 // (omp_set_num_threads; no result depends on it): a substep whose work is a
 // few particles runs all its loops, the hydro passes' included, on one
 // thread, as its parallel regions would cost more than their work (half the
-// default scene's substeps move fewer than 16 particles). Restored when the
-// block step ends, also on a throw.
+// default scene's substeps move fewer than 16 particles), and so does a
+// whole big step of a small run that TeamChoice puts on one thread. Restored
+// when the block step ends, also on a throw.
 class TeamSize {
  public:
   void use(std::size_t particles) const { omp_set_num_threads(particles >= team_from() ? all_ : 1); }
@@ -111,6 +112,7 @@ class TeamSize {
     omp_set_num_threads(n >= (team_held() ? kTeamFromHeld : kTeamForAllFrom) ? all_ : 1);
   }
   void all() const { omp_set_num_threads(all_); }
+  void one() const { omp_set_num_threads(1); }
   TeamSize(const TeamSize&) = delete;
   TeamSize& operator=(const TeamSize&) = delete;
   TeamSize() = default;
@@ -479,12 +481,8 @@ double Simulation::step_block(double t_stop) {
   const bool small = !hydro_.adaptive_h() && !dd_ && p.size() < kTeamForAllFrom && omp_get_max_threads() > 1;
   const int forced = forced_team();
   const bool alone = small && !(forced >= 0 ? forced == 1 : b.team_choice.hold());
-  const int all = omp_get_max_threads();
-  struct Restore {
-    int all;
-    ~Restore() { omp_set_num_threads(all); }
-  } restore{all};
-  if (alone) omp_set_num_threads(1);
+  const TeamSize whole_step;
+  if (alone) whole_step.one();
   const std::uint64_t updates_before = particle_updates_;
   const auto t0 = std::chrono::steady_clock::now();
   // Split viscosity: P(big/2) on all particles at both synchronisation points

@@ -297,7 +297,7 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
     order.assign(cell_start_[ncell], 0);
     for (std::size_t k = lo; k < hi; ++k) order[mine[cof[k]]++] = index(k);
   }
-  if (!spare && !keep_binned_) return;
+  if (!keep_binned_) return;  // (a margin keeps them)
   size_binned();
   if (!spare) {
 #pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
