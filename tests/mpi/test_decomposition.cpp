@@ -27,6 +27,7 @@
 #include "common/scratch.hpp"
 #include "robustness/h5_compare.hpp"
 #include "sphdisc/observe/snapshot.hpp"
+#include "sphdisc/scene.hpp"
 
 namespace fs = std::filesystem;
 
@@ -351,15 +352,19 @@ Apart apart(const fs::path& a, const fs::path& b) {
 // on 2 and 3 processes against 1. Not bit for bit: each process bins its own
 // particles and the ghosts in its own grids, so a density or force sums the
 // same pairs in another order, and the last-bit differences grow through the
-// run. How far they grow is measured on one process by changing nothing but
-// the summation order (the arrays reordered every 7 big steps instead of 25):
-// at t = 2 that moved positions by 1.9e-10 and velocities by 3.8e-9 (the
-// domain runs: 1.4e-10 / 3.8e-9 on 2, 2.6e-12 / 9.5e-11 on 3). The domain runs
-// must stay within 30 times that reference (and the reference within
-// [1e-14, 1e-7]: round-off grown, neither nothing nor dynamics). Every
-// discrete outcome must be the single process's: which particles exist (ids,
-// order), the injected, accreted and ejected counts and the wake-ups at every
-// diagnostics row. Tried: with the limiter's signals not returned to their
+// run. The reference for how far they may grow: one-process runs whose
+// injected stream's speed or temperature is moved by one ulp, up and down (an
+// input no measurement fixes to its last bit). A domain run is within
+// round-off of one process where it is no further from it than those runs
+// are: at most 10 times the largest of their four differences (a margin
+// over one sample's luck; and the reference within [1e-14, 1e-7]: round-off
+// grown, neither nothing nor dynamics). The differences are set by rare
+// particles whose step level flips, so one perturbation is a poor reference:
+// at t = 2 the arrays reordered every 1, 3, 5, 7 or 11 big steps instead of 25
+// moved positions by 9e-14 to 2e-10, the one-ulp runs by 1e-11 to 1.3e-9, the
+// domain runs by 2.6e-12 (2 and 3 processes). Every discrete outcome must be
+// the single process's: which particles exist (ids, order), the injected,
+// accreted and ejected counts and the wake-ups at every diagnostics row. Tried: with the limiter's signals not returned to their
 // owners, 3 wake-ups instead of 5 and positions 0.08 apart at t = 2; with the
 // ghosts' densities not refreshed, the run ends on a NaN at t = 0.75.
 // The 2-process run checkpoints at t = 0.75 and 1.5, and its t = 1.5
@@ -374,12 +379,24 @@ TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
     return std::vector<std::string>{kDefault, "--out", out.string(), "--quiet", "--checkpoint-wall", "0",
                                     "--set", "time.end=2", "--set", "time.snapshot_interval=1", "--set", extra};
   };
-  const fs::path one = scratch("domains_np1"), order = scratch("domains_order");
+  const fs::path one = scratch("domains_np1");
   ASSERT_EQ(simulate_on(1, args(one, "time.block_domains=true"), logs / "1").rc, 0);
-  ASSERT_EQ(simulate_on(1, args(order, "time.reorder_every=7"), logs / "order").rc, 0);
-  const Apart ref = apart(one / "snapshot_001.h5", order / "snapshot_001.h5");
-  std::printf("block domains: one process, summation order changed: positions %.2e, velocities %.2e apart\n", ref.x,
-              ref.v);
+  const sphdisc::Scene scene = sphdisc::load_scene(kDefault);
+  Apart ref;
+  int k = 0;
+  for (const auto& [key, value] : {std::pair<std::string, double>{"velocity_kms", scene.injection_velocity_kms},
+                                   {"temperature_K", scene.injection_temperature_K}})
+    for (double toward : {0.0, HUGE_VAL}) {
+      char set[96];
+      std::snprintf(set, sizeof set, "injection.%s=%.17g", key.c_str(), std::nextafter(value, toward));
+      const fs::path moved = scratch("domains_ulp" + std::to_string(k++));
+      ASSERT_EQ(simulate_on(1, args(moved, set), logs / moved.filename()).rc, 0) << set;
+      const Apart d = apart(one / "snapshot_001.h5", moved / "snapshot_001.h5");
+      std::printf("block domains: one process, %s: positions %.2e, velocities %.2e apart\n", set, d.x, d.v);
+      ASSERT_TRUE(d.same_order) << set;
+      ref.x = std::max(ref.x, d.x);
+      ref.v = std::max(ref.v, d.v);
+    }
   EXPECT_GT(ref.x, 1e-14);
   EXPECT_LT(ref.x, 1e-7);
   const auto rows = test::read_csv_numbers(one / "diagnostics.csv");
@@ -391,8 +408,8 @@ TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
       std::printf("block domains, %s, %s: positions %.2e, velocities %.2e from one process\n", what.c_str(), snap, d.x,
                   d.v);
       EXPECT_TRUE(d.same_order) << what << ", " << snap;
-      EXPECT_LE(d.x, 30 * ref.x) << what << ", " << snap;
-      EXPECT_LE(d.v, 30 * ref.v) << what << ", " << snap;
+      EXPECT_LE(d.x, 10 * ref.x) << what << ", " << snap;
+      EXPECT_LE(d.v, 10 * ref.v) << what << ", " << snap;
     }
     const auto got = test::read_csv_numbers(out / "diagnostics.csv");
     ASSERT_EQ(got.size(), rows.size()) << what;
