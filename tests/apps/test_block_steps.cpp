@@ -1,9 +1,11 @@
 // Block (individual power-of-two) time-steps against global stepping on the
-// default scene: disc mass, accretion and the line profile agree within the
-// stated tolerances, for a fraction of the cost.
+// default scene: disc mass, accretion, radius and the line profile agree
+// within the stated tolerances, for a fraction of the cost.
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "common/scratch.hpp"
@@ -22,14 +24,21 @@ struct SteppingRun {
   std::vector<double> profile;  // phase 0.25, i = 60 deg
 };
 
-SteppingRun run(const std::string& stepping) {
-  const std::string dir = test::scratch_path("steps-" + stepping).string();
+// STEPPING's run, with the injected stream's temperature moved by `ulps`
+// units in the last place (-1, 0, 1): another realisation of the same flow.
+SteppingRun run(const std::string& stepping, int ulps) {
+  const std::string dir = test::scratch_path("steps-" + stepping + std::to_string(ulps)).string();
   std::filesystem::remove_all(dir);
-  const Scene s = load_scene(std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml",
+  const std::string path = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/default.toml";
+  double temperature = load_scene(path).injection_temperature_K;
+  if (ulps != 0) temperature = std::nextafter(temperature, ulps > 0 ? HUGE_VAL : 0.0);
+  char set[64];
+  std::snprintf(set, sizeof set, "injection.temperature_K=%.17g", temperature);
+  const Scene s = load_scene(path,
                              // A nozzle of 7 injectors at h = 0.01 (the default's is one): the
                              // ~1000 particles the bounds below were set for.
                              {"time.end=6", "time.snapshot_interval=0", "time.checkpoint_wall_s=0",
-                              "injection.nozzle_radius=0.015",
+                              "injection.nozzle_radius=0.015", set,
                               "time.stepping=\"" + stepping + "\""});
   RunOptions ro;
   ro.progress = false;
@@ -51,27 +60,45 @@ SteppingRun run(const std::string& stepping) {
 }
 }  // namespace
 
+// The mean of three realisations of STEPPING (the profiles summed bin by bin).
+SteppingRun mean_run(const std::string& stepping) {
+  SteppingRun m;
+  for (int ulps : {-1, 0, 1}) {
+    const SteppingRun r = run(stepping, ulps);
+    std::printf("%s, temperature %+d ulp: disc mass %.4e, accreted %g, r_mean %.4f\n", stepping.c_str(), ulps,
+                r.structure.mass_disc, r.accreted, r.structure.r_mean);
+    m.structure.mass_disc += r.structure.mass_disc / 3;
+    m.structure.r_mean += r.structure.r_mean / 3;
+    m.accreted += r.accreted / 3;
+    m.wall += r.wall / 3;
+    m.profile.resize(r.profile.size());
+    for (std::size_t j = 0; j < r.profile.size(); ++j) m.profile[j] += r.profile[j] / 3;
+  }
+  return m;
+}
+
 TEST(BlockSteps, AgreeWithGlobalSteppingOnTheDefaultScene) {
-  const SteppingRun g = run("global"), b = run("block");
+  const SteppingRun g = mean_run("global"), b = mean_run("block");
   double l1 = 0, norm = 0;
   for (std::size_t j = 0; j < g.profile.size(); ++j) {
     l1 += std::abs(g.profile[j] - b.profile[j]);
     norm += g.profile[j];
   }
   l1 /= norm;
-  std::printf("t = 6: disc mass global %.4e block %.4e; accreted %g vs %g; r_mean %.4f vs %.4f; "
+  std::printf("t = 6, means of three: disc mass global %.4e block %.4e; accreted %g vs %g; r_mean %.4f vs %.4f; "
               "line profile L1 %.3f; wall %.1f s vs %.1f s\n",
               g.structure.mass_disc, b.structure.mass_disc, g.accreted, b.accreted, g.structure.r_mean,
               b.structure.r_mean, l1, g.wall, b.wall);
   // The two schemes follow the same flow with different truncation errors;
   // in a flow with shocks and ~1000 particles the runs decorrelate at the
-  // particle level, so the comparison is statistical. Measured (with the
-  // time-step limiter): disc mass -1.5%, accreted 110 vs 103, r_mean +0.1%,
-  // profile L1 0.088 (the profile of ~800 disc particles carries shot noise of
-  // that order), 2.4x faster. Bounds: 5% for the disc mass, 15% for the
-  // accreted count (~100 events: two decorrelated realisations differ by
-  // sqrt(2 x 100) / 100 = 14% at one sigma), 2% for the radius, 0.2 for the
-  // profile.
+  // particle level (a last-bit change of one input moves r_mean by up to 2%),
+  // so the comparison is statistical, of the means of three realisations
+  // each. Bounds: 5% for the disc mass, 15% for the accreted count (~165
+  // events: two decorrelated realisations differ by sqrt(2 x 165) / 165 = 11%
+  // at one sigma, the means of three by 6%), 2% for the radius (the spread of
+  // one realisation's r_mean, 0.4-0.8% over seven, gives 0.5% at one sigma
+  // for the difference of two means of three), 0.2 for the profile (the
+  // profile of ~800 disc particles carries shot noise of ~0.1 in L1).
   EXPECT_NEAR(b.structure.mass_disc / g.structure.mass_disc, 1.0, 0.05);
   EXPECT_NEAR(b.accreted / g.accreted, 1.0, 0.15);
   EXPECT_NEAR(b.structure.r_mean / g.structure.r_mean, 1.0, 0.02);
