@@ -18,13 +18,14 @@
 // rebuilt (all positions evaluated) only when a bound on the largest
 // displacement since the build exceeds the margin, when particles were
 // injected, and at each big step's start: the searches are exact meanwhile
-// (NeighbourGrid::build). A particle starting a step is moved to the cell it
-// is in then (NeighbourGrid::rebin; a full cell borrows room from the cells
-// after it), so the bound is kept per level of the
-// hierarchy (all steps of a level start together): for each level its
-// largest |vh| times the time its current step has run since the particle
-// was binned (plus what a wake-up moved a particle). Accretion and ejection are tested when a
-// particle's step ends, as in codes with individual steps (e.g. Phantom,
+// (NeighbourGrid::build). A particle whose step ends is moved, at the start
+// of that substep, to the cell it is in then (NeighbourGrid::rebin; a full
+// cell borrows room from the cells after it), so the bound is kept per level
+// of the hierarchy (all steps of a level start and end together): for each
+// level its largest |vh| times the time its current step has run since the
+// particle was binned, none for the levels ending now (plus what a wake-up
+// moved a particle). Accretion and ejection are tested when a particle's step
+// ends, as in codes with individual steps (e.g. Phantom,
 // GADGET): an accreted or ejected particle is parked far away (no search
 // finds it) and removed at the end of the big step. With adaptive h (its own
 // neighbour levels, built on all positions) every substep evaluates all.
@@ -76,7 +77,7 @@ constexpr double kNoSignal = std::numeric_limits<double>::max();
 // The substep grid's cells are (1 + kMargin) supports wide: wider cells mean
 // more candidates per search, a narrower margin more rebuilds (measured in
 // docs/performance.md).
-constexpr double kMargin = 0.25;
+constexpr double kMargin = 0.3;
 // Where a particle removed within a big step waits for its removal: no search
 // from a real particle reaches it.
 constexpr double kGone = 1e30;
@@ -276,9 +277,11 @@ void Simulation::rebuild_substep_grid(std::uint64_t now, double tick_dt) {
   const double support = hydro_.support_radius();
   grid_.build(p, support, domain_, b.any_gone ? &live_list : nullptr, kMargin * support, &bounds);
   std::copy(count, count + kLevels, b.count);
-  for (int L = 0; L < kLevels; ++L) b.speed[L] = std::sqrt(fastest[L]);
+  for (int L = 0; L < kLevels; ++L) {
+    b.speed[L] = std::sqrt(fastest[L]);
+    b.binned[L] = now;
+  }
   b.shifted = 0;
-  b.built = now;
   ++b.rebuilds;
   // The new grid's cells need no clearing of their marks (next_stamp).
   b.cell_mark.resize(grid_.cell_count(), 0);
@@ -307,7 +310,7 @@ double Simulation::substep_displacement_bound(std::uint64_t now, double tick_dt)
     if (b.count[L] == 0) continue;
     // The current level-L steps started at the last multiple of 2^L before now.
     const std::uint64_t start = now == 0 ? 0 : ((now - 1) >> L) << L;
-    const std::uint64_t from = std::max(start, b.built);
+    const std::uint64_t from = std::max(start, b.binned[L]);
     if (now > from) d = std::max(d, b.speed[L] * static_cast<double>(now - from) * tick_dt);
   }
   return b.shifted + d;
@@ -575,7 +578,6 @@ double Simulation::step_block(double t_stop) {
       if (dd_) next = dd_->next_substep(next, p, b.touched);  // with the last substep's signals (block_domains.cpp)
       now = std::min(next, kTicks);
       if (!local) drift_to(now, tick_dt, nullptr);
-      else if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
       // A step ends at `now` only where its end has as many trailing zero bits:
       // the bytes tested first (a word at a time), the ticks (16 bytes a
       // particle) only then.
@@ -643,6 +645,29 @@ double Simulation::step_block(double t_stop) {
           parallel_filter(p.size(), [&](std::size_t i) { return p.tick_start[i] + p.tick_length[i] == now; }, ending);
         }
       }
+      if (local) {
+        // The particles whose step ends are binned where they are now (their
+        // forces and closing kick do not move them), before the searches:
+        // every step of a level ending now ends now, so those levels count no
+        // displacement, and their speeds only from the steps they start.
+        // (Not at the big step's end: the next one starts with a build.)
+        if (now < kTicks) {
+          bool full = false;
+          for (std::size_t k = 0; k < ending.size() && !full; ++k) {
+            const std::size_t i = ending[k];
+            full = !grid_.rebin(i, p.x[i], p.y[i], p.z[i]);
+          }
+          if (full) {
+            rebuild_substep_grid(now, tick_dt);
+          } else {
+            for (int L = 0; L <= std::min(static_cast<int>(std::countr_zero(now)), kLevels - 1); ++L) {
+              b.binned[L] = now;
+              b.speed[L] = 0;
+            }
+          }
+        }
+        if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
+      }
       injected.clear();
       woken.clear();
       auto inject = [&] {
@@ -689,9 +714,8 @@ double Simulation::step_block(double t_stop) {
       // ending ones.
       const std::vector<std::size_t>* touched = nullptr;
       if (local) {
-        // Each particle's cell, found by its owner: where it is now, until it
-        // is rebinned at the end of this substep (its forces and closing kick
-        // do not move it, and the grid stands until then).
+        // Each particle's cell, found by its owner: where it is now (its
+        // forces and closing kick do not move it).
         {
           const OwnedByIndex owned(ending, p.size());
           cell_now.resize(ending.size());
@@ -789,8 +813,7 @@ double Simulation::step_block(double t_stop) {
       // each on its owner, with the level bookkeeping: the particle leaves
       // its old level's count and joins its new one, whose speed bound it may
       // raise (each thread's tallies, integers and maxima: exact in any
-      // order), and it is binned where it is now (the rebin below; where its
-      // cell is full, the grid's rebuild bins every particle).
+      // order); it was binned where it is at the substep's start.
       struct Tally {
         std::uint64_t floored = 0;
         std::int64_t count[kLevels] = {};
@@ -820,13 +843,11 @@ double Simulation::step_block(double t_stop) {
       });
       team.use_for_all(p.size());
       if (now < kTicks && local) {
-        // A particle starting a step is binned where it is now (its
-        // displacement counts from here); a full cell means a new grid.
+        // A woken particle starting a step is binned where it is now (its
+        // displacement counts from here; the others were binned at the
+        // substep's start); a full cell means a new grid.
         bool full = false;
-        for (std::size_t k = 0; k < ending.size(); ++k) {
-          const std::size_t i = ending[k];
-          full |= !grid_.rebin(i, cell_now[k], p.x[i], p.y[i], p.z[i]);
-        }
+        for (std::size_t i : woken) full |= !grid_.rebin(i, p.x[i], p.y[i], p.z[i]);
         if (full) rebuild_substep_grid(now, tick_dt);
       }
     }

@@ -165,9 +165,9 @@ struct SubstepState {
   std::vector<signed char> level;  // log2 of the step length it is counted at, -1: none
   std::vector<signed char> end_zeros;  // trailing zero bits of its step's end tick, -1: gone
   std::uint64_t count[31] = {};    // particles per level
-  double speed[31] = {};           // largest |vh| on each level since the grid was built
+  double speed[31] = {};           // largest |vh| on each level since it was last binned
   double shifted = 0;              // largest distance from where the grid binned it a wake-up left
-  std::uint64_t built = 0;         // tick of the grid build
+  std::uint64_t binned[31] = {};   // tick each level was last binned (the grid build, or its rebin)
   bool any_gone = false;
   std::vector<std::uint32_t> cell_mark;
   std::uint32_t mark = 0;
