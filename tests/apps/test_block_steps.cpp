@@ -58,9 +58,8 @@ SteppingRun run(const std::string& stepping, int ulps) {
   std::filesystem::remove_all(dir);
   return r;
 }
-}  // namespace
 
-// The mean of three realisations of STEPPING (the profiles summed bin by bin).
+// The mean of three realisations of STEPPING (the profiles averaged bin by bin).
 SteppingRun mean_run(const std::string& stepping) {
   SteppingRun m;
   for (int ulps : {-1, 0, 1}) {
@@ -76,6 +75,7 @@ SteppingRun mean_run(const std::string& stepping) {
   }
   return m;
 }
+}  // namespace
 
 TEST(BlockSteps, AgreeWithGlobalSteppingOnTheDefaultScene) {
   const SteppingRun g = mean_run("global"), b = mean_run("block");

@@ -364,9 +364,10 @@ Apart apart(const fs::path& a, const fs::path& b) {
 // moved positions by 9e-14 to 2e-10, the one-ulp runs by 1e-11 to 1.3e-9, the
 // domain runs by 2.6e-12 (2 and 3 processes). Every discrete outcome must be
 // the single process's: which particles exist (ids, order), the injected,
-// accreted and ejected counts and the wake-ups at every diagnostics row. Tried: with the limiter's signals not returned to their
-// owners, 3 wake-ups instead of 5 and positions 0.08 apart at t = 2; with the
-// ghosts' densities not refreshed, the run ends on a NaN at t = 0.75.
+// accreted and ejected counts and the wake-ups at every diagnostics row.
+// Tried: with the limiter's signals not returned to their owners, 3 wake-ups
+// instead of 5 and positions 0.08 apart at t = 2; with the ghosts' densities
+// not refreshed, the run ends on a NaN at t = 0.75.
 // The 2-process run checkpoints at t = 0.75 and 1.5, and its t = 1.5
 // checkpoint (the particles gathered in the single-process order) resumed on
 // 3 processes is held to the same bounds: the resumed run is the 2-process
