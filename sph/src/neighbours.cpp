@@ -174,14 +174,20 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   team_for(n, [&](std::size_t k) { cof[k] = static_cast<std::uint32_t>(cell_index(p, index(k))); });
   cell_start_.assign(ncell + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++cell_start_[cof[i] + 1];
-  if (spare)
-    for (std::size_t c = 1; c <= ncell; ++c) cell_start_[c] += 2 + cell_start_[c] / 2;
-  for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+  // Each cell's start and (empty) end in one pass over the cells, whose count
+  // can be tens of times the particles' (a thin disc in a tall box).
+  cell_end_.resize(ncell);
+  std::size_t at = 0;
+  for (std::size_t c = 0; c < ncell; ++c) {
+    const std::size_t count = cell_start_[c + 1];
+    cell_end_[c] = at;
+    at += spare ? count + 2 + count / 2 : count;
+    cell_start_[c + 1] = at;
+  }
   // Not cleared: every slot before a cell's end is written below, and the
   // spare room, and the slot and cell of a particle not binned, are never
   // read (rebin takes binned particles).
   order_.resize(cell_start_[ncell]);
-  cell_end_.assign(cell_start_.begin(), cell_start_.end() - 1);
   if (!spare) {
     if (!keep_binned_) {
       for (std::size_t k = 0; k < n; ++k) order_[cell_end_[cof[k]]++] = index(k);
@@ -200,6 +206,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   slot_.resize(top);
   cell_of_.resize(top);
   size_binned();
+  mark_spare_room();
   // Each particle's slot and cell as it is placed (the same as a pass over
   // the cells after it).
   for (std::size_t k = 0; k < n; ++k) {
@@ -209,7 +216,6 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
     cell_of_[i] = cof[k];
     bin_copy(s, i, p.x[i], p.y[i], p.z[i]);
   }
-  mark_spare_room(0, ncell);
 }
 
 // The binned copies sized for order_.
@@ -220,13 +226,12 @@ void NeighbourGrid::size_binned() {
   binned_j_.resize(order_.size());
 }
 
-// The spare room of cells [c0, c1) binned infinitely far along x (rebin
-// keeps it so): a test of the binned copies over a row of cells, spare room
-// and all, keeps none of it.
-void NeighbourGrid::mark_spare_room(std::size_t c0, std::size_t c1) {
-  for (std::size_t c = c0; c < c1; ++c)
-    for (std::size_t s = cell_end_[c]; s < cell_start_[c + 1]; ++s) binned_x_[s] = HUGE_VALF;
-}
+// Every slot binned infinitely far along x, before the particles' slots are
+// written: the spare room stays so (rebin keeps it), and a test of the binned
+// copies over a row of cells, spare room and all, keeps none of it. One fill,
+// not a loop per cell: a grid may have tens of times more cells than
+// particles.
+void NeighbourGrid::mark_spare_room() { std::fill(binned_x_.begin(), binned_x_.end(), HUGE_VALF); }
 
 // The counting sort of build() by a team, in the order of the serial one:
 // thread t counts its static share of the particles per cell; the cells are
@@ -309,6 +314,7 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
   }
   slot_.assign(top, 0);
   cell_of_.assign(top, 0);
+  mark_spare_room();
 #pragma omp parallel for schedule(static) num_threads(static_cast<int>(threads))
   for (std::size_t c = 0; c < ncell; ++c)
     for (std::size_t s = cell_start_[c]; s < cell_end_[c]; ++s) {
@@ -317,7 +323,6 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
       cell_of_[i] = static_cast<std::uint32_t>(c);
       bin_copy(s, i, p.x[i], p.y[i], p.z[i]);
     }
-  mark_spare_room(0, ncell);
 }
 
 // A slot for one more particle in full cell c: the nearest cell after it

@@ -242,7 +242,7 @@ class NeighbourGrid {
   // build()'s counting sort on a team of `threads` (the serial one's order).
   void sort_on_team(const Particles& p, const std::vector<std::size_t>* subset, std::size_t ncell,
                     std::size_t threads);
-  void mark_spare_room(std::size_t c0, std::size_t c1);
+  void mark_spare_room();
 
   double radius_ = 0, radius_sq_ = 0, margin_ = 0;
   double slack_ = 0;  // how far beyond its radius a search reaches (margin_ or less, set_moved)
