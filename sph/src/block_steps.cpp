@@ -55,6 +55,8 @@
 #include <cstdlib>
 #include <limits>
 #include <numeric>
+#include <cstdio>
+#include <stdexcept>
 
 #include <omp.h>
 
@@ -78,6 +80,9 @@ constexpr double kNoSignal = std::numeric_limits<double>::max();
 // more candidates per search, a narrower margin more rebuilds (measured in
 // docs/performance.md).
 constexpr double kMargin = 0.3;
+// relieve_displacement: the levels past kRelieveFrom margins are moved to
+// their cells (measured in docs/performance.md).
+constexpr double kRelieveFrom = 0.5;
 // Where a particle removed within a big step waits for its removal: no search
 // from a real particle reaches it.
 constexpr double kGone = 1e30;
@@ -316,6 +321,74 @@ double Simulation::substep_displacement_bound(std::uint64_t now, double tick_dt)
   return b.shifted + d;
 }
 
+// Where the bound has passed the margin: the levels that moved furthest
+// (more than kRelieveFrom margins) have their particles evaluated at `now`
+// and moved to their cells, in place of a build (a pass over every particle
+// and every cell; a grid may have tens of times more cells than particles).
+// The others then count at most kRelieveFrom margins each. A build where a
+// wake-up moved a particle that far (the bound's `shifted`, which only a
+// build clears), or where a cell is full.
+void Simulation::relieve_displacement(std::uint64_t now, double tick_dt, double margin) {
+  auto& p = p_;
+  SubstepState& b = sub_;
+  const std::size_t n = p.size();
+  bool far[kLevels] = {};
+  for (int L = 0; L < kLevels; ++L) {
+    if (b.count[L] == 0) continue;
+    const std::uint64_t start = now == 0 ? 0 : ((now - 1) >> L) << L;  // as in substep_displacement_bound
+    const std::uint64_t from = std::max(start, b.binned[L]);
+    far[L] = now > from && b.speed[L] * static_cast<double>(now - from) * tick_dt > kRelieveFrom * margin;
+  }
+  if (b.shifted > kRelieveFrom * margin) {
+    rebuild_substep_grid(now, tick_dt);
+    return;
+  }
+  const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
+  // (Gone particles are on no level.)
+  std::vector<std::size_t>& moved_now = b.relieved;
+  parallel_filter(n, [&](std::size_t i) { return b.level[i] >= 0 && far[b.level[i]]; }, moved_now);
+  particle_drifts_ += moved_now.size();
+  team_for(moved_now.size(), [&](std::size_t k) { drift_one(moved_now[k], now, tick_dt, periodic); }, 0, team_from());
+  for (std::size_t i : moved_now)
+    if (!grid_.rebin(i, p.x[i], p.y[i], p.z[i])) {
+      rebuild_substep_grid(now, tick_dt);
+      return;
+    }
+  for (int L = 0; L < kLevels; ++L)
+    if (far[L]) b.binned[L] = now;
+  ++b.level_rebins;
+  if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
+}
+
+// Every live particle's position at `now` (x0 + t vh, whether or not it was
+// evaluated) within the displacement bound of where the grid binned it (the
+// rounding of the binned copy allowed); std::logic_error naming the first
+// that is not. O(N): for tests (SPHDISC_CHECK_SUBSTEP_BOUND).
+void Simulation::check_substep_bound(std::uint64_t now, double tick_dt) const {
+  const auto& p = p_;
+  const SubstepState& b = sub_;
+  const double bound = substep_displacement_bound(now, tick_dt) + grid_.binned_rounding();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (b.gone[i]) continue;
+    const double t = static_cast<double>(now - p.tick_start[i]) * tick_dt;
+    double r[3];
+    grid_.binned_position(i, r);
+    double e[3] = {b.x0[i] + t * p.vhx[i] - r[0], b.y0[i] + t * p.vhy[i] - r[1], b.z0[i] + t * p.vhz[i] - r[2]};
+    for (int k = 0; k < 3; ++k)
+      if (domain_.periodic[k]) {  // the minimum image, as moved() takes it
+        const double len = domain_.box_max[k] - domain_.box_min[k];
+        e[k] -= len * std::round(e[k] / len);
+      }
+    const double d = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    if (!(d <= bound * (1 + 1e-12))) {
+      char what[160];
+      std::snprintf(what, sizeof what, "block substep at tick %llu: particle %zu is %.6g from where the grid binned it, "
+                    "beyond the bound %.6g", static_cast<unsigned long long>(now), i, d, bound);
+      throw std::logic_error(what);
+    }
+  }
+}
+
 void Simulation::predict_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic, bool drift) {
   auto& p = p_;
   if (drift) drift_one(i, now, tick_dt, periodic);
@@ -510,6 +583,9 @@ double Simulation::step_block(double t_stop) {
   const HydroConfig& hc = hydro_.config();
   const int rings = hc.physical_viscosity && !hc.viscous_split ? 2 : 1;
   const double margin = kMargin * hydro_.support_radius();
+  // SPHDISC_CHECK_SUBSTEP_BOUND=1: every substep checks that no particle is
+  // further from where the grid binned it than the searches reach (tests).
+  const bool check_bound = local && std::getenv("SPHDISC_CHECK_SUBSTEP_BOUND") != nullptr;
   const bool central = scene_.frame != Frame::kNone;
   const double r_acc2 = scene_.accretion_radius() * scene_.accretion_radius();
   const double r_out2 = scene_.outer_radius * scene_.outer_radius;
@@ -666,7 +742,7 @@ double Simulation::step_block(double t_stop) {
             }
           }
         }
-        if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
+        if (substep_displacement_bound(now, tick_dt) > margin) relieve_displacement(now, tick_dt, margin);
       }
       injected.clear();
       woken.clear();
@@ -807,6 +883,7 @@ double Simulation::step_block(double t_stop) {
       // of the margin for the rounding of the bound and of the positions), not
       // the whole margin: fewer candidates, the same pairs.
       if (local) grid_.set_moved(substep_displacement_bound(now, tick_dt) * (1 + 1e-6) + 1e-6 * margin);
+      if (check_bound) check_substep_bound(now, tick_dt);
       if (dd_) import_ghosts(now, tick_dt, rings);
       compute_forces(ending);
       // Close the ending steps with the new forces and open the next ones,

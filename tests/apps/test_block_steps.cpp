@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "common/scratch.hpp"
@@ -14,6 +15,7 @@
 #include "sphdisc/observe/structure.hpp"
 #include "sphdisc/output.hpp"
 #include "sphdisc/scene.hpp"
+#include "sphdisc/simulation.hpp"
 
 using namespace sphdisc;
 
@@ -103,4 +105,30 @@ TEST(BlockSteps, AgreeWithGlobalSteppingOnTheDefaultScene) {
   EXPECT_NEAR(b.accreted / g.accreted, 1.0, 0.15);
   EXPECT_NEAR(b.structure.r_mean / g.structure.r_mean, 1.0, 0.02);
   EXPECT_LT(l1, 0.2);
+}
+
+// The searches of a block substep are exact only if no particle is further
+// from where the grid binned it than the displacement bound the searches
+// reach (block_steps.cpp): SPHDISC_CHECK_SUBSTEP_BOUND makes every substep
+// check each live particle's position x0 + t vh against it. The default scene
+// (injection, wake-ups, accretion, grid builds) and the paper's inviscid model
+// at h = 0.005 (whose far levels are moved to their cells in place of builds)
+// must both pass, through every path that bins a particle: the build, the
+// particles due at their substep's start, the woken at its end, the levels
+// moved. Tried: with the moved levels not drifted to `now` first, or with
+// every level's bound zeroed at the substep's start, it throws.
+TEST(BlockSteps, NoParticleOutrunsTheSubstepGridsDisplacementBound) {
+  ASSERT_EQ(setenv("SPHDISC_CHECK_SUBSTEP_BOUND", "1", 1), 0);
+  const std::string dir = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/";
+  for (const auto& [scene, end] : {std::pair<std::string, double>{"default.toml", 4.0},
+                                   {"lanzafame2003-inviscid.toml", 2.0}}) {
+    Simulation sim(load_scene(dir + scene, {"time.stepping=\"block\""}));
+    EXPECT_NO_THROW(sim.advance_to(end)) << scene;
+    std::printf("%s to t = %g: %llu grid builds, %llu level moves in substeps\n", scene.c_str(), end,
+                static_cast<unsigned long long>(sim.substep_grid_builds()),
+                static_cast<unsigned long long>(sim.substep_level_rebins()));
+    EXPECT_GT(sim.substep_grid_builds(), 10u) << scene;
+    EXPECT_GT(sim.substep_level_rebins(), 10u) << scene;
+  }
+  unsetenv("SPHDISC_CHECK_SUBSTEP_BOUND");
 }
