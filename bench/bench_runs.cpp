@@ -88,7 +88,6 @@ void run_scene(benchmark::State& st, const Scene& scene, const Particles* initia
     st.counters["updates"] = updates;
     st.counters["drifts"] = static_cast<double>(sim.particle_drifts() - d0);
     st.counters["grid_builds"] = static_cast<double>(sim.substep_grid_builds());
-    st.counters["level_rebins"] = static_cast<double>(sim.substep_level_rebins());
     st.counters["team_steps"] = static_cast<double>(sim.team_choice().held_steps());
     st.counters["chosen_steps"] = static_cast<double>(sim.team_choice().steps());
     // Kept pair lists (fixed h, global steps): their builds, and the

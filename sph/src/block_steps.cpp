@@ -80,9 +80,6 @@ constexpr double kNoSignal = std::numeric_limits<double>::max();
 // more candidates per search, a narrower margin more rebuilds (measured in
 // docs/performance.md).
 constexpr double kMargin = 0.3;
-// relieve_displacement: the levels past kRelieveFrom margins are moved to
-// their cells (measured in docs/performance.md).
-constexpr double kRelieveFrom = 0.5;
 // Where a particle removed within a big step waits for its removal: no search
 // from a real particle reaches it.
 constexpr double kGone = 1e30;
@@ -319,45 +316,6 @@ double Simulation::substep_displacement_bound(std::uint64_t now, double tick_dt)
     if (now > from) d = std::max(d, b.speed[L] * static_cast<double>(now - from) * tick_dt);
   }
   return b.shifted + d;
-}
-
-// Where the bound has passed the margin: the levels that moved furthest
-// (more than kRelieveFrom margins) have their particles evaluated at `now`
-// and moved to their cells, in place of a build (a pass over every particle
-// and every cell; a grid may have tens of times more cells than particles).
-// The others then count at most kRelieveFrom margins each. A build where a
-// wake-up moved a particle that far (the bound's `shifted`, which only a
-// build clears), or where a cell is full.
-void Simulation::relieve_displacement(std::uint64_t now, double tick_dt, double margin) {
-  auto& p = p_;
-  SubstepState& b = sub_;
-  const std::size_t n = p.size();
-  bool far[kLevels] = {};
-  for (int L = 0; L < kLevels; ++L) {
-    if (b.count[L] == 0) continue;
-    const std::uint64_t start = now == 0 ? 0 : ((now - 1) >> L) << L;  // as in substep_displacement_bound
-    const std::uint64_t from = std::max(start, b.binned[L]);
-    far[L] = now > from && b.speed[L] * static_cast<double>(now - from) * tick_dt > kRelieveFrom * margin;
-  }
-  if (b.shifted > kRelieveFrom * margin) {
-    rebuild_substep_grid(now, tick_dt);
-    return;
-  }
-  const bool periodic = domain_.periodic[0] || domain_.periodic[1] || domain_.periodic[2];
-  // (Gone particles are on no level.)
-  std::vector<std::size_t>& moved_now = b.relieved;
-  parallel_filter(n, [&](std::size_t i) { return b.level[i] >= 0 && far[b.level[i]]; }, moved_now);
-  particle_drifts_ += moved_now.size();
-  team_for(moved_now.size(), [&](std::size_t k) { drift_one(moved_now[k], now, tick_dt, periodic); }, 0, team_from());
-  for (std::size_t i : moved_now)
-    if (!grid_.rebin(i, p.x[i], p.y[i], p.z[i])) {
-      rebuild_substep_grid(now, tick_dt);
-      return;
-    }
-  for (int L = 0; L < kLevels; ++L)
-    if (far[L]) b.binned[L] = now;
-  ++b.level_rebins;
-  if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
 }
 
 // Every live particle's position at `now` (x0 + t vh, whether or not it was
@@ -742,7 +700,7 @@ double Simulation::step_block(double t_stop) {
             }
           }
         }
-        if (substep_displacement_bound(now, tick_dt) > margin) relieve_displacement(now, tick_dt, margin);
+        if (substep_displacement_bound(now, tick_dt) > margin) rebuild_substep_grid(now, tick_dt);
       }
       injected.clear();
       woken.clear();

@@ -111,12 +111,13 @@ TEST(BlockSteps, AgreeWithGlobalSteppingOnTheDefaultScene) {
 // from where the grid binned it than the displacement bound the searches
 // reach (block_steps.cpp): SPHDISC_CHECK_SUBSTEP_BOUND makes every substep
 // check each live particle's position x0 + t vh against it. The default scene
-// (injection, wake-ups, accretion, grid builds) and the paper's inviscid model
-// at h = 0.005 (whose far levels are moved to their cells in place of builds)
+// (injection, wake-ups, accretion) and the paper's inviscid model at h = 0.005
 // must both pass, through every path that bins a particle: the build, the
-// particles due at their substep's start, the woken at its end, the levels
-// moved. Tried: with the moved levels not drifted to `now` first, or with
-// every level's bound zeroed at the substep's start, it throws.
+// particles due at their substep's start, the woken at its end. Tried: with
+// every level's bound zeroed at the substep's start (not only those ending),
+// or with the particles due not binned there, it throws. (The woken need not
+// be binned again for the bound to hold: what a wake-up moved a particle is
+// counted in the bound until the next build.)
 TEST(BlockSteps, NoParticleOutrunsTheSubstepGridsDisplacementBound) {
   ASSERT_EQ(setenv("SPHDISC_CHECK_SUBSTEP_BOUND", "1", 1), 0);
   const std::string dir = std::string(SPHDISC_SOURCE_DIR) + "/data/scenes/";
@@ -124,11 +125,9 @@ TEST(BlockSteps, NoParticleOutrunsTheSubstepGridsDisplacementBound) {
                                    {"lanzafame2003-inviscid.toml", 2.0}}) {
     Simulation sim(load_scene(dir + scene, {"time.stepping=\"block\""}));
     EXPECT_NO_THROW(sim.advance_to(end)) << scene;
-    std::printf("%s to t = %g: %llu grid builds, %llu level moves in substeps\n", scene.c_str(), end,
-                static_cast<unsigned long long>(sim.substep_grid_builds()),
-                static_cast<unsigned long long>(sim.substep_level_rebins()));
+    std::printf("%s to t = %g: %llu grid builds in substeps\n", scene.c_str(), end,
+                static_cast<unsigned long long>(sim.substep_grid_builds()));
     EXPECT_GT(sim.substep_grid_builds(), 10u) << scene;
-    EXPECT_GT(sim.substep_level_rebins(), 10u) << scene;
   }
   unsetenv("SPHDISC_CHECK_SUBSTEP_BOUND");
 }

@@ -178,8 +178,6 @@ struct SubstepState {
   std::vector<std::size_t> cells, touched, injector_cells;
   std::vector<std::size_t> live;  // the grid build's particles, where some are gone
   std::uint64_t rebuilds = 0;      // grid builds within big steps, since the Simulation was made
-  std::uint64_t level_rebins = 0;  // levels moved to their cells in place of a build (relieve_displacement)
-  std::vector<std::size_t> relieved;  // the particles relieve_displacement moves
   TeamChoice team_choice;
 };
 
@@ -237,7 +235,6 @@ class Simulation {
   // Block steps: neighbour grids built inside big steps (the first substep's
   // included), for throughput figures.
   std::uint64_t substep_grid_builds() const { return sub_.rebuilds; }
-  std::uint64_t substep_level_rebins() const { return sub_.level_rebins; }
   // Block steps of a small run on several threads: the big steps that chose
   // between a held team and one thread, and those that held the team.
   const TeamChoice& team_choice() const { return sub_.team_choice; }
@@ -279,7 +276,6 @@ class Simulation {
   void drift_to(std::uint64_t now, double tick_dt, const std::vector<std::size_t>* which);
   void drift_one(std::size_t i, std::uint64_t now, double tick_dt, bool periodic);
   void rebuild_substep_grid(std::uint64_t now, double tick_dt);
-  void relieve_displacement(std::uint64_t now, double tick_dt, double margin);
   void check_substep_bound(std::uint64_t now, double tick_dt) const;
   double substep_displacement_bound(std::uint64_t now, double tick_dt) const;
   void inject_block(std::uint64_t now, double tick_dt, std::vector<std::size_t>& injected);
