@@ -52,10 +52,10 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <numeric>
-#include <cstdio>
 #include <stdexcept>
 
 #include <omp.h>
