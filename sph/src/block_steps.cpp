@@ -878,9 +878,11 @@ double Simulation::step_block(double t_stop) {
       });
       team.use_for_all(p.size());
       if (now < kTicks && local) {
-        // A woken particle starting a step is binned where it is now (its
-        // displacement counts from here; the others were binned at the
-        // substep's start); a full cell means a new grid.
+        // A woken particle starting a step is moved to the cell it is in now,
+        // so that the grid's cells stay those of the positions (the others
+        // were binned at the substep's start). The bound does not need it:
+        // what the wake-up moved the particle stays in `shifted` until the
+        // next build. A full cell means a new grid.
         bool full = false;
         for (std::size_t i : woken) full |= !grid_.rebin(i, p.x[i], p.y[i], p.z[i]);
         if (full) rebuild_substep_grid(now, tick_dt);
