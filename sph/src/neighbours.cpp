@@ -38,7 +38,28 @@ void* allocate_pair_storage(std::size_t bytes) {
 
 void free_pair_storage(void* p) noexcept { std::free(p); }
 
+void PairBuffer::grow(std::size_t need) {
+  const std::size_t n = std::max(2 * j.size(), need + 1024);
+  auto regrow = [&](auto& v, bool keep) {
+    std::remove_reference_t<decltype(v)> w;
+    w.resize(n);  // default-initialised (PairStorage): no page touched
+    if (keep) std::copy(v.data(), v.data() + used, w.data());
+    v.swap(w);
+  };
+  regrow(j, true);
+  regrow(r2, true);
+  for (auto* v : {&dx, &dy, &dz}) regrow(*v, any_separations);
+}
+
 namespace {
+// The spare room of a cell of `count` particles in a grid built with a
+// margin. Between builds a cell's particles move out about as often as others
+// move in (the bound keeps every move under a third of a cell), and a full
+// cell borrows a slot from the cells after it (make_room), so a slot and a
+// thirty-second suffice; every spare slot inside a row costs the searches a
+// test. Measured in docs/performance.md against 2 + count / 2.
+std::size_t spare_room(std::size_t count) { return 1 + count / 32; }
+
 // Cell width >= `radius` (the width asked for). Keep the number of cells bounded by ~4N + 1e5 so a
 // few far-flung particles cannot blow up memory: wider cells stay correct.
 double cell_width(const double lo[3], const double hi[3], std::size_t n, double radius, const Domain& d) {
@@ -181,7 +202,7 @@ void NeighbourGrid::build(const Particles& p, double radius, const Domain& d,
   for (std::size_t c = 0; c < ncell; ++c) {
     const std::size_t count = cell_start_[c + 1];
     cell_end_[c] = at;
-    at += spare ? count + 2 + count / 2 : count;
+    at += spare ? count + spare_room(count) : count;
     cell_start_[c + 1] = at;
   }
   // Not cleared: every slot before a cell's end is written below, and the
@@ -278,7 +299,7 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
       std::size_t total = 0;
       for (std::size_t u = 0; u < T; ++u) total += cnt[u * ncell + c];
       cell_end_[c] = total;
-      room += spare ? total + 2 + total / 2 : total;
+      room += spare ? total + spare_room(total) : total;
     }
     blk[t + 1] = room;
 #pragma omp barrier
@@ -294,7 +315,7 @@ void NeighbourGrid::sort_on_team(const Particles& p, const std::vector<std::size
         slot += m;
       }
       cell_end_[c] = at + total;
-      at += spare ? total + 2 + total / 2 : total;
+      at += spare ? total + spare_room(total) : total;
     }
     if (t + 1 == T) cell_start_[ncell] = at;
 #pragma omp barrier

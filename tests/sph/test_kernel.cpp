@@ -213,12 +213,13 @@ TEST(NeighbourGrid, ExactWithinItsMargin) {
 }
 
 // A rebin into a full cell takes a slot from the nearest cell after it with room, each full
-// cell between moving along by one. 150 particles are moved into one cell of a grid
-// with a margin (far beyond its spare room of 2 + count / 2), one by one, each to a
-// different place in it: every rebin succeeds while the cells after it have room, every
-// cell's slots then hold exactly the particles whose cell_of it is, and the searches equal
-// brute force. Into the last cell, which has no cell after it, rebins are refused once its
-// room is used up, and a refused rebin changes nothing.
+// cell between moving along by one. 50 particles are moved into one cell of a grid
+// with a margin (far beyond its spare room of 1 + count / 32, within the slot each of the
+// 64 cells after it gives), one by one, each to a different place in it: every rebin
+// succeeds while the cells after it have room, every cell's slots then hold exactly the
+// particles whose cell_of it is, and the searches equal brute force. Into the last cell,
+// which has no cell after it, rebins are refused once its room is used up, and a refused
+// rebin changes nothing.
 TEST(NeighbourGrid, RebinIntoAFullCellTakesRoomFromTheCellsAfter) {
   for (const bool last : {false, true}) {
     Domain d;
@@ -235,7 +236,7 @@ TEST(NeighbourGrid, RebinIntoAFullCellTakesRoomFromTheCellsAfter) {
     const std::size_t room = g.cell_begin(target + 1) - g.cell_begin(target);
     std::uniform_real_distribution<double> jitter(-0.02, 0.02);
     std::size_t moved = 0, refused = 0;
-    for (std::size_t i = 0; i < p.size() && moved < 150; ++i) {
+    for (std::size_t i = 0; i < p.size() && moved < 50; ++i) {
       if (g.cell_of(i) == target) continue;
       double x = 0, y = 0, z = 0;
       do {
@@ -261,8 +262,8 @@ TEST(NeighbourGrid, RebinIntoAFullCellTakesRoomFromTheCellsAfter) {
       EXPECT_EQ(g.cell_end(target) - g.cell_begin(target), room);
     } else {
       EXPECT_EQ(refused, 0u);
-      EXPECT_EQ(moved, 150u);
-      EXPECT_GT(g.cell_end(target) - g.cell_begin(target), room + 100);
+      EXPECT_EQ(moved, 50u);
+      EXPECT_GT(g.cell_end(target) - g.cell_begin(target), room + 40);
     }
     std::vector<std::size_t> slot_cell(p.size(), g.cell_count());
     for (std::size_t c = 0; c < g.cell_count(); ++c) {
@@ -395,7 +396,7 @@ TEST(NeighbourGrid, CellOfIsTheCellWhoseSlotsHoldTheParticle) {
 // The counting sort on a team (grids of thousands of particles) against the definition of
 // the serial one: every particle in the cell that holds it, the cells in index order with
 // each cell's particles in ascending index (a stable sort), each cell's room (its count, and
-// with a margin its spare room 2 + count / 2); and bit for bit the grid of one thread, with
+// with a margin its spare room 1 + count / 32); and bit for bit the grid of one thread, with
 // 2 and 3 threads, for all particles, a subset and a margin (then also after the same moves
 // into other cells).
 TEST(NeighbourGrid, SortOnATeamIsTheStableSerialSort) {
@@ -436,7 +437,7 @@ TEST(NeighbourGrid, SortOnATeamIsTheStableSerialSort) {
           g.for_each_cell_around(p.x[i], p.y[i], p.z[i], 0, [&](std::size_t cell) { own = cell; });
           ASSERT_EQ(own, c) << "particle " << i;
         }
-        at += margin > 0 ? count + 2 + count / 2 : count;
+        at += margin > 0 ? count + 1 + count / 32 : count;
       }
       for (std::size_t i : binned) ASSERT_TRUE(seen[i]);
       ASSERT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(binned.size()));

@@ -92,15 +92,16 @@ struct alignas(64) PairBuffer {
   std::vector<double, PairStorage<double>> dx, dy, dz, r2;
   std::size_t used = 0;
   bool separations = true;  // whether the last pairs written hold dx, dy, dz
+  bool any_separations = false;  // whether any pairs written held them
   void ensure(std::size_t more) {
-    if (used + more <= j.size()) return;
-    const std::size_t n = std::max(2 * j.size(), used + more + 1024);
-    j.resize(n);
-    dx.resize(n);
-    dy.resize(n);
-    dz.resize(n);
-    r2.resize(n);
+    if (used + more > j.size()) grow(used + more);
   }
+  // Room for `need` pairs, the filled part kept. Only the filled part is
+  // copied, and dx, dy, dz only where some pairs held them: the pages beyond
+  // are first touched when written, so a buffer's first growth to a whole
+  // run's pairs costs its neighbours' pages once, not every doubling's
+  // copy of every array (the kernel zeroes each page it hands out).
+  void grow(std::size_t need);
 };
 
 // The box and particle count a grid's cells are laid out from: by default
@@ -531,6 +532,7 @@ template <bool MinImage, bool Separations>
 inline void NeighbourGrid::compact_cells(const Particles& p, std::size_t first, int m, double xi, double yi,
                                          double zi, std::size_t i, double r2max, PairBuffer& out) const {
   out.ensure(cell_start_[first + m] - cell_start_[first]);  // spare room included: an upper bound
+  if constexpr (Separations) out.any_separations = true;
   std::size_t n = out.used;
   std::uint32_t* oj = out.j.data();
   double *ox = out.dx.data(), *oy = out.dy.data(), *oz = out.dz.data(), *o2 = out.r2.data();
