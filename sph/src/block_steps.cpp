@@ -79,7 +79,7 @@ constexpr double kNoSignal = std::numeric_limits<double>::max();
 // The substep grid's cells are (1 + kMargin) supports wide: wider cells mean
 // more candidates per search, a narrower margin more rebuilds (measured in
 // docs/performance.md).
-constexpr double kMargin = 0.3;
+constexpr double kMargin = 0.5;
 // Where a particle removed within a big step waits for its removal: no search
 // from a real particle reaches it.
 constexpr double kGone = 1e30;
