@@ -564,6 +564,17 @@ double Simulation::step_block(double t_stop) {
     // A shorter power of two stays aligned on the hierarchy.
     if (limiter && p.tick_neighbour[i] > 0 && p.tick_neighbour[i] <= kTicks / kLimiterRatio)
       len = std::min(len, kLimiterRatio * p.tick_neighbour[i]);
+    // A particle with no neighbour at its force time (tick_neighbour 0) has a
+    // Courant limit of its own sound speed alone, and gas on steps as long
+    // as its own sees it only when one of them ends: it could cross into that
+    // gas unseen and take the force of a deep overlap over its whole closing
+    // half kick. Its step is bounded by the time to cross C h at its speed, so
+    // it meets gas at the edge of its support (docs/verification.md,
+    // "Ejections under block steps").
+    if (limiter && p.tick_neighbour[i] == 0) {
+      const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+      if (speed > 0) len = std::min(len, block_length(scene_.courant * p.smoothing_length[i] / speed, tick_dt, now));
+    }
     p.tick_length[i] = len;
     b.end_zeros[i] = static_cast<signed char>(std::countr_zero(now + len));
     b.level[i] = static_cast<signed char>(std::bit_width(len) - 1);

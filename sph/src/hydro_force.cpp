@@ -169,9 +169,10 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
       // where a double minimum stays scalar (for the order of NaN and signed
       // zeros; the lengths are integers, exact either way).
       std::int32_t shortest = std::numeric_limits<std::int32_t>::max();
-      std::int32_t any = 0;
+      std::int32_t any = 0, seen = 0;
       for (std::size_t k = 0; k < m; ++k) {
         const bool ok = tok[k] != 0.0;
+        seen |= ok;
         const double len = glen[k], h_j = kGradH<S> ? gh[k] : h_one;
         const std::int32_t whole = static_cast<std::int32_t>(len);
         // whole where the pair counts, else the largest int32 (whole >= 0):
@@ -182,6 +183,7 @@ SPHDISC_VECTOR_CLONES void listed_pairs(Particles& p, const S& policy, const Hyd
         twake[k] = wake ? 1.0 : 0.0;
         any |= wake;
       }
+      if (seen != 0) lim.seen = true;
       if (shortest < std::numeric_limits<std::int32_t>::max())
         lim.shortest = std::min(lim.shortest, static_cast<std::uint64_t>(shortest));
       if (any != 0)
@@ -249,7 +251,7 @@ void force_pass(Particles& p, const typename S::Search& search, const S& s, Visc
       s.pairs(search, p, i, ci, one_pair);
     }
     if constexpr (Terms::kPressure) {
-      if (c.limiter) p.tick_neighbour[i] = lim.shortest;
+      if (c.limiter) p.tick_neighbour[i] = lim.stored();
       store_forces<Terms::kPhysicalViscosity, Terms::kDissipation>(p, vs, c, i, ci.h, sums, vsig_max);
     } else {
       store_viscous_rates(vs, i, sums);

@@ -43,18 +43,25 @@ struct TermSet {
 // times it, the wake-up's own test, HydroConfig::limiter_tick): the minimum of
 // the pushes then wakes j exactly when the minimum of all would, and the pairs
 // that cannot wake j (nearly all) leave j's dt_signal unread.
+// `seen`: whether i had any neighbour at all, so that a particle alone (no
+// neighbour within its support) is told from one whose neighbours were all
+// just injected (tick_neighbour 0 against the largest value).
 struct LimiterGather {
   double tick = HUGE_VAL, ratio = 4;  // HydroConfig::limiter_tick, limiter_ratio
   std::uint64_t shortest = std::numeric_limits<std::uint64_t>::max();
+  bool seen = false;
   void visit(Particles& p, std::size_t j, double courant_h_j, double v_sig) {
     visit_dt(p, j, courant_h_j / v_sig);
   }
   // The same with dt = C h_j / v_sig already evaluated.
   void visit_dt(Particles& p, std::size_t j, double dt) {
     const std::uint64_t len = p.tick_length[j];
+    seen = true;
     if (len > 0) shortest = std::min(shortest, len);
     if (wakes(static_cast<double>(len), dt)) push(p, j, dt);
   }
+  // What the force pass stores in tick_neighbour: 0 for no neighbour.
+  std::uint64_t stored() const { return seen ? shortest : 0; }
   // Whether a pair step dt wakes a neighbour on a step of `len` ticks.
   bool wakes(double len, double dt) const { return len * tick > ratio * dt; }
   static void push(Particles& p, std::size_t j, double dt) {

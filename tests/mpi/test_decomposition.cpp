@@ -357,12 +357,16 @@ Apart apart(const fs::path& a, const fs::path& b) {
 // input no measurement fixes to its last bit). A domain run is within
 // round-off of one process where it is no further from it than those runs
 // are: at most 10 times the largest of their four differences (a margin
-// over one sample's luck; and the reference within [1e-14, 1e-7]: round-off
-// grown, neither nothing nor dynamics). The differences are set by rare
-// particles whose step level flips, so one perturbation is a poor reference:
+// over one sample's luck; and the reference within [1e-14, 1e-5]: round-off
+// grown, neither nothing nor dynamics, which moves particles by a fair part
+// of h = 0.01, a thousand times the upper end). The differences are set by
+// rare particles whose step flips, so one perturbation is a poor reference:
 // at t = 2 the arrays reordered every 1, 3, 5, 7 or 11 big steps instead of 25
 // moved positions by 9e-14 to 2e-10, the one-ulp runs by 1e-11 to 1.3e-9, the
-// domain runs by 2.6e-12 (2 and 3 processes). Every discrete outcome must be
+// domain runs by 2.6e-12 (2 and 3 processes). With a lone particle's step
+// bounded by C h / |v| (a particle gaining or losing its last neighbour
+// changes its step several-fold) the one-ulp runs moved by 2.3e-9 to 7.6e-7,
+// and the domain runs by 1.6e-9. Every discrete outcome must be
 // the single process's: which particles exist (ids, order), the injected,
 // accreted and ejected counts and the wake-ups at every diagnostics row.
 // Tried: with the limiter's signals not returned to their owners, 3 wake-ups
@@ -399,7 +403,7 @@ TEST(Decomposition, DefaultSceneOnBlockDomainsIsTheSingleProcessRunToRoundOff) {
       ref.v = std::max(ref.v, d.v);
     }
   EXPECT_GT(ref.x, 1e-14);
-  EXPECT_LT(ref.x, 1e-7);
+  EXPECT_LT(ref.x, 1e-5);
   const auto rows = test::read_csv_numbers(one / "diagnostics.csv");
   ASSERT_GT(rows.size(), 10u);
   // Every outcome of the run in OUT against one process's.

@@ -245,3 +245,83 @@ TEST(Limiter, SedovTaylorBlast3D) {
   EXPECT_LT(nl.peak, 0.9 * g.peak);
   EXPECT_LT(nl.radius, g.radius - 0.25 * g.dx);
 }
+
+// ---- A particle alone, meeting gas on long steps ------------------------------
+// A cold slab at rest (a 12^3 lattice of spacing 0.025, p = 1e-4, so its
+// Courant step C h / c_s = 0.75 is cut to max_dt = 0.05), and one particle
+// 3.8 h from the nearest slab particle, with no neighbour, moving into it at
+// v0 = 1 (Mach ~85). Alone, its Courant limit knows only its own sound speed:
+// a step of max_dt carries it 1.7 h, into gas whose particles, on steps as
+// long, see it only when one of theirs ends, and its closing half kick takes
+// the force of that deep overlap. No external force acts, so the total
+// (kinetic and thermal) energy is conserved up to the time-stepping error.
+// The limiter bounds a lone particle's step by C h / |v| (block_steps.cpp),
+// so it meets the gas at the edge of its support, and the energy must be kept
+// within a tenth of the projectile's kinetic energy: the error of a
+// kick-drift-kick step of Courant number C = 0.3 is of order C^2 = 0.09 of
+// the energy a pair exchanges in it, here at most the projectile's. Without
+// the limiter the lone particle crosses in unseen, and the energy must not be
+// kept (the check's other side). The projectile must have been stopped by
+// the gas (its x velocity below half v0 at the end), or nothing was tested.
+namespace {
+
+struct Impact {
+  double energy_0, energy_end;
+  double kinetic_0;      // the projectile's
+  double projectile_vx;  // at the end
+};
+
+Impact run_impact(Stepping st) {
+  const double dx = 0.025;
+  const std::string text =
+      "[gas]\ngamma = 1.4\n"
+      "[sph]\ndimensions = 3\nh = " + std::to_string(1.2 * dx) + "\n"
+      "[physics]\nframe = \"none\"\n"
+      "[boundaries]\nbox_min = [0.0, 0.0, 0.0]\nbox_max = [0.3, 0.3, 0.3]\n"
+      "[initial]\nsetup = \"lattice\"\nspacing = " + std::to_string(dx) + "\ndensity = 1.0\npressure = 1e-4\n"
+      "amplitude = 0.0\n";
+  std::vector<std::string> set = {"time.max_dt=0.05", "time.end=0.25"};
+  for (auto& k : stepping_keys(st)) set.push_back(k);
+  const Scene s = parse_scene(text, "impact (test_limiter)", set);
+  Particles p = make_initial_particles(
+      s, Units::from_binary(s.m1_msun, s.m2_msun, s.separation_cm, s.gamma, s.mean_molecular_weight));
+  EXPECT_EQ(p.size(), 1728u);
+  const std::size_t k = p.append();
+#define SPHDISC_COPY_FIELD(type, name, ...) p.name[k] = p.name[0];
+  SPHDISC_PARTICLE_FIELDS(SPHDISC_COPY_FIELD)
+#undef SPHDISC_COPY_FIELD
+  p.x[k] = -0.1;
+  p.y[k] = p.z[k] = 0.15;
+  p.vx[k] = 1.0;
+  p.id[k] = *std::max_element(p.id.begin(), p.id.end()) + 1;
+  p.order_key[k] = *std::max_element(p.order_key.begin(), p.order_key.end()) + 1;
+  auto energy = [](const Particles& q) {
+    double e = 0;
+    for (std::size_t i = 0; i < q.size(); ++i)
+      e += q.mass[i] * (0.5 * (q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]) + q.internal_energy[i]);
+    return e;
+  };
+  Impact out{energy(p), 0, 0.5 * p.mass[k], 0};
+  const std::uint64_t id = p.id[k];
+  Simulation sim(s, std::move(p));
+  sim.advance_to(s.end_time);
+  const auto& q = sim.particles();
+  out.energy_end = energy(q);
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (q.id[i] == id) out.projectile_vx = q.vx[i];
+  std::printf("impact %-17s: energy %.6g -> %.6g (%+.2e of the projectile's), projectile v_x %.3f, %zu steps, "
+              "%llu particle-updates\n",
+              name(st), out.energy_0, out.energy_end, (out.energy_end - out.energy_0) / out.kinetic_0,
+              out.projectile_vx, sim.steps(), static_cast<unsigned long long>(sim.particle_updates()));
+  return out;
+}
+
+}  // namespace
+
+TEST(Limiter, ALoneParticleMeetsGasOnLongStepsWithoutAKick) {
+  const Impact b = run_impact(Stepping::kBlock), nl = run_impact(Stepping::kBlockNoLimiter);
+  EXPECT_LT(std::abs(b.energy_end - b.energy_0), 0.1 * b.kinetic_0);
+  EXPECT_LT(b.projectile_vx, 0.5);
+  EXPECT_GT(std::abs(nl.energy_end - nl.energy_0), 0.3 * nl.kinetic_0);
+  EXPECT_LT(nl.projectile_vx, 0.5);
+}

@@ -42,7 +42,7 @@ namespace sphdisc {
   X(std::uint64_t, id, "unique particle id", ParticleIDs, 0)                               \
   X(std::uint64_t, tick_start, "block steps: start of the current step, ticks", None, 0)   \
   X(std::uint64_t, tick_length, "block steps: length of the current step, ticks", None, 0)   \
-  X(std::uint64_t, tick_neighbour, "block steps: shortest neighbour step at the last force time, ticks", None, 0) \
+  X(std::uint64_t, tick_neighbour, "block steps: shortest neighbour step at the last force time, ticks (0: no neighbour)", None, 0) \
   X(double, dt_signal, "block steps: shortest Courant step a neighbour's pair signal asked for", None, 0) \
   X(std::uint64_t, order_key, "sort key of the particle's place in the array (kept by every process alike)", None, 0)
 
