@@ -265,7 +265,7 @@ const std::vector<SceneKey> kKeys = {
     choice<&S::block_steps>("time", "stepping", "global", {opt("global", false), opt("block", true)},
                             "global or individual power-of-two time-steps (docs/physics.md); the default scene uses block"),
     boolean<&S::step_limiter>("time", "limiter", true,
-                              "block steps: no step above 4x a neighbour's, and a particle a neighbour's signal reaches is woken (docs/physics.md); false only to show what it prevents"),
+                              "block steps: no step above 4x a neighbour's, a particle a neighbour's signal reaches is woken, and a particle with no neighbour steps at most C h over its speed (docs/physics.md); false only to show what it prevents"),
     boolean<&S::block_domains>("time", "block_domains", false,
                                "block steps under mpirun: each process holds its own domain and imports what each substep reads (fixed h; equal to the 1-process run to round-off, not bit for bit: docs/performance.md)"),
     number<&S::min_dt>("time", "min_dt", 1e-10, closed(0, 1e9), "code", "a step below this stops the run (collapse)"),
