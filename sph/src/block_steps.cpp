@@ -178,21 +178,25 @@ void Simulation::drift_one(std::size_t i, std::uint64_t now, double tick_dt, boo
 }
 
 namespace {
-// An upper bound on |r_now - r_binned| of binned particle i (minimum image
-// along periodic axes), from the grid's single-precision copy of where it
-// was binned and what that copy's rounding can hide.
-double moved(const Particles& p, const NeighbourGrid& g, const Domain& d, std::size_t i) {
+// |(x, y, z) - r_binned| of binned particle i (minimum image along periodic
+// axes), r_binned the grid's single-precision copy of where it was binned.
+double from_binned(const NeighbourGrid& g, const Domain& d, std::size_t i, double x, double y, double z) {
   double r[3];
   g.binned_position(i, r);
-  r[0] = p.x[i] - r[0];
-  r[1] = p.y[i] - r[1];
-  r[2] = p.z[i] - r[2];
+  r[0] = x - r[0];
+  r[1] = y - r[1];
+  r[2] = z - r[2];
   for (int k = 0; k < 3; ++k)
     if (d.periodic[k]) {
       const double len = d.box_max[k] - d.box_min[k];
       r[k] -= len * std::round(r[k] / len);
     }
-  return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) + g.binned_rounding();
+  return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+}
+// An upper bound on |r_now - r_binned| of binned particle i, with what the
+// binned copy's rounding can hide.
+double moved(const Particles& p, const NeighbourGrid& g, const Domain& d, std::size_t i) {
+  return from_binned(g, d, i, p.x[i], p.y[i], p.z[i]) + g.binned_rounding();
 }
 // |v_half|^2: the census keeps each level's largest, and its square root
 // once (the root of the largest is the largest root: sqrt is monotonic and
@@ -329,15 +333,8 @@ void Simulation::check_substep_bound(std::uint64_t now, double tick_dt) const {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (b.gone[i]) continue;
     const double t = static_cast<double>(now - p.tick_start[i]) * tick_dt;
-    double r[3];
-    grid_.binned_position(i, r);
-    double e[3] = {b.x0[i] + t * p.vhx[i] - r[0], b.y0[i] + t * p.vhy[i] - r[1], b.z0[i] + t * p.vhz[i] - r[2]};
-    for (int k = 0; k < 3; ++k)
-      if (domain_.periodic[k]) {  // the minimum image, as moved() takes it
-        const double len = domain_.box_max[k] - domain_.box_min[k];
-        e[k] -= len * std::round(e[k] / len);
-      }
-    const double d = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    const double d = from_binned(grid_, domain_, i, b.x0[i] + t * p.vhx[i], b.y0[i] + t * p.vhy[i],
+                                 b.z0[i] + t * p.vhz[i]);
     if (!(d <= bound * (1 + 1e-12))) {
       char what[160];
       std::snprintf(what, sizeof what, "block substep at tick %llu: particle %zu is %.6g from where the grid binned it, "

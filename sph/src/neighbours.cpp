@@ -54,7 +54,8 @@ void PairBuffer::grow(std::size_t need) {
 namespace {
 // The spare room of a cell of `count` particles in a grid built with a
 // margin. Between builds a cell's particles move out about as often as others
-// move in (the bound keeps every move under a third of a cell), and a full
+// move in (no particle moves further than the margin: a third of a cell for
+// the block substeps' margin of half a support), and a full
 // cell borrows a slot from the cells after it (make_room), so a slot and a
 // thirty-second suffice; every spare slot inside a row costs the searches a
 // test. Measured in docs/performance.md against 2 + count / 2.

@@ -261,7 +261,7 @@ TEST(Limiter, SedovTaylorBlast3D) {
 // kick-drift-kick step of Courant number C = 0.3 is of order C^2 = 0.09 of
 // the energy a pair exchanges in it, here at most the projectile's. Without
 // the limiter the lone particle crosses in unseen, and the energy must not be
-// kept (the check's other side). The projectile must have been stopped by
+// kept even to three times that bound (the check's other side). The projectile must have been stopped by
 // the gas (its x velocity below half v0 at the end), or nothing was tested.
 namespace {
 
